@@ -1,0 +1,74 @@
+"""MuJoCo backend: k(q) and J(q) read off the MJCF end-effector site with ``mj_jacSite``."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from .robot import Robot, RobotSpec
+
+__all__ = ["MujocoRobot"]
+
+
+class MujocoRobot(Robot):
+    """Kinematics computed by MuJoCo from the robot's MJCF.
+
+    For each configuration: ``mj_kinematics``, then ``mj_comPos`` (without it ``mj_jacSite``
+    returns a stale Jacobian), then ``mj_jacSite`` on the ``end_effector`` site. Position rows come
+    from the site position and the translational Jacobian; an angular row (rotation about a
+    world axis) comes from the rotational Jacobian, and its value from the site frame via
+    ``atan2``. That angle is defined only modulo 2 pi: the branch is chosen nearest to the sum of
+    the joint angles about that axis, so the value equals the paper's unwrapped sum (eqs 18-19)
+    and both backends give identical task errors.
+
+    The model is stepped through one :class:`mujoco.MjData`, so a ``MujocoRobot`` is not
+    thread-safe; batched inputs are evaluated one configuration at a time.
+    """
+
+    backend = "mujoco"
+
+    def __init__(self, spec: RobotSpec) -> None:
+        super().__init__(spec)
+        self.model = mujoco.MjModel.from_xml_path(str(spec.xml_path()))
+        self.data = mujoco.MjData(self.model)
+        assert self.model.nq == self.n, (self.model.nq, self.n)
+        self.site_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, spec.site)
+        assert self.site_id >= 0, spec.site
+        self._pos_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "pos"]
+        self._rot_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "rot"]
+        # joint axes in world frame are configuration dependent in general; for the winding
+        # number of a planar rotation we use the joints that rotate about that world axis.
+        hinge = int(mujoco.mjtJoint.mjJNT_HINGE)
+        self._is_hinge = np.array([int(t) == hinge for t in self.model.jnt_type])
+        self._jacp = np.zeros((3, self.model.nv))
+        self._jacr = np.zeros((3, self.model.nv))
+
+    def _one(self, q: np.ndarray, x_out: np.ndarray, j_out: np.ndarray) -> None:
+        model, data = self.model, self.data
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_jacSite(model, data, self._jacp, self._jacr, self.site_id)
+        pos = data.site_xpos[self.site_id]
+        for row, axis in self._pos_rows:
+            x_out[row] = pos[axis]
+            j_out[row] = self._jacp[axis]
+        if self._rot_rows:
+            mat = data.site_xmat[self.site_id].reshape(3, 3)
+            for row, axis in self._rot_rows:
+                assert axis == 2, "only rotations about the world z axis are used"
+                angle = np.arctan2(mat[1, 0], mat[0, 0])
+                jr = self._jacr[axis]
+                # winding number from the hinges that turn the site about z (J_rot,z = 1)
+                turns = float(np.dot(np.where(self._is_hinge, np.round(jr), 0.0), q))
+                x_out[row] = angle + 2.0 * np.pi * np.round((turns - angle) / (2.0 * np.pi))
+                j_out[row] = jr
+
+    def _fk_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        flat = q.reshape(-1, self.n)
+        xs = np.empty((flat.shape[0], self.m))
+        js = np.empty((flat.shape[0], self.m, self.n))
+        for k in range(flat.shape[0]):
+            self._one(flat[k], xs[k], js[k])
+        lead = q.shape[:-1]
+        return xs.reshape(*lead, self.m), js.reshape(*lead, self.m, self.n)

@@ -1,0 +1,170 @@
+"""The robot interface shared by the analytic and the MuJoCo backend."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .errors import InvalidInputError
+
+__all__ = ["Robot", "RobotSpec", "TaskRow"]
+
+
+@dataclass(frozen=True)
+class TaskRow:
+    """One task coordinate, as the MuJoCo backend reads it off the end-effector site.
+
+    Attributes:
+        name: Coordinate name, e.g. ``"x"`` or ``"theta"``.
+        kind: ``"pos"`` for a Cartesian position [m] or ``"rot"`` for the rotation angle
+            about a world axis [rad].
+        axis: World axis index, 0 = x, 1 = y, 2 = z.
+    """
+
+    name: str
+    kind: str
+    axis: int
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Static description of one of the paper's manipulators.
+
+    Attributes:
+        name: Registry name (``"planar3"``, ``"planar4"``, ``"scara"``, ``"puma"``).
+        title: Human-readable name.
+        equation: The paper's equation number of its forward kinematics.
+        joint_types: ``"revolute"`` or ``"prismatic"`` per joint.
+        lower: Lower joint limits [rad or m]; ``-pi`` where the paper sets none.
+        upper: Upper joint limits [rad or m]; ``+pi`` where the paper sets none.
+        limited: True for joints whose range the paper restricts.
+        task: The task coordinates, in order.
+        home: The ``home`` keyframe configuration.
+        package: Package holding the MJCF files.
+        xml: File name of the robot's MJCF inside ``package``.
+    """
+
+    name: str
+    title: str
+    equation: str
+    joint_types: tuple[str, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    limited: tuple[bool, ...]
+    task: tuple[TaskRow, ...]
+    home: tuple[float, ...]
+    package: str
+    xml: str
+    site: str = "end_effector"
+    params: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.joint_types)
+
+    @property
+    def m(self) -> int:
+        """Number of task coordinates."""
+        return len(self.task)
+
+    def xml_path(self, scene: bool = False) -> Path:
+        """Path of the robot's MJCF (or of its ``scene.xml`` when ``scene``)."""
+        ref = resources.files(self.package).joinpath("scene.xml" if scene else self.xml)
+        return Path(str(ref))
+
+
+class Robot(ABC):
+    """Forward kinematics k(q) and Jacobian J(q) = dk/dq of one manipulator.
+
+    Every method is batch-first: ``q`` of shape ``(..., n)`` gives ``fk`` of shape ``(..., m)``
+    and ``jacobian`` of shape ``(..., m, n)``; a single configuration is the case with no
+    leading axes.
+
+    Angular task coordinates (the planar4's Theta and the SCARA's phi) are returned unwrapped,
+    as the raw joint sums of eqs 18-19, so task errors ``x_f - k(q)`` are raw differences as in
+    the paper; nothing in this package wraps them.
+    """
+
+    backend: str = ""
+
+    def __init__(self, spec: RobotSpec) -> None:
+        self.spec = spec
+        self.name = spec.name
+        self.n = spec.n
+        self.m = spec.m
+        self.task_names: tuple[str, ...] = tuple(row.name for row in spec.task)
+        self.joint_types = spec.joint_types
+        self.lower = np.array(spec.lower, dtype=float)
+        self.upper = np.array(spec.upper, dtype=float)
+        self.limited = np.array(spec.limited, dtype=bool)
+        self.home = np.array(spec.home, dtype=float)
+        self.revolute = np.array([t == "revolute" for t in spec.joint_types])
+        self.angular_task = np.array([row.kind == "rot" for row in spec.task])
+        for arr in (self.lower, self.upper, self.limited, self.home, self.revolute):
+            arr.setflags(write=False)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r}, n={self.n}, m={self.m})"
+
+    def check_q(self, q: ArrayLike, name: str = "q") -> np.ndarray:
+        """Return ``q`` as a float array of shape ``(..., n)``, or raise InvalidInputError."""
+        arr = np.asarray(q, dtype=float)
+        if arr.ndim == 0 or arr.shape[-1] != self.n:
+            raise InvalidInputError(
+                f"`{name}` must have shape (..., {self.n}) for {self.name!r}, got {arr.shape}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise InvalidInputError(f"`{name}` must be finite, got {arr!r}")
+        return arr
+
+    def check_x(self, x: ArrayLike, name: str = "goal") -> np.ndarray:
+        """Return ``x`` as a float array of shape ``(..., m)``, or raise InvalidInputError."""
+        arr = np.asarray(x, dtype=float)
+        if arr.ndim == 0 or arr.shape[-1] != self.m:
+            raise InvalidInputError(
+                f"`{name}` must have shape (..., {self.m}) for {self.name!r} "
+                f"(task {', '.join(self.task_names)}), got {arr.shape}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise InvalidInputError(f"`{name}` must be finite, got {arr!r}")
+        return arr
+
+    def within_limits(self, q: ArrayLike, atol: float = 0.0) -> np.ndarray:
+        """True where every limited joint of ``q`` lies in ``[lower, upper]`` (shape ``(...)``)."""
+        q = self.check_q(q)
+        inside = (q >= self.lower - atol) & (q <= self.upper + atol)
+        return np.all(inside | ~self.limited, axis=-1)
+
+    def clip(self, q: np.ndarray) -> np.ndarray:
+        """Clip the limited joints of ``q`` into their range (unlimited joints untouched)."""
+        return np.where(self.limited, np.clip(q, self.lower, self.upper), q)
+
+    def random_q(self, rng: np.random.Generator, size: int | tuple[int, ...] = ()) -> np.ndarray:
+        """Configurations drawn uniformly in ``[lower, upper]``, shape ``(*size, n)``."""
+        shape = (size,) if isinstance(size, int) else tuple(size)
+        return rng.uniform(self.lower, self.upper, size=(*shape, self.n))
+
+    def fk(self, q: ArrayLike) -> np.ndarray:
+        """Forward kinematics k(q), shape ``(..., m)`` [m, rad]."""
+        return self._fk(self.check_q(q))
+
+    def jacobian(self, q: ArrayLike) -> np.ndarray:
+        """Jacobian dk/dq (eq 2), shape ``(..., m, n)``."""
+        return self._fk_jacobian(self.check_q(q))[1]
+
+    def fk_jacobian(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Both k(q) ``(..., m)`` and J(q) ``(..., m, n)`` from one evaluation."""
+        return self._fk_jacobian(self.check_q(q))
+
+    def _fk(self, q: np.ndarray) -> np.ndarray:
+        return self._fk_jacobian(q)[0]
+
+    @abstractmethod
+    def _fk_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """k(q) and J(q) for a validated float array ``q`` of shape ``(..., n)``."""

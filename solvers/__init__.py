@@ -1,0 +1,1 @@
+"""Iterative IK methods of the paper (filled in by the solvers issue)."""

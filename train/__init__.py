@@ -1,0 +1,1 @@
+"""Training of the method selector and the command line."""
