@@ -1,1 +1,41 @@
-"""Iterative IK methods of the paper (filled in by the solvers issue)."""
+"""The paper's Jacobian IK methods, their evaluation, and an iterative solver.
+
+>>> import numpy as np
+>>> from jacobian_ik.models import load
+>>> from jacobian_ik.solvers import method_matrix, solve
+>>> robot = load("puma")
+>>> J = robot.jacobian(robot.home)
+>>> method_matrix("mlm", J @ J.T).shape
+(3, 3)
+>>> result = solve(robot, robot.home, [0.5, 0.2, 0.1], tol=1e-6)
+>>> str(result.status)
+'converged'
+"""
+
+from .methods import (
+    ALPHAS,
+    METHODS,
+    Method,
+    SingularMatrixError,
+    alpha_value,
+    get_method,
+    method_matrix,
+)
+from .solve import DEFAULT_METHOD, STATUSES, SolveResult, solve
+from .step import STEP_SPACES, step_coefficient
+
+__all__ = [
+    "ALPHAS",
+    "DEFAULT_METHOD",
+    "METHODS",
+    "STATUSES",
+    "STEP_SPACES",
+    "Method",
+    "SingularMatrixError",
+    "SolveResult",
+    "alpha_value",
+    "get_method",
+    "method_matrix",
+    "solve",
+    "step_coefficient",
+]

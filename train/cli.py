@@ -143,7 +143,42 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("jacobian", help="Jacobian and manipulability at a configuration")
     _add_robot_q(p)
     p.set_defaults(func=_cmd_jacobian)
+    p = sub.add_parser("reproduce", help="regenerate the paper's Tables 1-6 and Figs 1-4")
+    p.add_argument(
+        "--table",
+        type=int,
+        action="append",
+        choices=range(1, 7),
+        metavar="1..6",
+        help="only this table (repeatable); default all",
+    )
+    p.add_argument("--out", default="reproduce_out", help="directory for the figures (PNG)")
+    p.add_argument("--json", dest="json_path", default=None, help="write the numbers here")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random configurations")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.set_defaults(func=_lazy("jacobian_ik.solvers.reproduce", "run"))
+
+    p = sub.add_parser("evaluate", help="every scripted Jacobian policy on the same reach tasks")
+    p.add_argument("--robot", default="puma", help="planar3, planar4, scara or puma")
+    p.add_argument("--episodes", type=int, default=200)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--backend", default="analytic", help="analytic or mujoco")
+    p.add_argument("--json", dest="json_path", default=None, help="write the table as JSON")
+    p.add_argument("--plot", default=None, help="write a bar plot (PNG) here")
+    p.add_argument("--video", default=None, help="record one episode per method into DIR")
+    p.set_defaults(func=_lazy("jacobian_ik.envs.evaluate", "run"))
     return parser
+
+
+def _lazy(module: str, attr: str):  # type: ignore[no-untyped-def]
+    """A subcommand handler that imports its module only when run."""
+
+    def handler(args: argparse.Namespace) -> int:
+        import importlib
+
+        return int(getattr(importlib.import_module(module), attr)(args))
+
+    return handler
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,347 @@
+"""The paper's Jacobian methods as maps from the manipulability matrix M to the matrix B.
+
+Every method of section 2 updates ``q <- q + xi * J^T B e`` with ``e = x_f - k(q)`` and
+``M = J J^T`` (eq 4); they differ only in the ``(m, m)`` matrix ``B`` (eq 16). Each method below
+is one small object whose :meth:`Method.matrix` maps ``M`` of shape ``(..., m, m)`` to
+``B`` of the same shape together with a boolean mask ``ok`` of shape ``(...)`` that is False
+where ``B`` is undefined (singular ``M`` for ``pinv``, a zero diagonal for ``mlm``,
+``tr M = 0`` for the approximations). Where ``ok`` is False, ``B`` is set to zero, so no NaN
+or inf ever leaves this module.
+
+The approximation methods keep the paper's scaling: ``approx1`` is ``Y_1 / (2 alpha)`` and
+``approx2`` is ``Y_2 / (4 alpha)`` of the Ben-Israel-Cohen iteration (eq 9), the factors the paper
+absorbs into ``xi``. :meth:`Method.scale` returns that factor, so ``scale * B`` approximates
+``M^-1`` and a full (``xi = 1``) step means the same thing for every method.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..models import InvalidInputError, JacobianIKError
+
+__all__ = [
+    "ALPHAS",
+    "METHODS",
+    "Method",
+    "SingularMatrixError",
+    "alpha_value",
+    "check_manipulability",
+    "get_method",
+    "method_matrix",
+]
+
+#: The step sizes alpha of eq 21.
+ALPHAS = ("a1", "a2", "a3", "a4", "a5")
+
+#: det(M) below this fraction of (tr M / m)^m counts as singular (scale-free test).
+SINGULAR_RTOL = 1e-12
+
+
+class SingularMatrixError(JacobianIKError, ArithmeticError):
+    """B is undefined for this M (singular M, zero diagonal or zero trace)."""
+
+
+def check_manipulability(M: ArrayLike, name: str = "M") -> np.ndarray:
+    """Return ``M`` as a float array of shape ``(..., m, m)``, or raise InvalidInputError."""
+    arr = np.asarray(M, dtype=float)
+    if arr.ndim < 2 or arr.shape[-1] != arr.shape[-2]:
+        raise InvalidInputError(f"`{name}` must have shape (..., m, m), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"`{name}` must be finite")
+    return arr
+
+
+def _eye_like(M: np.ndarray) -> np.ndarray:
+    return np.broadcast_to(np.eye(M.shape[-1]), M.shape)
+
+
+def _trace(M: np.ndarray) -> np.ndarray:
+    return np.trace(M, axis1=-2, axis2=-1)
+
+
+def _diag(M: np.ndarray) -> np.ndarray:
+    return np.diagonal(M, axis1=-2, axis2=-1)
+
+
+def _nonsingular(M: np.ndarray) -> np.ndarray:
+    """(...) True where M (symmetric, PSD) is safely invertible."""
+    m = M.shape[-1]
+    scale = (_trace(M) / m) ** m
+    return (scale > 0) & (np.linalg.det(M) > SINGULAR_RTOL * scale)
+
+
+def _safe_inv(M: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """M^-1 where ok, zeros elsewhere, without raising on singular entries."""
+    safe = np.where(ok[..., None, None], M, _eye_like(M))
+    return np.where(ok[..., None, None], np.linalg.inv(safe), 0.0)
+
+
+def alpha_value(alpha: str | float, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The coefficient alpha of eq 21 for each M, and a mask of where it is defined.
+
+    Args:
+        alpha: ``"a1"`` = 2 / tr M (pessimistic), ``"a2"`` = 2m / tr M (optimistic),
+            ``"a3"`` = (m + 1) / tr M (their mean), ``"a4"`` = (m + 1) / (2 tr M) (a3 damped by
+            2), ``"a5"`` = 2 / lambda_max(M) (exact largest eigenvalue); or a positive number
+            used as is.
+        M: Manipulability matrices ``(..., m, m)``.
+
+    Returns:
+        ``alpha`` of shape ``(...)`` (0 where undefined) and ``ok`` of shape ``(...)``.
+    """
+    m = M.shape[-1]
+    if isinstance(alpha, str):
+        if alpha not in ALPHAS:
+            raise InvalidInputError(f"unknown alpha {alpha!r}; known: {', '.join(ALPHAS)}")
+        if alpha == "a5":
+            denom = np.linalg.eigvalsh(M)[..., -1]
+            num = 2.0
+        else:
+            denom = _trace(M)
+            num = {"a1": 2.0, "a2": 2.0 * m, "a3": m + 1.0, "a4": (m + 1.0) / 2.0}[alpha]
+        ok = denom > 0
+        return np.where(ok, num / np.where(ok, denom, 1.0), 0.0), ok
+    value = float(alpha)
+    if not np.isfinite(value) or value <= 0:
+        raise InvalidInputError(
+            f"`alpha` must be one of {ALPHAS} or a positive number, got {alpha!r}"
+        )
+    return np.full(M.shape[:-2], value), np.ones(M.shape[:-2], dtype=bool)
+
+
+@dataclass(frozen=True)
+class Method:
+    """One Jacobian method: the rule M -> B of eq 16.
+
+    Attributes:
+        name: Registry name.
+        label: The paper's row label (Tables 2-4, 6).
+        equation: Equation number in the paper.
+        uses_alpha: The method takes ``alpha`` (eq 21).
+        uses_damping: The method takes a damping ``lambda`` (eq 6).
+    """
+
+    name: ClassVar[str] = ""
+    label: ClassVar[str] = ""
+    equation: ClassVar[str] = ""
+    uses_alpha: ClassVar[bool] = False
+    uses_damping: ClassVar[bool] = False
+
+    def matrix(
+        self, M: np.ndarray, alpha: str | float = "a1", damping: float | np.ndarray = 1e-3
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """B ``(..., m, m)`` and the mask ``ok`` ``(...)`` for validated ``M``."""
+        raise NotImplementedError
+
+    def scale(self, M: np.ndarray, alpha: str | float = "a1") -> np.ndarray:
+        """Factor ``(...)`` that makes ``scale * B`` an approximation of ``M^-1`` (1 by default)."""
+        return np.ones(M.shape[:-2])
+
+
+@dataclass(frozen=True)
+class PseudoInverse(Method):
+    """Jacobian pseudo-inverse, eq 3: ``B = M^-1`` (so ``J^T B = J^#``)."""
+
+    name: ClassVar[str] = "pinv"
+    label: ClassVar[str] = "pseudo-inverse"
+    equation: ClassVar[str] = "3"
+
+    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+        ok = _nonsingular(M)
+        return _safe_inv(M, ok), ok
+
+
+@dataclass(frozen=True)
+class Adjoint(Method):
+    """Adjoint pseudo-inversion (section 2): ``B = adj(M) = det(M) M^-1``.
+
+    Computed from the eigen-decomposition ``M = Q diag(l) Q^T`` as
+    ``Q diag(prod_{j != i} l_j) Q^T``, which stays defined (rank-deficient) at singular M.
+    It is zero only when two or more eigenvalues vanish.
+    """
+
+    name: ClassVar[str] = "adjoint"
+    label: ClassVar[str] = "adjoint"
+    equation: ClassVar[str] = "3 (adj)"
+
+    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+        lam, vec = np.linalg.eigh(M)
+        m = M.shape[-1]
+        others = np.stack([np.prod(np.delete(lam, i, axis=-1), axis=-1) for i in range(m)], axis=-1)
+        b = (vec * others[..., None, :]) @ np.swapaxes(vec, -1, -2)
+        ok = np.any(
+            others > SINGULAR_RTOL * np.maximum(_trace(M)[..., None], 1e-300) ** (m - 1), axis=-1
+        )
+        return np.where(ok[..., None, None], b, 0.0), ok
+
+
+def _check_damping(damping: float | np.ndarray) -> np.ndarray:
+    lam = np.asarray(damping, dtype=float)
+    if not np.all(np.isfinite(lam)) or np.any(lam <= 0):
+        raise InvalidInputError(f"`damping` must be positive and finite, got {damping!r}")
+    return lam
+
+
+@dataclass(frozen=True)
+class Levenberg(Method):
+    """Levenberg's singularity-robust inverse, eq 6 with A = I: ``B = (M + lambda I)^-1``."""
+
+    name: ClassVar[str] = "levenberg"
+    label: ClassVar[str] = "Levenberg"
+    equation: ClassVar[str] = "6"
+    uses_damping: ClassVar[bool] = True
+
+    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+        lam = _check_damping(damping)
+        a = M + lam[..., None, None] * _eye_like(M)
+        ok = _nonsingular(a)
+        return _safe_inv(a, ok), ok
+
+
+@dataclass(frozen=True)
+class LevenbergMarquardt(Method):
+    """Levenberg-Marquardt, eq 6 with A = diag(M): ``B = (M + lambda diag(M))^-1``."""
+
+    name: ClassVar[str] = "lm"
+    label: ClassVar[str] = "Levenberg-Marquardt"
+    equation: ClassVar[str] = "6"
+    uses_damping: ClassVar[bool] = True
+
+    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+        lam = _check_damping(damping)
+        d = _diag(M)
+        a = M + lam[..., None, None] * (d[..., None, :] * _eye_like(M))
+        ok = _nonsingular(a)
+        return _safe_inv(a, ok), ok
+
+
+@dataclass(frozen=True)
+class Transpose(Method):
+    """Jacobian transpose, eq 7: ``B = I``."""
+
+    name: ClassVar[str] = "transpose"
+    label: ClassVar[str] = "Jacobian transp."
+    equation: ClassVar[str] = "7"
+
+    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+        return np.array(_eye_like(M)), np.ones(M.shape[:-2], dtype=bool)
+
+    def scale(self, M, alpha="a1"):  # type: ignore[no-untyped-def]
+        # 1 / lambda_max would be exact for the dominant direction; tr M is its cheap bound
+        tr = _trace(M)
+        return np.where(tr > 0, 1.0 / np.where(tr > 0, tr, 1.0), 0.0)
+
+
+@dataclass(frozen=True)
+class ModifiedLM(Method):
+    """Modified Levenberg-Marquardt (mLM), eq 8: ``B = diag(M)^-1``."""
+
+    name: ClassVar[str] = "mlm"
+    label: ClassVar[str] = "L-M modified"
+    equation: ClassVar[str] = "8"
+
+    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+        d = _diag(M)
+        ok = np.all(d > SINGULAR_RTOL * np.maximum(_trace(M)[..., None], 1e-300), axis=-1)
+        inv = np.where(ok[..., None], 1.0 / np.where(ok[..., None], d, 1.0), 0.0)
+        return inv[..., None, :] * _eye_like(M), ok
+
+
+@dataclass(frozen=True)
+class FirstApprox(Method):
+    """First-order approximation of ``J^#``, eq 12 / row 3 of eq 16: ``B = I - M_alpha / 2``
+    with ``M_alpha = alpha M``; ``Y_1 = 2 alpha J^T B`` of eq 9."""
+
+    name: ClassVar[str] = "approx1"
+    label: ClassVar[str] = "1st approx."
+    equation: ClassVar[str] = "12"
+    uses_alpha: ClassVar[bool] = True
+
+    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+        a, ok = alpha_value(alpha, M)
+        b = _eye_like(M) - 0.5 * a[..., None, None] * M
+        return np.where(ok[..., None, None], b, 0.0), ok
+
+    def scale(self, M, alpha="a1"):  # type: ignore[no-untyped-def]
+        return 2.0 * alpha_value(alpha, M)[0]
+
+
+@dataclass(frozen=True)
+class SecondApprox(Method):
+    """Second-order approximation of ``J^#``, eq 13 / row 4 of eq 16:
+    ``B = I + M_a (-3/2 I + M_a (I - M_a / 4))``; ``Y_2 = 4 alpha J^T B`` of eq 9."""
+
+    name: ClassVar[str] = "approx2"
+    label: ClassVar[str] = "2nd approx."
+    equation: ClassVar[str] = "13"
+    uses_alpha: ClassVar[bool] = True
+
+    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+        a, ok = alpha_value(alpha, M)
+        ma = a[..., None, None] * M
+        eye = _eye_like(M)
+        b = eye + ma @ (-1.5 * eye + ma @ (eye - 0.25 * ma))
+        return np.where(ok[..., None, None], b, 0.0), ok
+
+    def scale(self, M, alpha="a1"):  # type: ignore[no-untyped-def]
+        return 4.0 * alpha_value(alpha, M)[0]
+
+
+#: Every method by name, in the paper's order.
+METHODS: dict[str, Method] = {
+    cls.name: cls()
+    for cls in (
+        PseudoInverse,
+        Adjoint,
+        Levenberg,
+        LevenbergMarquardt,
+        Transpose,
+        ModifiedLM,
+        FirstApprox,
+        SecondApprox,
+    )
+}
+
+
+def get_method(name: str) -> Method:
+    """The :class:`Method` called ``name``, or InvalidInputError listing the known names."""
+    try:
+        return METHODS[name]
+    except (KeyError, TypeError):
+        raise InvalidInputError(f"unknown method {name!r}; known: {', '.join(METHODS)}") from None
+
+
+def method_matrix(
+    name: str, M: ArrayLike, alpha: str | float = "a1", damping: float = 1e-3
+) -> np.ndarray:
+    """The matrix B of method ``name`` for manipulability matrices ``M``.
+
+    Args:
+        name: One of :data:`METHODS`: ``pinv``, ``adjoint``, ``levenberg``, ``lm``,
+            ``transpose``, ``mlm``, ``approx1``, ``approx2``.
+        M: ``J J^T``, shape ``(..., m, m)``, symmetric non-negative definite.
+        alpha: For ``approx1``/``approx2``: ``"a1"``..``"a5"`` of eq 21 or a positive number.
+        damping: lambda of eq 6 for ``levenberg`` and ``lm`` (positive).
+
+    Returns:
+        B of shape ``(..., m, m)``.
+
+    Raises:
+        InvalidInputError: unknown method or alpha, bad shape, non-finite M, bad damping.
+        SingularMatrixError: B is undefined for some M (the message says how many).
+    """
+    method = get_method(name)
+    M = check_manipulability(M)
+    b, ok = method.matrix(M, alpha=alpha, damping=damping)
+    if not np.all(ok):
+        bad = int(np.size(ok) - np.count_nonzero(ok))
+        raise SingularMatrixError(
+            f"method {name!r} is undefined for {bad} of {np.size(ok)} matrices M "
+            "(singular M, zero diagonal or zero trace)"
+        )
+    return b

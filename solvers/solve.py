@@ -1,0 +1,277 @@
+"""The iterative IK solver: ``q <- q + xi J^T B e`` until ``|e| <= tol``."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..models import InvalidInputError, Robot
+from .methods import ALPHAS, get_method
+from .step import check_step, step_coefficient
+
+__all__ = ["DEFAULT_METHOD", "STATUSES", "SolveResult", "solve"]
+
+#: Final statuses of a task.
+STATUSES = ("converged", "max_iter", "stalled", "singular", "limit")
+
+#: The method ``solve`` uses when none is given (see :func:`solve`).
+DEFAULT_METHOD = "levenberg"
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """Outcome of :func:`solve`; array fields have the tasks' leading shape ``(...)``.
+
+    Attributes:
+        q: Final configurations ``(..., n)``.
+        iterations: Updates applied to each task ``(...)``.
+        status: One of :data:`STATUSES` per task ``(...)``.
+        error: Final distance ``|x_f - k(q)|`` ``(...)`` [task units].
+        seconds: Wall time of the whole call [s].
+        trajectory: With ``record=True``, configurations ``(..., T + 1, n)``; a task that
+            finished early repeats its final configuration.
+        task_trajectory: With ``record=True``, task positions ``(..., T + 1, m)``.
+    """
+
+    q: np.ndarray
+    iterations: np.ndarray
+    status: np.ndarray
+    error: np.ndarray
+    seconds: float
+    trajectory: np.ndarray | None = field(default=None, repr=False)
+    task_trajectory: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def converged(self) -> np.ndarray:
+        """True where the status is ``converged``."""
+        return np.asarray(self.status == "converged")
+
+    @property
+    def success_rate(self) -> float:
+        """Fraction of tasks that converged."""
+        return float(np.mean(self.converged))
+
+
+def _check_positive(name: str, value: float) -> float:
+    value = float(value)
+    if not np.isfinite(value) or value <= 0:
+        raise InvalidInputError(f"`{name}` must be a positive number, got {value!r}")
+    return value
+
+
+def _direction(meth, ja, e, alpha, lam):  # type: ignore[no-untyped-def]
+    """M, B, ok, the joint direction J^T B e and the predicted task motion M B e."""
+    mm = ja @ np.swapaxes(ja, -1, -2)  # (k, m, m)
+    b, ok = meth.matrix(mm, alpha=alpha, damping=lam)
+    be = np.einsum("kij,kj->ki", b, e)
+    d = np.einsum("kji,kj->ki", ja, be)  # (k, n)
+    u = np.einsum("kij,kj->ki", mm, be)  # (k, m)
+    return mm, b, ok, d, u
+
+
+def solve(
+    robot: Robot,
+    q0: ArrayLike,
+    goal: ArrayLike,
+    method: str | None = None,
+    *,
+    alpha: str | float | None = None,
+    damping: float | str | None = None,
+    step: float | None = None,
+    step_space: str = "task",
+    tol: float = 1e-6,
+    max_iter: int | None = None,
+    joint_limits: bool = True,
+    backtrack: bool | None = None,
+    patience: int | None = None,
+    record: bool = False,
+) -> SolveResult:
+    """Solve ``k(q) = goal`` from ``q0`` with one of the paper's methods.
+
+    Each iteration computes ``e = goal - k(q)``, ``M = J J^T``, the method's ``B`` and
+    ``dq = xi J^T B e`` with ``xi`` from the step rule (:mod:`jacobian_ik.solvers.step`).
+    Many tasks are solved at once: ``q0`` of shape ``(N, n)`` and ``goal`` of shape ``(N, m)``
+    (any broadcastable leading axes) run in lockstep, each task frozen once it has finished.
+
+    With nothing but ``tol`` given, the robust practical default is used: damped least
+    squares (``levenberg``) with error-scaled damping ``lambda = |e|^2`` (Sugihara's rule,
+    large far from the goal, vanishing near it, so the last steps are Gauss-Newton steps), the
+    full step, and backtracking (``xi`` halved up to 10 times while the actual error grows).
+    The paper's experiments (``jacobian-ik reproduce``) instead pass their settings explicitly:
+    a method, ``step=0.0005`` and no backtracking.
+
+    Joint limits: after every update the limited joints are clipped into their range
+    (projection onto the box); unlimited revolute joints are left unwrapped.
+
+    Args:
+        robot: A robot from :func:`jacobian_ik.models.load`.
+        q0: Initial configurations ``(..., n)`` [rad, m]; must lie within the joint limits
+            when ``joint_limits``.
+        goal: Goal task positions ``(..., m)``.
+        method: A method name of :data:`jacobian_ik.solvers.METHODS`; None for the default.
+        alpha: For ``approx1``/``approx2``: ``"a1"``..``"a5"`` or a positive number (default
+            ``"a1"``, the pessimistic value that always preserves convergence).
+        damping: lambda of ``levenberg``/``lm``: a positive number or ``"adaptive"``
+            (``|e|^2``, the default).
+        step: Bound on each step (None: the full step).
+        step_space: ``"task"`` (bound the predicted task motion ``|J dq|``) or ``"joint"``
+            (bound ``|dq|``).
+        tol: Stop when ``|e| <= tol`` (Euclidean norm over all task coordinates).
+        max_iter: Iteration cap (default 500 for full steps, 200 000 for bounded steps).
+        joint_limits: Clip the limited joints into range after each step.
+        backtrack: Halve ``xi`` while the actual error grows (default: on for full steps,
+            off for bounded steps).
+        patience: A task whose best error has not improved for this many iterations is
+            ``stalled`` (or ``limit`` when a joint sits at a limit). Default 30 for full steps,
+            20 000 for bounded steps.
+        record: Keep the trajectories.
+
+    Returns:
+        A :class:`SolveResult`. An unreachable goal ends as ``stalled``, ``limit`` or
+        ``max_iter``, never ``converged``; nothing returned is NaN or inf.
+    """
+    t_start = time.perf_counter()
+    name = DEFAULT_METHOD if method is None else method
+    meth = get_method(name)
+    if alpha is None:
+        alpha = "a1"
+    elif not meth.uses_alpha:
+        raise InvalidInputError(f"`alpha` applies to approx1/approx2 only, not {name!r}")
+    elif isinstance(alpha, str) and alpha not in ALPHAS:
+        raise InvalidInputError(f"unknown alpha {alpha!r}; known: {', '.join(ALPHAS)}")
+    if damping is None:
+        damping = "adaptive"
+    adaptive = isinstance(damping, str)
+    if adaptive and damping != "adaptive":
+        raise InvalidInputError(
+            f"`damping` must be a positive number or 'adaptive', got {damping!r}"
+        )
+    if not adaptive:
+        _check_positive("damping", float(damping))  # type: ignore[arg-type]
+    check_step(step, step_space)
+    tol = _check_positive("tol", tol)
+    full = step is None
+    if max_iter is None:
+        max_iter = 500 if full else 200_000
+    if int(max_iter) < 0:
+        raise InvalidInputError(f"`max_iter` must be >= 0, got {max_iter!r}")
+    max_iter = int(max_iter)
+    if backtrack is None:
+        backtrack = full
+    if patience is None:
+        patience = 30 if full else 20_000
+
+    q0 = robot.check_q(q0, "q0")
+    goal = robot.check_x(goal, "goal")
+    lead = np.broadcast_shapes(q0.shape[:-1], goal.shape[:-1])
+    q = np.broadcast_to(q0, (*lead, robot.n)).reshape(-1, robot.n).copy()
+    xf = np.broadcast_to(goal, (*lead, robot.m)).reshape(-1, robot.m)
+    if joint_limits and not np.all(robot.within_limits(q, atol=1e-12)):
+        raise InvalidInputError(
+            f"`q0` must lie within the joint limits of {robot.name!r} "
+            f"(lower {np.round(robot.lower, 4).tolist()}, upper {np.round(robot.upper, 4).tolist()})"
+        )
+    n_tasks = q.shape[0]
+
+    x, jac = robot.fk_jacobian(q)
+    err = np.linalg.norm(xf - x, axis=-1)
+    iterations = np.zeros(n_tasks, dtype=int)
+    status = np.full(n_tasks, "max_iter", dtype="<U9")
+    active = err > tol
+    status[~active] = "converged"
+    best = err.copy()
+    since_best = np.zeros(n_tasks, dtype=int)
+    traj_q = [q.copy()] if record else []
+    traj_x = [x.copy()] if record else []
+
+    for _ in range(max_iter):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        qa, ja = q[idx], jac[idx]
+        e = xf[idx] - x[idx]
+        lam = np.maximum(err[idx] ** 2, 1e-300) if adaptive else float(damping)  # type: ignore[arg-type]
+        mm, b, ok, d, u = _direction(meth, ja, e, alpha, lam)
+        if joint_limits:
+            # active set: a joint at a limit that the step pushes further is locked (its
+            # Jacobian column zeroed) and the direction recomputed without it
+            blocked = robot.limited & (
+                ((qa <= robot.lower + 1e-12) & (d < 0)) | ((qa >= robot.upper - 1e-12) & (d > 0))
+            )
+            rows = np.flatnonzero(np.any(blocked, axis=-1))
+            if rows.size:
+                jb = np.where(blocked[rows, None, :], 0.0, ja[rows])
+                lam_b = lam[rows] if np.ndim(lam) else lam
+                mm[rows], b[rows], ok[rows], d[rows], u[rows] = _direction(
+                    meth, jb, e[rows], alpha, lam_b
+                )
+        if not np.all(ok):
+            bad = idx[~ok]
+            status[bad] = "singular"
+            active[bad] = False
+        xi = step_coefficient(e, d, u, meth.scale(mm, alpha), step, step_space)
+        xi = np.where(ok, xi, 0.0)
+
+        q_new = qa + xi[:, None] * d
+        if joint_limits:
+            q_new = robot.clip(q_new)
+        x_new, j_new = robot.fk_jacobian(q_new)
+        err_new = np.linalg.norm(xf[idx] - x_new, axis=-1)
+        if backtrack:
+            for _halving in range(10):
+                worse = (err_new > err[idx]) & (xi > 0)
+                if not np.any(worse):
+                    break
+                xi = np.where(worse, 0.5 * xi, xi)
+                w = np.flatnonzero(worse)
+                qw = qa[w] + xi[w, None] * d[w]
+                if joint_limits:
+                    qw = robot.clip(qw)
+                xw, jw = robot.fk_jacobian(qw)
+                q_new[w], x_new[w], j_new[w] = qw, xw, jw
+                err_new[w] = np.linalg.norm(xf[idx[w]] - xw, axis=-1)
+            worse = err_new > err[idx]
+            xi = np.where(worse, 0.0, xi)
+            q_new[worse], x_new[worse], j_new[worse] = qa[worse], x[idx[worse]], ja[worse]
+            err_new[worse] = err[idx[worse]]
+
+        moving = ok & (xi > 0)
+        q[idx], x[idx], jac[idx], err[idx] = q_new, x_new, j_new, err_new
+        iterations[idx[moving]] += 1
+
+        improved = err[idx] < best[idx] * (1.0 - 1e-12)
+        best[idx] = np.minimum(best[idx], err[idx])
+        since_best[idx] = np.where(improved, 0, since_best[idx] + 1)
+        done = err[idx] <= tol
+        status[idx[done & ok]] = "converged"
+        stuck = ok & ~done & (~moving | (since_best[idx] >= patience))
+        if np.any(stuck):
+            s = idx[stuck]
+            at_limit = np.any(
+                robot.limited & ((q[s] <= robot.lower + 1e-9) | (q[s] >= robot.upper - 1e-9)),
+                axis=-1,
+            )
+            status[s] = np.where(at_limit, "limit", "stalled")
+        active[idx[(done | stuck) & ok]] = False
+        if record:
+            traj_q.append(q.copy())
+            traj_x.append(x.copy())
+
+    final_err = np.linalg.norm(xf - x, axis=-1)
+    shape_q = (*lead, robot.n)
+    trajectory = task_trajectory = None
+    if record:
+        trajectory = np.moveaxis(np.stack(traj_q), 0, -2).reshape(*lead, -1, robot.n)
+        task_trajectory = np.moveaxis(np.stack(traj_x), 0, -2).reshape(*lead, -1, robot.m)
+    return SolveResult(
+        q=q.reshape(shape_q),
+        iterations=iterations.reshape(lead),
+        status=status.reshape(lead),
+        error=final_err.reshape(lead),
+        seconds=time.perf_counter() - t_start,
+        trajectory=trajectory,
+        task_trajectory=task_trajectory,
+    )

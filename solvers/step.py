@@ -1,0 +1,68 @@
+"""Step rules: how the coefficient xi of ``dq = xi J^T B e`` is chosen.
+
+With ``d = J^T B e`` (the joint direction) and ``u = J d = M B e`` (the first-order task motion
+of a unit step), the rules are:
+
+* ``step=None`` (full step): ``xi = min(s, xi*)``, where ``s`` is the method's natural scale
+  (:meth:`Method.scale`: 1 for pinv/Levenberg/LM/mLM, ``2 alpha`` / ``4 alpha`` for the
+  approximations, ``1 / tr M`` for the transpose) and ``xi* = <e, u> / |u|^2`` minimises the
+  linearised error ``|e - xi u|``. For pinv ``xi = xi* = 1`` (a Newton step). When
+  ``<e, u> <= 0`` the method points uphill and ``xi = 0``.
+* ``step=h, step_space="joint"``: the joint step is bounded, ``|dq| = xi |d| <= h``.
+* ``step=h, step_space="task"``: the predicted task motion is bounded, ``xi |u| <= h``.
+
+In both bounded rules ``xi`` is also capped by ``xi*`` (never past the linearised goal).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models import InvalidInputError
+
+__all__ = ["STEP_SPACES", "check_step", "step_coefficient"]
+
+STEP_SPACES = ("joint", "task")
+
+_TINY = 1e-300
+
+
+def check_step(step: float | None, step_space: str) -> None:
+    """Validate the step bound and its space, raising InvalidInputError."""
+    if step_space not in STEP_SPACES:
+        raise InvalidInputError(
+            f"unknown step_space {step_space!r}; known: {', '.join(STEP_SPACES)}"
+        )
+    if step is not None and (not np.isfinite(step) or step <= 0):
+        raise InvalidInputError(f"`step` must be None or a positive number, got {step!r}")
+
+
+def step_coefficient(
+    e: np.ndarray,
+    d: np.ndarray,
+    u: np.ndarray,
+    scale: np.ndarray,
+    step: float | None,
+    step_space: str,
+) -> np.ndarray:
+    """xi for each task.
+
+    Args:
+        e: Task errors ``(N, m)``.
+        d: Joint directions ``J^T B e``, ``(N, n)``.
+        u: Predicted task motions ``M B e``, ``(N, m)``.
+        scale: The method's natural scale ``(N,)``.
+        step: Bound on the step, or None for the full step.
+        step_space: ``"joint"`` or ``"task"``.
+
+    Returns:
+        ``xi`` of shape ``(N,)``, finite and non-negative.
+    """
+    eu = np.einsum("...i,...i->...", e, u)
+    uu = np.einsum("...i,...i->...", u, u)
+    xi_star = np.where((eu > 0) & (uu > _TINY), eu / np.maximum(uu, _TINY), 0.0)
+    if step is None:
+        return np.minimum(scale, xi_star)
+    length = np.linalg.norm(d if step_space == "joint" else u, axis=-1)
+    bound = np.where(length > _TINY, step / np.maximum(length, _TINY), 0.0)
+    return np.minimum(bound, xi_star)
