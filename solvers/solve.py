@@ -170,9 +170,9 @@ def solve(
     q = np.broadcast_to(q0, (*lead, robot.n)).reshape(-1, robot.n).copy()
     xf = np.broadcast_to(goal, (*lead, robot.m)).reshape(-1, robot.m)
     if joint_limits and not np.all(robot.within_limits(q, atol=1e-12)):
+        lo, hi = np.round(robot.lower, 4).tolist(), np.round(robot.upper, 4).tolist()
         raise InvalidInputError(
-            f"`q0` must lie within the joint limits of {robot.name!r} "
-            f"(lower {np.round(robot.lower, 4).tolist()}, upper {np.round(robot.upper, 4).tolist()})"
+            f"`q0` must lie within the joint limits of {robot.name!r} (lower {lo}, upper {hi})"
         )
     n_tasks = q.shape[0]
 

@@ -1,0 +1,113 @@
+"""Figures 1-4 of the paper as PNG files (needs the ``plot`` extra: matplotlib)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["write_figures"]
+
+HIST_BINS = 18  # K of section 2.1: 10-degree bins over [0, 180]
+
+
+def _histograms(ax_row, angles: dict[str, np.ndarray], labels: list[tuple[str, str]]) -> None:
+    for ax, (label, title) in zip(ax_row, labels):
+        a = angles[label].ravel()
+        ax.hist(
+            a,
+            bins=HIST_BINS,
+            range=(0, 180),
+            weights=np.full(a.size, 100.0 / a.size),
+            color="tab:blue",
+            edgecolor="white",
+        )
+        ax.axvline(90, color="tab:red", lw=1, ls="--")
+        ax.set_title(title)
+        ax.set_xlabel("e [deg]")
+        ax.set_xlim(0, 180)
+    ax_row[0].set_ylabel("frequency [%]")
+
+
+def write_figures(out: Path, seed: int = 0, paths: dict | None = None) -> list[Path]:
+    """Write fig1.png-fig3.png (SCARA histograms) and fig4.png (Table 6 trajectories).
+
+    Args:
+        out: Output directory (created).
+        seed: Seed of the random configurations (as for Table 3).
+        paths: Task-space trajectories ``{(task, method): (T, m)}`` from
+            :func:`jacobian_ik.solvers.reproduce.table6`; computed when None.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .reproduce import STATS_READINGS, TABLE6_METHODS, _angles, table6
+
+    out.mkdir(parents=True, exist_ok=True)
+    angles = _angles(3, STATS_READINGS[3], seed)
+    written = []
+    specs = [
+        (
+            "fig1.png",
+            "Fig. 1: SCARA, eq 15 distribution",
+            [("Jacobian transp.", "(a) Jacobian transpose"), ("L–M modified", "(b) modified L-M")],
+        ),
+        (
+            "fig2.png",
+            "Fig. 2: SCARA, first-order approximation",
+            [(f"1st approx. a{k}", f"({c}) alpha{k}") for c, k in zip("abc", (1, 2, 5))],
+        ),
+        (
+            "fig3.png",
+            "Fig. 3: SCARA, second-order approximation",
+            [(f"2nd approx. a{k}", f"({c}) alpha{k}") for c, k in zip("abc", (1, 2, 5))],
+        ),
+    ]
+    for fname, title, labels in specs:
+        fig, axes = plt.subplots(1, len(labels), figsize=(4 * len(labels), 3.2), sharey=True)
+        _histograms(np.atleast_1d(axes), angles, labels)
+        fig.suptitle(title)
+        fig.tight_layout()
+        fig.savefig(out / fname, dpi=110)
+        plt.close(fig)
+        written.append(out / fname)
+
+    if paths is None:
+        paths = table6()[1]
+    fig = plt.figure(figsize=(15, 4.6))
+    names = {
+        "pinv": "(1) J#",
+        "transpose": "(2) J^T",
+        "mlm": "(3) mLM",
+        "approx1": "(4) appr1",
+        "approx2": "(5) appr2",
+    }
+    for k, task in enumerate((1, 2, 3)):
+        three_d = task == 3
+        ax = fig.add_subplot(1, 3, k + 1, projection="3d" if three_d else None)
+        for method in TABLE6_METHODS:
+            p = paths[(task, method)]
+            if three_d:
+                ax.plot(p[:, 0], p[:, 1], p[:, 2], label=names[method])
+            else:
+                ax.plot(p[:, 0], p[:, 1], label=names[method])
+        start = paths[(task, "pinv")][0]
+        if three_d:
+            ax.scatter(*start[:3], color="k", s=15)
+            ax.set_zlabel("z [m]")
+        else:
+            ax.plot(*start[:2], "ko", ms=4)
+            ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_title(f"({'abc'[k]}) Task {task}")
+        if k == 0:
+            ax.legend(fontsize=8)
+    fig.suptitle("Fig. 4: task-space trajectories (black dot: start)")
+    fig.tight_layout()
+    fig.savefig(out / "fig4.png", dpi=110)
+    plt.close(fig)
+    written.append(out / "fig4.png")
+    return written

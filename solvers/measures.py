@@ -1,0 +1,164 @@
+"""The paper's evaluation measure (eq 15), the task-space descent angle, and their statistics.
+
+Two angles per (configuration, goal direction) pair:
+
+* :func:`angle_15` — the paper's measure, eq 15: the angle between ``x_ref = M^-1 e`` (eq 14)
+  and ``x_met = B e``.
+* :func:`task_angle` — the angle between the error ``e`` and the first-order task motion
+  ``J dq = M B e`` of the method. ``d/dxi |e - xi M B e|^2 = -2 <e, M B e>`` at ``xi = 0``, so a
+  small step shortens the distance to the goal exactly when this angle is below 90 deg. It,
+  not eq 15, decides descent (:func:`descent_check` verifies it by actual small steps).
+
+Where a vector is zero (``B e = 0``: the method does not move), the angle is reported as
+90 deg (no first-order progress), never NaN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..models import Robot
+
+__all__ = [
+    "AngleStats",
+    "angle_15",
+    "angle_between",
+    "angle_stats",
+    "descent_check",
+    "goal_offsets",
+    "random_nonsingular",
+    "task_angle",
+]
+
+
+def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Angle [rad] between vectors ``a`` and ``b`` along the last axis; pi/2 if either is 0."""
+    na = np.linalg.norm(a, axis=-1)
+    nb = np.linalg.norm(b, axis=-1)
+    dot = np.einsum("...i,...i->...", a, b)
+    ok = (na > 0) & (nb > 0)
+    cos = np.where(ok, dot / np.where(ok, na * nb, 1.0), 0.0)
+    return np.arccos(np.clip(cos, -1.0, 1.0))
+
+
+def angle_15(M: np.ndarray, B: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Eq 15: angle [rad] between ``M^-1 e`` and ``B e``; shapes ``(..., m, m)``, ``(..., m)``.
+
+    ``M`` must be non-singular (eq 14 is defined "outside singular configurations").
+    """
+    x_ref = np.linalg.solve(M, e[..., None])[..., 0]
+    x_met = np.einsum("...ij,...j->...i", B, e)
+    return angle_between(x_ref, x_met)
+
+
+def task_angle(M: np.ndarray, B: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Angle [rad] between ``e`` and the predicted task motion ``M B e`` (< pi/2: descent)."""
+    u = np.einsum("...ij,...jk,...k->...i", M, B, e)
+    return angle_between(e, u)
+
+
+@dataclass(frozen=True)
+class AngleStats:
+    """Statistics of section 2.1 over a set of angles [deg].
+
+    Attributes:
+        e_max: Largest angle.
+        e_mean: Mean angle.
+        sigma: Population standard deviation.
+        pct_over_90: Percentage of trials above 90 deg.
+        histogram: Counts in ``K`` equal bins over [0, 180] deg.
+    """
+
+    e_max: float
+    e_mean: float
+    sigma: float
+    pct_over_90: float
+    histogram: tuple[int, ...]
+
+    def as_dict(self) -> dict[str, float]:
+        """The four table columns."""
+        return {
+            "e_max": self.e_max,
+            "e_mean": self.e_mean,
+            "sigma": self.sigma,
+            "pct_over_90": self.pct_over_90,
+        }
+
+
+def angle_stats(angles_deg: np.ndarray, bins: int = 18) -> AngleStats:
+    """e_max, mean, sigma, % > 90 and a ``bins``-bin histogram of ``angles_deg`` (pooled)."""
+    a = np.asarray(angles_deg, dtype=float).ravel()
+    hist, _ = np.histogram(a, bins=bins, range=(0.0, 180.0))
+    return AngleStats(
+        e_max=float(a.max()),
+        e_mean=float(a.mean()),
+        sigma=float(a.std()),
+        pct_over_90=float(100.0 * np.mean(a > 90.0)),
+        histogram=tuple(int(h) for h in hist),
+    )
+
+
+def goal_offsets(robot_name: str, radius: float = 0.1, step: float = np.pi / 18) -> np.ndarray:
+    """Goal offsets ``e = x_f - x_0`` of eqs 22-24, shape ``(G, m)``.
+
+    * planar3 (eq 22): ``R (cos psi, sin psi)``, psi in [-pi, pi) -> 36 goals.
+    * scara (eq 23): ``(R cos psi, R sin psi, phi)``, psi, phi in [-pi, pi) -> 1296 goals
+      (the angular offset phi spans the full circle, not the ball of radius R).
+    * puma (eq 24): ``R (cos phi cos psi, cos phi sin psi, sin phi)``, phi in [-pi, pi),
+      psi in [0, 2 pi) -> 1296 goals (eq 24's phi range covers the sphere twice).
+    * planar4 (not in the paper's tables): treated like the SCARA (a position circle and a
+      full-circle angular offset).
+    """
+    ticks = np.arange(-np.pi, np.pi - 1e-12, step)
+    if robot_name == "planar3":
+        return radius * np.stack([np.cos(ticks), np.sin(ticks)], axis=-1)
+    psi, phi = np.meshgrid(ticks, ticks, indexing="ij")
+    psi, phi = psi.ravel(), phi.ravel()
+    if robot_name in ("scara", "planar4"):
+        return np.stack([radius * np.cos(psi), radius * np.sin(psi), phi], axis=-1)
+    if robot_name == "puma":
+        psi = psi + np.pi  # [0, 2 pi)
+        return radius * np.stack(
+            [np.cos(phi) * np.cos(psi), np.cos(phi) * np.sin(psi), np.sin(phi)], axis=-1
+        )
+    raise ValueError(f"no goal grid for robot {robot_name!r}")
+
+
+def random_nonsingular(
+    robot: Robot, rng: np.random.Generator, count: int, threshold: float = 1e-3
+) -> np.ndarray:
+    """``count`` configurations uniform within the limits with ``det(J J^T) > threshold``."""
+    out: list[np.ndarray] = []
+    have = 0
+    while have < count:
+        q = robot.random_q(rng, 2 * count)
+        jac = robot.jacobian(q)
+        det = np.linalg.det(jac @ np.swapaxes(jac, -1, -2))
+        keep = q[det > threshold]
+        out.append(keep)
+        have += keep.shape[0]
+    return np.concatenate(out)[:count]
+
+
+def descent_check(
+    robot: Robot, q: np.ndarray, e_dir: np.ndarray, B: np.ndarray, h: float = 1e-7
+) -> np.ndarray:
+    """Whether an actual tiny step of the method shortens the distance to the goal.
+
+    For each configuration ``q`` ``(N, n)``, unit-scale goal offset ``e_dir`` ``(N, G, m)``
+    and method matrix ``B`` ``(N, m, m)``: the goal is ``x_f = k(q) + e``, the step is
+    ``dq = h J^T B e / |J^T B e|``, and the result is True where
+    ``|x_f - k(q + dq)| < |x_f - k(q)|`` — shape ``(N, G)``.
+    """
+    x, jac = robot.fk_jacobian(q)
+    d = np.einsum("nji,njk,ngk->ngi", jac, B, e_dir)  # J^T B e  (N, G, n)
+    norm = np.linalg.norm(d, axis=-1, keepdims=True)
+    d = np.where(norm > 0, d / np.where(norm > 0, norm, 1.0), 0.0)
+    q_new = q[:, None, :] + h * d
+    x_new = robot.fk(q_new)
+    goal = x[:, None, :] + e_dir
+    before = np.linalg.norm(goal - x[:, None, :], axis=-1)
+    after = np.linalg.norm(goal - x_new, axis=-1)
+    return after < before
