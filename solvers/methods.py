@@ -199,8 +199,9 @@ class Levenberg(Method):
     def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
         lam = _check_damping(damping)
         a = M + lam[..., None, None] * _eye_like(M)
-        ok = _nonsingular(a)
-        return _safe_inv(a, ok), ok
+        b = np.linalg.inv(a)  # M PSD and lambda > 0: always invertible
+        ok = np.all(np.isfinite(b), axis=(-2, -1))
+        return np.where(ok[..., None, None], b, 0.0), ok
 
 
 @dataclass(frozen=True)

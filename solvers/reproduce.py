@@ -170,7 +170,9 @@ class TaskReading:
         step_space: ``"joint"`` (|dq| <= step) or ``"task"`` (|J dq| <= step).
         tol: The accuracy epsilon = 0.1.
         alpha: The alpha of the approximation methods.
-        joint_limits: Enforce the PUMA's joint limits.
+        joint_limits: Enforce the PUMA's joint limits (never reached in Task 3).
+        count: ``"configurations"`` reports the number of configurations q_0..q_N visited
+            (N + 1, as the paper counts: Tasks 1-2 then match exactly) or ``"steps"`` (N).
     """
 
     step: float = 0.0005
@@ -178,6 +180,7 @@ class TaskReading:
     tol: float = 0.1
     alpha: str = "a1"
     joint_limits: bool = True
+    count: str = "configurations"
 
 
 TASK_READINGS: dict[int, TaskReading] = {1: TaskReading(), 2: TaskReading(), 3: TaskReading()}

@@ -31,6 +31,7 @@ class SolveResult:
         status: One of :data:`STATUSES` per task ``(...)``.
         error: Final distance ``|x_f - k(q)|`` ``(...)`` [task units].
         seconds: Wall time of the whole call [s].
+        fallbacks: Steps taken by the ``fallback`` method per task ``(...)``.
         trajectory: With ``record=True``, configurations ``(..., T + 1, n)``; a task that
             finished early repeats its final configuration.
         task_trajectory: With ``record=True``, task positions ``(..., T + 1, m)``.
@@ -41,6 +42,7 @@ class SolveResult:
     status: np.ndarray
     error: np.ndarray
     seconds: float
+    fallbacks: np.ndarray | None = None
     trajectory: np.ndarray | None = field(default=None, repr=False)
     task_trajectory: np.ndarray | None = field(default=None, repr=False)
 
@@ -72,6 +74,18 @@ def _direction(meth, ja, e, alpha, lam):  # type: ignore[no-untyped-def]
     return mm, b, ok, d, u
 
 
+def _at_limit_pushing(robot: Robot, q: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """(k, n) True for limited joints at a bound that the direction d pushes further out."""
+    return robot.limited & (
+        ((q <= robot.lower + 1e-12) & (d < 0)) | ((q >= robot.upper - 1e-12) & (d > 0))
+    )
+
+
+def _blocked(robot: Robot, q: np.ndarray, ja: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """(k, 1, n) columns to lock for the transpose direction J^T e."""
+    return _at_limit_pushing(robot, q, np.einsum("kji,kj->ki", ja, e))[:, None, :]
+
+
 def solve(
     robot: Robot,
     q0: ArrayLike,
@@ -87,6 +101,7 @@ def solve(
     joint_limits: bool = True,
     backtrack: bool | None = None,
     patience: int | None = None,
+    fallback: str | None = None,
     record: bool = False,
 ) -> SolveResult:
     """Solve ``k(q) = goal`` from ``q0`` with one of the paper's methods.
@@ -127,6 +142,9 @@ def solve(
         patience: A task whose best error has not improved for this many iterations is
             ``stalled`` (or ``limit`` when a joint sits at a limit). Default 30 for full steps,
             20 000 for bounded steps.
+        fallback: A method (e.g. ``"transpose"``) used for one step wherever ``method``'s
+            step would not shorten the distance (``<e, M B e> <= 0``), as the paper advises
+            for mLM. Without it such a task ends ``stalled``.
         record: Keep the trajectories.
 
     Returns:
@@ -152,6 +170,7 @@ def solve(
     if not adaptive:
         _check_positive("damping", float(damping))  # type: ignore[arg-type]
     check_step(step, step_space)
+    fallback_meth = None if fallback is None else get_method(fallback)
     tol = _check_positive("tol", tol)
     full = step is None
     if max_iter is None:
@@ -179,6 +198,7 @@ def solve(
     x, jac = robot.fk_jacobian(q)
     err = np.linalg.norm(xf - x, axis=-1)
     iterations = np.zeros(n_tasks, dtype=int)
+    fallbacks = np.zeros(n_tasks, dtype=int)
     status = np.full(n_tasks, "max_iter", dtype="<U9")
     active = err > tol
     status[~active] = "converged"
@@ -198,22 +218,35 @@ def solve(
         if joint_limits:
             # active set: a joint at a limit that the step pushes further is locked (its
             # Jacobian column zeroed) and the direction recomputed without it
-            blocked = robot.limited & (
-                ((qa <= robot.lower + 1e-12) & (d < 0)) | ((qa >= robot.upper - 1e-12) & (d > 0))
-            )
+            blocked = _at_limit_pushing(robot, qa, d)
             rows = np.flatnonzero(np.any(blocked, axis=-1))
             if rows.size:
                 jb = np.where(blocked[rows, None, :], 0.0, ja[rows])
                 lam_b = lam[rows] if np.ndim(lam) else lam
-                mm[rows], b[rows], ok[rows], d[rows], u[rows] = _direction(
+                mm[rows], b[rows], ok_b, d[rows], u[rows] = _direction(
                     meth, jb, e[rows], alpha, lam_b
                 )
+                # undefined only because of the locked joints: the goal lies past a limit
+                status[idx[rows[ok[rows] & ~ok_b]]] = "limit"
+                ok[rows] = ok_b
         if not np.all(ok):
             bad = idx[~ok]
-            status[bad] = "singular"
+            status[bad] = np.where(status[bad] == "limit", "limit", "singular")
             active[bad] = False
         xi = step_coefficient(e, d, u, meth.scale(mm, alpha), step, step_space)
         xi = np.where(ok, xi, 0.0)
+        if fallback_meth is not None:
+            # the paper's advice (section 3): where the method would not descend, take one
+            # step of a method that always does (the transpose)
+            rows = np.flatnonzero(ok & (xi <= 0))
+            if rows.size:
+                jr = ja[rows] if not joint_limits else np.where(
+                    _blocked(robot, qa[rows], ja[rows], e[rows]), 0.0, ja[rows])
+                mf, _, okf, df, uf = _direction(fallback_meth, jr, e[rows], "a1", 1.0)
+                xf_ = step_coefficient(e[rows], df, uf, fallback_meth.scale(mf, "a1"), step,
+                                       step_space)
+                d[rows], xi[rows] = df, np.where(okf, xf_, 0.0)
+                fallbacks[idx[rows]] += 1
 
         q_new = qa + xi[:, None] * d
         if joint_limits:
@@ -272,6 +305,7 @@ def solve(
         status=status.reshape(lead),
         error=final_err.reshape(lead),
         seconds=time.perf_counter() - t_start,
+        fallbacks=fallbacks.reshape(lead),
         trajectory=trajectory,
         task_trajectory=task_trajectory,
     )

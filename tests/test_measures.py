@@ -1,0 +1,71 @@
+"""Measures: eq 15, the task-space angle, and which of them predicts actual descent."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from jacobian_ik.models import load
+from jacobian_ik.solvers import get_method
+from jacobian_ik.solvers.measures import (
+    angle_15,
+    angle_stats,
+    descent_check,
+    goal_offsets,
+    random_nonsingular,
+    task_angle,
+)
+
+
+def test_goal_grids_follow_eqs_22_to_24() -> None:
+    """36 planar goals on a circle of radius 0.1; 36 x 36 SCARA and PUMA goals."""
+    g = goal_offsets("planar3")
+    assert g.shape == (36, 2) and np.allclose(np.linalg.norm(g, axis=1), 0.1)
+    s = goal_offsets("scara")
+    assert s.shape == (1296, 3) and np.allclose(np.linalg.norm(s[:, :2], axis=1), 0.1)
+    assert s[:, 2].min() == pytest.approx(-np.pi) and s[:, 2].max() < np.pi
+    p = goal_offsets("puma")
+    assert p.shape == (1296, 3) and np.allclose(np.linalg.norm(p, axis=1), 0.1)
+
+
+def test_angle_stats_match_numpy() -> None:
+    """e_max, mean, population sigma and % > 90 equal a direct computation."""
+    a = np.array([0.0, 10.0, 95.0, 120.0, 45.0])
+    s = angle_stats(a, bins=18)
+    assert (s.e_max, s.e_mean) == (120.0, 54.0)
+    assert s.sigma == pytest.approx(np.sqrt(np.mean((a - 54.0) ** 2)))
+    assert s.pct_over_90 == 40.0 and sum(s.histogram) == 5
+
+
+def test_pinv_has_zero_angle_and_transpose_stays_below_90(rng) -> None:
+    """Eq 15 is 0 for pinv itself and below 90 deg for the transpose (M PD)."""
+    robot = load("puma")
+    q = random_nonsingular(robot, rng, 200)
+    jac = robot.jacobian(q)
+    M = jac @ np.swapaxes(jac, -1, -2)
+    e = goal_offsets("puma")[None]
+    b, _ = get_method("pinv").matrix(M)
+    assert np.max(angle_15(M[:, None], b[:, None], e)) < 1e-6
+    b, _ = get_method("transpose").matrix(M)
+    assert np.max(angle_15(M[:, None], b[:, None], e)) < np.pi / 2
+
+
+@pytest.mark.parametrize("robot_name", ["planar3", "scara", "puma"])
+def test_task_angle_predicts_actual_descent_and_eq15_does_not(robot_name: str, rng) -> None:
+    """A tiny actual step descends exactly where the task angle is below 90 deg; eq 15 below
+    90 deg does not guarantee descent (mLM and the a2 approximations disagree with it)."""
+    robot = load(robot_name)
+    q = random_nonsingular(robot, rng, 300)
+    jac = robot.jacobian(q)
+    M = jac @ np.swapaxes(jac, -1, -2)
+    e = goal_offsets(robot_name)[None]
+    disagreements = 0
+    for name, alpha in (("mlm", "a1"), ("approx1", "a2"), ("approx2", "a2"), ("transpose", "a1")):
+        b, _ = get_method(name).matrix(M, alpha=alpha)
+        descends = descent_check(robot, q, np.broadcast_to(e, (q.shape[0], *e.shape[1:])), b)
+        ta = np.rad2deg(task_angle(M[:, None], b[:, None], e))
+        clear = np.abs(ta - 90) > 1.0  # first order decides away from the boundary
+        assert np.array_equal(descends[clear], (ta < 90)[clear])
+        a15 = np.rad2deg(angle_15(M[:, None], b[:, None], e))
+        disagreements += int(np.sum(((a15 < 90) != descends) & clear))
+    assert disagreements > 0

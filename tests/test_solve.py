@@ -1,0 +1,138 @@
+"""The IK solver: convergence on reachable goals, failure on unreachable ones, limits, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from jacobian_ik.models import load
+from jacobian_ik.solvers import METHODS, solve
+
+
+def _near_tasks(robot, rng, count: int, spread: float = 0.5):
+    """Starts within limits and goals = fk of a configuration near the start (reachable)."""
+    q0 = robot.random_q(rng, count)
+    target = robot.clip(q0 + rng.normal(0, spread, q0.shape))
+    target = np.clip(target, robot.lower, robot.upper)
+    return q0, robot.fk(target)
+
+
+def test_default_solver_converges_on_reachable_goals(robot_name: str, rng) -> None:
+    """solve(robot, q0, goal, tol=1e-6) with its defaults converges on >= 99 % of near goals,
+    with |e| <= tol wherever it says converged."""
+    robot = load(robot_name)
+    q0, goal = _near_tasks(robot, rng, 300)
+    res = solve(robot, q0, goal, tol=1e-6)
+    assert res.success_rate >= 0.99
+    err = np.linalg.norm(goal - robot.fk(res.q), axis=-1)
+    assert np.all(err[res.converged] <= 1e-6)
+    assert np.allclose(err, res.error)
+
+
+@pytest.mark.parametrize("method", sorted(set(METHODS) - {"mlm"}))
+def test_every_method_converges_with_a_bounded_task_step(method: str, rng) -> None:
+    """Every method whose step always descends (all but mLM, with alpha = a1) reaches >= 90 %
+    of near PUMA goals with a 1 cm task-space step bound."""
+    robot = load("puma")
+    q0, goal = _near_tasks(robot, rng, 20, spread=0.2)
+    res = solve(robot, q0, goal, method, step=0.01, step_space="task", tol=1e-4,
+                max_iter=20_000, alpha="a1" if METHODS[method].uses_alpha else None)
+    assert res.success_rate >= 0.9
+    assert np.all(np.isfinite(res.q))
+
+
+@pytest.mark.parametrize(
+    ("robot_name", "goal"),
+    [("planar3", [10.0, 0.0]), ("planar4", [0.0, 12.0, 0.0]), ("scara", [0.2, 2.0, 0.0]),
+     ("puma", [1.5, 0.0, 0.0])],
+)
+@pytest.mark.parametrize("method", [None, "pinv", "mlm", "transpose"])
+def test_unreachable_goal_is_reported_as_failure(robot_name, goal, method) -> None:
+    """A goal outside the workspace never ends 'converged', and nothing is NaN."""
+    robot = load(robot_name)
+    res = solve(robot, robot.home, goal, method, step=None if method is None else 0.05,
+                max_iter=3000)
+    assert str(res.status) != "converged"
+    assert np.isfinite(res.error) and res.error > 1e-3
+    assert np.all(np.isfinite(res.q))
+
+
+def test_mlm_without_fallback_stalls_instead_of_ascending(rng) -> None:
+    """Without a fallback an mLM step that would ascend ends the task as 'stalled'; with the
+    transpose fallback no task stalls, fallback steps are taken, and the distance to the goal
+    never grows along either trajectory."""
+    robot = load("puma")
+    q0, goal = _near_tasks(robot, rng, 40, spread=0.3)
+    plain = solve(robot, q0, goal, "mlm", step=0.01, tol=1e-4, max_iter=3000, record=True)
+    gated = solve(robot, q0, goal, "mlm", step=0.01, tol=1e-4, max_iter=3000, record=True,
+                  fallback="transpose")
+    assert np.any(plain.status == "stalled")
+    assert not np.any(gated.status == "stalled")
+    assert np.sum(gated.fallbacks) > 0 and np.sum(plain.fallbacks) == 0
+    for res in (plain, gated):
+        dist = np.linalg.norm(goal[:, None, :] - res.task_trajectory, axis=-1)
+        assert np.all(np.diff(dist, axis=1) <= 1e-9)
+
+
+def test_batch_equals_one_at_a_time(rng) -> None:
+    """N tasks solved in lockstep give the same result as N separate calls."""
+    robot = load("scara")
+    q0, goal = _near_tasks(robot, rng, 8)
+    batch = solve(robot, q0, goal, "mlm", step=0.01)
+    for k in range(8):
+        one = solve(robot, q0[k], goal[k], "mlm", step=0.01)
+        assert np.allclose(one.q, batch.q[k]) and one.iterations == batch.iterations[k]
+        assert one.status == batch.status[k]
+
+
+def test_joint_limits_are_respected(rng) -> None:
+    """Every recorded PUMA configuration stays within the joint limits."""
+    robot = load("puma")
+    q0 = robot.random_q(rng, 100)
+    goal = robot.fk(robot.random_q(rng, 100))
+    res = solve(robot, q0, goal, record=True, max_iter=100)
+    assert res.trajectory is not None
+    assert np.all(robot.within_limits(res.trajectory, atol=1e-12))
+
+
+def test_record_gives_trajectories() -> None:
+    """record=True returns (T+1, n) and (T+1, m) paths starting at q0 and fk(q0)."""
+    robot = load("planar4")
+    res = solve(robot, robot.home, [3.0, 3.0, 0.5], "pinv", step=0.05, record=True)
+    assert res.trajectory.shape[-1] == 4 and res.task_trajectory.shape[-1] == 3
+    assert np.allclose(res.trajectory[0], robot.home)
+    assert np.allclose(res.task_trajectory[0], robot.fk(robot.home))
+    assert res.trajectory.shape[0] >= int(res.iterations) + 1
+
+
+def test_singular_start_is_reported_not_nan() -> None:
+    """pinv from the stretched planar3 arm (singular M) ends 'singular' with finite output."""
+    robot = load("planar3")
+    res = solve(robot, np.zeros(3), [3.0, 1.0], "pinv")
+    assert str(res.status) == "singular"
+    assert np.all(np.isfinite(res.q)) and np.isfinite(res.error)
+
+
+def test_bad_input_errors() -> None:
+    """Unknown method/alpha/step space, alpha for a method without one, bad shapes, NaN goal
+    and q0 outside the limits raise ValueErrors that name the parameter."""
+    robot = load("puma")
+    q, g = robot.home, [0.5, 0.1, 0.1]
+    with pytest.raises(ValueError, match="unknown method"):
+        solve(robot, q, g, "newton")
+    with pytest.raises(ValueError, match="unknown alpha"):
+        solve(robot, q, g, "approx1", alpha="a9")
+    with pytest.raises(ValueError, match="alpha"):
+        solve(robot, q, g, "pinv", alpha="a1")
+    with pytest.raises(ValueError, match="step_space"):
+        solve(robot, q, g, step=0.1, step_space="cartesian")
+    with pytest.raises(ValueError, match=r"`goal` must have shape \(\.\.\., 3\)"):
+        solve(robot, q, [0.5, 0.1])
+    with pytest.raises(ValueError, match="`q0`"):
+        solve(robot, q[:3], g)
+    with pytest.raises(ValueError, match="finite"):
+        solve(robot, q, [np.nan, 0, 0])
+    with pytest.raises(ValueError, match="joint limits"):
+        solve(robot, np.full(5, 3.0), g)
+    with pytest.raises(ValueError, match="tol"):
+        solve(robot, q, g, tol=0)
