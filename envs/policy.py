@@ -1,0 +1,178 @@
+"""The paper's Jacobian methods as scripted policies with Stable-Baselines3's ``predict``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..models import InvalidInputError, Robot, load
+from ..solvers import ALPHAS, get_method, step_coefficient
+from .core import ObsLayout, check_positive, robot_defaults
+
+__all__ = ["JacobianPolicy", "jacobian_step"]
+
+#: A limited joint within this of a limit counts as at the limit (observations are float32).
+LIMIT_ATOL = 1e-5
+
+
+def _direction(method, J, e, alpha, damping):  # type: ignore[no-untyped-def]
+    """M, ok, the joint direction d = J^T B e (N, n) and the task motion u = M B e (N, m)."""
+    mm = J @ np.swapaxes(J, -1, -2)  # (N, m, m)
+    b, ok = method.matrix(mm, alpha=alpha, damping=damping)
+    be = np.einsum("kij,kj->ki", b, e)
+    return mm, ok, np.einsum("kji,kj->ki", J, be), np.einsum("kij,kj->ki", mm, be)
+
+
+def jacobian_step(
+    robot: Robot,
+    q: np.ndarray,
+    e: np.ndarray,
+    method: str,
+    step_size: float,
+    alpha: str | float = "a1",
+    damping: float | None = None,
+) -> np.ndarray:
+    """Actions ``(N, n)`` in [-1, 1] of one Jacobian step ``dq = xi J^T B e`` (eq 16).
+
+    ``xi`` is the solver's full step (:func:`jacobian_ik.solvers.step_coefficient` with
+    ``step=None``: the method's natural scale, capped by the minimiser ``xi*`` of the linearised
+    error, so a goal closer than one step is not overshot), then shrunk so that the largest joint
+    step is at most ``step_size``: ``action = dq / step_size`` with ``max |action| <= 1`` (the
+    infinity norm matches the action box, so a bounded step uses the box fully). Joints at a limit
+    that the step would push further are locked (their Jacobian column zeroed, the direction
+    recomputed), as in :func:`jacobian_ik.solvers.solve`.
+
+    Args:
+        robot: Kinematics.
+        q: Configurations ``(N, n)``.
+        e: Task errors ``(N, m)``.
+        method: A method of :data:`jacobian_ik.solvers.METHODS`.
+        step_size: The env's joint step bound.
+        alpha: ``"a1"``..``"a5"`` or a number (approx1/approx2).
+        damping: lambda of levenberg/lm; None: error-scaled ``|e|^2``.
+    """
+    meth = get_method(method)
+    J = robot.jacobian(q)  # (N, m, n)
+    lam = np.maximum(np.sum(e * e, axis=-1), 1e-300) if damping is None else damping
+    mm, ok, d, u = _direction(meth, J, e, alpha, lam)
+    blocked = robot.limited & (
+        ((q <= robot.lower + LIMIT_ATOL) & (d < 0)) | ((q >= robot.upper - LIMIT_ATOL) & (d > 0))
+    )
+    rows = np.flatnonzero(np.any(blocked, axis=-1))
+    if rows.size:
+        jb = np.where(blocked[rows, None, :], 0.0, J[rows])
+        lam_b = lam[rows] if np.ndim(lam) else lam
+        mm[rows], ok[rows], d[rows], u[rows] = _direction(meth, jb, e[rows], alpha, lam_b)
+    xi = step_coefficient(e, d, u, meth.scale(mm, alpha), None, "joint")
+    dq = np.where(ok[:, None], xi[:, None] * d, 0.0)
+    big = np.max(np.abs(dq), axis=-1)
+    shrink = np.where(big > step_size, step_size / np.maximum(big, 1e-300), 1.0)
+    return np.clip(dq * shrink[:, None] / step_size, -1.0, 1.0)
+
+
+def _env_attr(env: Any, name: str) -> Any:
+    """Attribute ``name`` of a reach env, a wrapped one, or the first env of a vector env."""
+    base = getattr(env, "unwrapped", env)
+    if hasattr(base, name):
+        return getattr(base, name)
+    if hasattr(env, "get_attr"):
+        try:  # Stable-Baselines3 VecEnv
+            return env.get_attr(name, indices=[0])[0]
+        except TypeError:  # gymnasium VectorEnv
+            return env.get_attr(name)[0]
+    raise InvalidInputError(f"{env!r} is not a jacobian_ik reach environment (no {name!r})")
+
+
+def _report(env: Any, method: str) -> None:
+    base = getattr(env, "unwrapped", env)
+    if hasattr(base, "report_method"):
+        base.report_method(method)
+    elif hasattr(env, "env_method"):  # Stable-Baselines3 VecEnv
+        env.env_method("report_method", method)
+    elif hasattr(env, "call"):  # gymnasium VectorEnv
+        env.call("report_method", method)
+
+
+class JacobianPolicy:
+    """A scripted policy: one step of a Jacobian IK method per env step.
+
+    The policy is a function of the observation alone: it reads ``q`` (cos/sin of the revolute
+    joints, the raw limited joints) and the task error from the observation
+    (:meth:`jacobian_ik.envs.core.ObsLayout.decode`), so it runs on single envs, Gymnasium
+    vector envs and SB3 VecEnvs, and inside
+    :func:`stable_baselines3.common.evaluation.evaluate_policy`. On construction it reports its
+    method to the env, which puts it into ``info["method"]``.
+
+    >>> import gymnasium as gym, jacobian_ik.envs
+    >>> env = gym.make("jacobian_ik/Reach-Puma-v0")
+    >>> policy = JacobianPolicy(env, "pinv")
+    >>> obs, _ = env.reset(seed=0)
+    >>> action, _ = policy.predict(obs)
+
+    Args:
+        env: A reach env (``gym.make`` of a ``jacobian_ik/Reach-*`` id), its vector version,
+            or an SB3 VecEnv of them.
+        method: One of :data:`jacobian_ik.solvers.METHODS`.
+        alpha: ``"a1"``..``"a5"`` or a positive number, approx1/approx2 only (default ``"a1"``).
+        damping: lambda of levenberg/lm (default: error-scaled, ``|e|^2``).
+    """
+
+    def __init__(
+        self,
+        env: Any,
+        method: str = "mlm",
+        alpha: str | float | None = None,
+        damping: float | None = None,
+    ) -> None:
+        meth = get_method(method)
+        if alpha is not None and not meth.uses_alpha:
+            raise InvalidInputError(f"`alpha` applies to approx1/approx2 only, not {method!r}")
+        if isinstance(alpha, str) and alpha not in ALPHAS:
+            raise InvalidInputError(f"unknown alpha {alpha!r}; known: {', '.join(ALPHAS)}")
+        if alpha is not None and not isinstance(alpha, str):
+            alpha = check_positive("alpha", alpha)
+        self.method = method
+        self.alpha: str | float = "a1" if alpha is None else alpha
+        self.damping = None if damping is None else check_positive("damping", damping)
+        name = str(_env_attr(env, "robot_name"))
+        self.robot = load(name, backend=str(_env_attr(env, "backend")))
+        self.step_size = float(_env_attr(env, "step_size"))
+        self.layout = ObsLayout(self.robot, robot_defaults(name).workspace)
+        self.label = method if not meth.uses_alpha else f"{method}({self.alpha})"
+        _report(env, self.label)
+
+    def __repr__(self) -> str:
+        return f"JacobianPolicy({self.robot.name!r}, {self.label!r})"
+
+    def predict(
+        self,
+        observation: ArrayLike | dict[str, ArrayLike],
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Action(s) for observation(s), SB3 style: returns ``(action, state)``.
+
+        Args:
+            observation: One observation or a batch (flat or dict).
+            state: Passed through (the policy is memoryless).
+            episode_start: Ignored.
+            deterministic: Ignored (the policy is deterministic).
+
+        Returns:
+            float32 actions ``(..., n)`` in [-1, 1] and ``state``.
+        """
+        q, e = self.layout.decode(observation)
+        lead = q.shape[:-1]
+        act = jacobian_step(
+            self.robot,
+            q.reshape(-1, self.robot.n),
+            e.reshape(-1, self.robot.m),
+            self.method,
+            self.step_size,
+            self.alpha,
+            self.damping,
+        )
+        return act.reshape(*lead, self.robot.n).astype(np.float32), state

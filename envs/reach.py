@@ -1,0 +1,290 @@
+"""The reach environment: move a manipulator's end effector to a goal in task space."""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import ArrayLike
+
+from ..models import BACKENDS, InvalidInputError, load
+from .core import (
+    GOAL_MODES,
+    REWARD_TYPES,
+    ObsLayout,
+    check_action,
+    check_choice,
+    check_distance,
+    check_positive,
+    distance_reward,
+    robot_defaults,
+    sample_goal,
+    task_distance,
+    wrap_task,
+)
+
+__all__ = ["ReachEnv", "check_task_options"]
+
+#: Configurations kept for the rendered end-effector trail.
+TRAIL_LENGTH = 200
+
+
+def check_task_options(
+    env: Any, options: dict[str, Any] | None
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Validated ``q0 (n,)`` and ``goal (m,)`` from reset options (None where absent)."""
+    robot = env.robot
+    options = options or {}
+    q0 = goal = None
+    if options.get("q0") is not None:
+        q0 = robot.check_q(options["q0"], "q0")
+        if q0.shape != (robot.n,) or not robot.within_limits(q0, atol=1e-12):
+            raise InvalidInputError(
+                f"`q0` must have shape ({robot.n},) and lie within the joint limits of "
+                f"{robot.name!r} (lower {np.round(robot.lower, 4).tolist()}, "
+                f"upper {np.round(robot.upper, 4).tolist()}), got {q0.tolist()}"
+            )
+    if options.get("goal") is not None:
+        goal = robot.check_x(options["goal"], "goal")
+        if goal.shape != (robot.m,):
+            raise InvalidInputError(
+                f"`goal` must have shape ({robot.m},) ({', '.join(robot.task_names)}) for "
+                f"{robot.name!r}, got {goal.shape}"
+            )
+        goal = wrap_task(goal, robot.angular_task)
+        if np.any(np.abs(goal) > env.layout.task_high):
+            raise InvalidInputError(
+                f"`goal` must lie within the observation bounds +-{env.layout.task_high.tolist()}"
+            )
+    return q0, goal
+
+
+class ReachEnv(gym.Env):
+    """Reach a task-space goal with one of the paper's manipulators by joint steps.
+
+    Each step moves the joints by ``dq = step_size * action`` (limited joints are then clipped
+    into their range) and measures the task error ``e = x_f - k(q)`` (angular rows wrapped into
+    ``[-pi, pi)``). The episode terminates when ``|e| <= tolerance`` and is truncated by the
+    TimeLimit of the registered id.
+
+    ## Action space
+
+    ``Box(-1, 1, (n,), float32)``: the joint step as a fraction of ``step_size`` per joint
+    [rad or m]. Actions outside [-1, 1] are clipped; a wrong shape or NaN/inf raises ValueError.
+
+    ## Observation space
+
+    Flat ``Box(float32)`` (``goal_conditioned=False``), ``n_r`` revolute and ``n_l`` limited joints:
+
+    | block   | size | content                                            | bounds           |
+    |---------|------|----------------------------------------------------|------------------|
+    | cos     | n_r  | cos q of the revolute joints                       | [-1, 1]          |
+    | sin     | n_r  | sin q of the revolute joints                       | [-1, 1]          |
+    | raw     | n_l  | q of the limited joints (prismatic and the PUMA's) | joint limits     |
+    | x       | m    | task position k(q), angles wrapped                 | +-workspace, +-pi|
+    | goal    | m    | goal x_f, angles wrapped                           | +-workspace, +-pi|
+    | error   | m    | x_f - k(q), angles wrapped                         | +-2 workspace, +-pi|
+
+    Sizes: planar3 9, planar4 17, scara 16 (raw = q3), puma 24 (raw = all five joints).
+    ``goal_conditioned=True`` gives a ``Dict`` with ``observation`` (cos, sin, raw),
+    ``achieved_goal`` (x) and ``desired_goal`` (goal), and ``compute_reward`` (= :meth:`goal_reward`) for HER.
+
+    ## Rewards
+
+    ``"dense"``: ``-|e|``; ``"sparse"``: ``-1`` per step until ``|e| <= tolerance``, then 0.
+
+    ## Starting state and goals
+
+    ``q0`` uniform within the joint limits (``[-pi, pi]`` for free joints). ``goal_mode="random"``:
+    ``x_f = k(q_g)`` for ``q_g`` uniform within the limits and within ``goal_spread`` of ``q0``
+    per joint, redrawn until its task distance from ``k(q0)`` lies in ``goal_distance`` (so every
+    goal is reachable). Defaults (:data:`jacobian_ik.envs.core.DEFAULTS`): planar3/planar4
+    distance 0.5-4 (arm reach 6 and 9 m), SCARA 0.1-1, PUMA 0.05-0.5 m (reach 0.99 m); spread pi
+    (uniform) except the PUMA's 0.5 rad. ``goal_mode="fixed"``: the
+    goal passed as ``reset(options={"goal": ...})`` (kept for later resets). ``options={"q0": ...}``
+    sets the start in either mode; e.g. the paper's Task 1 is
+    ``reset(options={"q0": np.deg2rad([15, -30, 45, 10]), "goal": [-2, -2, np.pi / 2]})``.
+
+    ## Info
+
+    ``distance`` (``|e|``), ``is_success``, ``q`` (the unwrapped joint configuration, float64) and
+    ``method`` when a scripted policy reports one (:attr:`method`).
+
+    Args:
+        robot: ``"planar3"``, ``"planar4"``, ``"scara"`` or ``"puma"``.
+        backend: Kinematics backend, ``"analytic"`` or ``"mujoco"``.
+        step_size: Joint step bound per env step [rad or m] (default per robot, 0.05).
+        tolerance: Success threshold on ``|e|`` [task units] (default per robot).
+        goal_mode: ``"random"`` or ``"fixed"``.
+        goal_distance: ``(low, high)`` task distance of random goals from the start.
+        goal_spread: Random goal configurations lie within this of the start per joint.
+        reward_type: ``"dense"`` or ``"sparse"``.
+        goal_conditioned: Dict observation for goal-conditioned RL (HER).
+        render_mode: None, ``"rgb_array"`` or ``"human"``.
+        width: Frame width [px].
+        height: Frame height [px].
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        robot: str = "puma",
+        backend: str = "analytic",
+        step_size: float | None = None,
+        tolerance: float | None = None,
+        goal_mode: str = "random",
+        goal_distance: tuple[float, float] | None = None,
+        goal_spread: float | None = None,
+        reward_type: str = "dense",
+        goal_conditioned: bool = False,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+    ) -> None:
+        defaults = robot_defaults(robot)
+        check_choice("backend", backend, BACKENDS)
+        self.robot_name = robot
+        self.backend = backend
+        self.robot = load(robot, backend=backend)
+        self.step_size = check_positive(
+            "step_size", defaults.step_size if step_size is None else step_size
+        )
+        self.tolerance = check_positive(
+            "tolerance", defaults.tolerance if tolerance is None else tolerance
+        )
+        self.goal_mode = check_choice("goal_mode", goal_mode, GOAL_MODES)
+        self.goal_distance = check_distance(
+            defaults.goal_distance if goal_distance is None else goal_distance
+        )
+        self.goal_spread = check_positive(
+            "goal_spread", defaults.goal_spread if goal_spread is None else goal_spread
+        )
+        self.reward_type = check_choice("reward_type", reward_type, REWARD_TYPES)
+        self.goal_conditioned = bool(goal_conditioned)
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
+        self.render_mode = render_mode
+        self.width, self.height = int(width), int(height)
+
+        self.layout = ObsLayout(self.robot, defaults.workspace)
+        self.observation_space = self.layout.space(self.goal_conditioned)
+        self.action_space = spaces.Box(-1.0, 1.0, (self.robot.n,), dtype=np.float32)
+        if self.goal_conditioned:
+            # only goal-conditioned envs expose compute_reward: SB3 treats its presence as GoalEnv
+            self.compute_reward = self.goal_reward
+        #: Method name a scripted policy reports; copied into ``info["method"]`` when set.
+        self.method: str | None = None
+
+        self.q = self.robot.home.copy()
+        self.x = self.robot.fk(self.q)
+        self.goal: np.ndarray | None = None
+        self.trail: deque[np.ndarray] = deque(maxlen=TRAIL_LENGTH)
+        self._renderer: Any = None
+
+    # -- gymnasium API ------------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Start an episode; ``options`` may hold ``q0`` (n,) and ``goal`` (m,)."""
+        super().reset(seed=seed)
+        q0, goal = check_task_options(self, options)
+        self.q = self.robot.random_q(self.np_random) if q0 is None else q0.copy()
+        self.x = self.robot.fk(self.q)
+        if goal is not None:
+            self.goal = goal
+        elif self.goal_mode == "random":
+            self.goal = sample_goal(
+                self.robot, self.np_random, self.q, self.x, self.goal_distance, self.goal_spread
+            )
+        elif self.goal is None:
+            raise InvalidInputError('goal_mode="fixed" needs reset(options={"goal": ...})')
+        self.trail.clear()
+        self.trail.append(self.q.copy())
+        obs = self._get_obs()
+        _, info = self._get_reward(obs)
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def step(self, action: ArrayLike) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """Apply ``dq = step_size * action``; return obs, reward, terminated, False, info."""
+        if self.goal is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        a = check_action(action, (self.robot.n,))
+        self.q = self.robot.clip(self.q + self.step_size * a)
+        self.x = self.robot.fk(self.q)
+        if self.render_mode is not None:
+            self.trail.append(self.q.copy())
+        obs = self._get_obs()
+        reward, info = self._get_reward(obs)
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, bool(info["is_success"]), False, info
+
+    def _get_obs(self) -> Any:
+        assert self.goal is not None
+        return self.layout.build(self.q, self.x, self.goal, self.goal_conditioned)
+
+    def _get_reward(self, obs: Any) -> tuple[float, dict[str, Any]]:
+        assert self.goal is not None
+        dist = float(task_distance(self.x, self.goal, self.robot.angular_task))
+        info: dict[str, Any] = {
+            "distance": dist,
+            "is_success": dist <= self.tolerance,
+            "q": self.q.copy(),
+        }
+        if self.method is not None:
+            info["method"] = self.method
+        if self.goal_conditioned:
+            reward = float(self.goal_reward(obs["achieved_goal"], obs["desired_goal"], info))
+        else:
+            reward = float(distance_reward(np.asarray(dist), self.tolerance, self.reward_type))
+        return reward, info
+
+    def goal_reward(
+        self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any
+    ) -> np.ndarray:
+        """Vectorised reward for (relabelled) goals ``(..., m)`` -> ``(...)``.
+
+        With ``goal_conditioned=True`` this is also ``compute_reward`` (what SB3's HER calls).
+        """
+        dist = task_distance(
+            np.asarray(achieved_goal, dtype=float),
+            np.asarray(desired_goal, dtype=float),
+            self.robot.angular_task,
+        )
+        return distance_reward(dist, self.tolerance, self.reward_type)
+
+    def report_method(self, method: str | None) -> None:
+        """Record the method a scripted policy uses; it then appears as ``info["method"]``."""
+        self.method = None if method is None else str(method)
+
+    # -- rendering ----------------------------------------------------------------------------
+
+    def render(self) -> np.ndarray | None:
+        """An RGB frame ``(height, width, 3)`` uint8 (``"rgb_array"``) or a viewer update."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called with render_mode=None")
+            return None
+        if self._renderer is None:
+            from .rendering import ReachRenderer
+
+            self._renderer = ReachRenderer(self.robot, self.render_mode, self.width, self.height)
+        goal = self.x if self.goal is None else self.goal
+        return self._renderer.render(self.q, goal, self.trail)
+
+    def close(self) -> None:
+        """Release the renderer or viewer."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state

@@ -1,0 +1,124 @@
+"""Rendering of a reach task with MuJoCo: the robot's ``scene.xml``, goal marker and a trail."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from ..models import InvalidInputError, Robot
+
+__all__ = ["ReachRenderer", "has_display"]
+
+#: Trail points kept (user scene geoms are capped by the scene's ``maxgeom``).
+MAX_TRAIL = 200
+
+
+def has_display() -> bool:
+    """True when an X11 or Wayland display is available for the MuJoCo viewer."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+class ReachRenderer:
+    """Draw a configuration, its goal (the scene's mocap body ``goal``) and the end-effector trail.
+
+    The goal marker sits at the goal's positional task coordinates; coordinates the task does not
+    fix (the SCARA's y with task (x, z, phi), the planar arms' z) are taken from the current
+    end-effector site. The trail is drawn as small user-scene spheres at the site positions
+    of the configurations the episode has visited.
+
+    Args:
+        robot: The robot whose ``scene.xml`` is loaded.
+        mode: ``"rgb_array"`` (offscreen :class:`mujoco.Renderer`; headless needs
+            ``MUJOCO_GL=egl``) or ``"human"`` (passive MuJoCo viewer, needs a display).
+        width: Frame width [px].
+        height: Frame height [px].
+    """
+
+    def __init__(self, robot: Robot, mode: str, width: int = 480, height: int = 480) -> None:
+        self.robot = robot
+        self.mode = mode
+        self.model = mujoco.MjModel.from_xml_path(str(robot.spec.xml_path(scene=True)))
+        self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, width)
+        self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, height)
+        self.data = mujoco.MjData(self.model)
+        self.site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, robot.spec.site)
+        goal_body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "goal")
+        self.mocap = int(self.model.body_mocapid[goal_body])
+        self.pos_rows = [(i, r.axis) for i, r in enumerate(robot.spec.task) if r.kind == "pos"]
+        self.radius = 0.25 * float(self.model.geom_size[self.model.body_geomadr[goal_body], 0])
+        self.camera = mujoco.MjvCamera()
+        mujoco.mjv_defaultFreeCamera(self.model, self.camera)
+        self.renderer: mujoco.Renderer | None = None
+        self.viewer = None
+        if mode == "rgb_array":
+            self.renderer = mujoco.Renderer(self.model, height=height, width=width)
+        elif mode == "human":
+            if not has_display():
+                raise InvalidInputError(
+                    'render_mode="human" needs a display (DISPLAY/WAYLAND_DISPLAY); '
+                    'use render_mode="rgb_array" with MUJOCO_GL=egl headless'
+                )
+            from mujoco import viewer
+
+            self.viewer = viewer.launch_passive(self.model, self.data)
+        else:
+            raise InvalidInputError(f"unknown render_mode {mode!r}; known: human, rgb_array")
+
+    def _site_pos(self, q: np.ndarray) -> np.ndarray:
+        self.data.qpos[:] = q
+        mujoco.mj_kinematics(self.model, self.data)
+        return self.data.site_xpos[self.site].copy()
+
+    def _add_trail(self, scene: mujoco.MjvScene, points: Sequence[np.ndarray]) -> None:
+        for p in points[-MAX_TRAIL:]:
+            if scene.ngeom >= scene.maxgeom:
+                break
+            mujoco.mjv_initGeom(
+                scene.geoms[scene.ngeom],
+                int(mujoco.mjtGeom.mjGEOM_SPHERE),
+                np.array([self.radius, 0.0, 0.0]),
+                p,
+                np.eye(3).ravel(),
+                np.array([1.0, 0.6, 0.1, 0.9], dtype=np.float32),
+            )
+            scene.ngeom += 1
+
+    def render(
+        self, q: np.ndarray, goal: np.ndarray, trail: Sequence[np.ndarray]
+    ) -> np.ndarray | None:
+        """Frame ``(height, width, 3)`` uint8 for ``rgb_array``; None for ``human``.
+
+        Args:
+            q: Joint configuration ``(n,)``.
+            goal: Goal task position ``(m,)``.
+            trail: Configurations visited ``(n,)`` each (drawn at their end-effector sites).
+        """
+        points = [self._site_pos(qt) for qt in list(trail)[-MAX_TRAIL:]]
+        marker = self._site_pos(q)
+        for row, axis in self.pos_rows:
+            marker[axis] = goal[row]
+        self.data.qpos[:] = q
+        self.data.mocap_pos[self.mocap] = marker
+        mujoco.mj_forward(self.model, self.data)
+        if self.renderer is not None:
+            self.renderer.update_scene(self.data, camera=self.camera)
+            self._add_trail(self.renderer.scene, points)
+            return self.renderer.render()
+        assert self.viewer is not None
+        with self.viewer.lock():
+            self.viewer.user_scn.ngeom = 0
+            self._add_trail(self.viewer.user_scn, points)
+        self.viewer.sync()
+        return None
+
+    def close(self) -> None:
+        """Free the OpenGL context or close the viewer."""
+        if self.renderer is not None:
+            self.renderer.close()
+            self.renderer = None
+        if self.viewer is not None:
+            self.viewer.close()
+            self.viewer = None
