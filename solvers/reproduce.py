@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +18,14 @@ import numpy as np
 
 from ..models import load
 from .complexity import counted_ops, formula17
-from .measures import angle_15, angle_stats, goal_offsets, random_nonsingular
+from .measures import (
+    angle_15,
+    angle_stats,
+    descent_check,
+    goal_offsets,
+    random_nonsingular,
+    task_angle,
+)
 from .methods import get_method
 from .paper_data import STATS_ROWS, TABLE1, TABLE5, TABLE6, TABLES_234
 from .solve import solve
@@ -80,8 +87,8 @@ STATS_READINGS: dict[int, StatsReading] = {
 }
 
 
-def _angles(table: int, reading: StatsReading, seed: int) -> dict[str, np.ndarray]:
-    """Eq 15 angles [deg] per row label, shape (configs, goals)."""
+def _setup(table: int, reading: StatsReading, seed: int):  # type: ignore[no-untyped-def]
+    """(robot, q, M, goal offsets) of Table 2, 3 or 4 under ``reading``."""
     name = TABLE_ROBOT[table]
     robot = load(name, task=reading.task) if name == "scara" else load(name)
     rng = np.random.default_rng(seed)
@@ -91,7 +98,12 @@ def _angles(table: int, reading: StatsReading, seed: int) -> dict[str, np.ndarra
         q = random_nonsingular(robot, rng, reading.configs, reading.threshold)
     jac = robot.jacobian(q)
     mm = jac @ np.swapaxes(jac, -1, -2)
-    offsets = goal_offsets(name)
+    return robot, q, mm, goal_offsets(name)
+
+
+def _angles(table: int, reading: StatsReading, seed: int) -> dict[str, np.ndarray]:
+    """Eq 15 angles [deg] per row label, shape (configs, goals)."""
+    _, _, mm, offsets = _setup(table, reading, seed)
     out = {}
     for label, method, alpha in STATS_ROWS:
         b, _ = get_method(method).matrix(mm, alpha=alpha or "a1")
@@ -112,6 +124,46 @@ def stats_table(table: int, seed: int = 0, reading: StatsReading | None = None) 
             st["e_max"] = float(ang.max())
         rows.append({"method": label, **st})
     return rows
+
+
+def descent_study(table: int, seed: int = 0, configs: int = 200) -> list[dict]:
+    """Which measure predicts descent: per method row, the % of (configuration, goal) pairs
+    where an actual tiny step ascends, where eq 15 exceeds 90 deg, where the task-space angle
+    exceeds 90 deg, and where eq 15 (resp. the task angle) disagrees with the actual step."""
+    reading = replace(STATS_READINGS[table], configs=configs)
+    robot, q, mm, offsets = _setup(table, reading, seed)
+    e = np.broadcast_to(offsets, (q.shape[0], *offsets.shape))
+    rows = []
+    for label, method, alpha in STATS_ROWS:
+        b, _ = get_method(method).matrix(mm, alpha=alpha or "a1")
+        ascends = ~descent_check(robot, q, e, b)
+        a15 = np.rad2deg(angle_15(mm[:, None], b[:, None], offsets[None])) > 90
+        ta = np.rad2deg(task_angle(mm[:, None], b[:, None], offsets[None])) > 90
+        rows.append(
+            {
+                "method": label,
+                "pct_ascending": 100 * float(ascends.mean()),
+                "pct_eq15_over_90": 100 * float(a15.mean()),
+                "pct_task_angle_over_90": 100 * float(ta.mean()),
+                "pct_eq15_wrong": 100 * float((a15 != ascends).mean()),
+                "pct_task_angle_wrong": 100 * float((ta != ascends).mean()),
+            }
+        )
+    return rows
+
+
+def _print_descent(table: int, rows: list[dict]) -> None:
+    print(f"\nDescent check, {TABLE_ROBOT[table]}: % of pairs (actual tiny step; prediction)")
+    print(
+        f"{'method':18s} {'ascends':>8s} {'eq15>90':>8s} {'task>90':>8s} "
+        f"{'eq15 wrong':>10s} {'task wrong':>10s}"
+    )
+    for r in rows:
+        print(
+            f"{r['method']:18s} {r['pct_ascending']:8.2f} {r['pct_eq15_over_90']:8.2f} "
+            f"{r['pct_task_angle_over_90']:8.2f} {r['pct_eq15_wrong']:10.2f} "
+            f"{r['pct_task_angle_wrong']:10.2f}"
+        )
 
 
 # ---------------------------------------------------------------- Table 5
@@ -313,6 +365,9 @@ def run(args: argparse.Namespace) -> int:
             rows = stats_table(t, seed=args.seed)
             _print_stats(t, rows)
             result[f"table{t}"] = rows
+            descent = descent_study(t, seed=args.seed)
+            _print_descent(t, descent)
+            result.setdefault("descent", {})[TABLE_ROBOT[t]] = descent
     if 5 in tables:
         rows5 = table5(seed=args.seed)
         _print_table5(rows5)

@@ -1,0 +1,75 @@
+"""`jacobian-ik reproduce`: every table and figure, compared with the paper within tolerances."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from jacobian_ik.solvers.paper_data import STATS_ROWS, TABLE1, TABLE6, TABLES_234
+from jacobian_ik.train.cli import main
+
+#: Acceptance tolerances on every mean and sigma [deg] (Tables 2-4) and iterations [%] (Table 6).
+STATS_TOL = {2: 1.5, 3: 2.0, 4: 2.0}
+ITER_TOL = {1: 1.0, 2: 1.0, 3: 2.0}
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    path = out / "out.json"
+    assert main(["reproduce", "--json", str(path), "--out", str(out / "figs")]) == 0
+    return json.loads(path.read_text()), out / "figs"
+
+
+def test_table1_equals_the_paper(reproduced) -> None:
+    """Table 1 (formula 17) equals the paper's Table 1 in every cell."""
+    data, _ = reproduced
+    for method, cells in TABLE1.items():
+        for m, (adds, muls) in cells.items():
+            assert data["table1"]["additions"][method][str(m)] == adds
+            assert data["table1"]["multiplications"][method][str(m)] == muls
+
+
+@pytest.mark.parametrize("table", [2, 3, 4])
+def test_tables_2_to_4_match_the_paper(reproduced, table: int) -> None:
+    """Every row's mean and sigma is within the tolerance of the paper; labels are the paper's."""
+    data, _ = reproduced
+    rows = {r["method"]: r for r in data[f"table{table}"]}
+    assert list(rows) == [label for label, _, _ in STATS_ROWS]
+    for label, paper in TABLES_234[table].items():
+        for key in ("e_mean", "sigma"):
+            assert abs(rows[label][key] - paper[key]) <= STATS_TOL[table], (label, key)
+
+
+def test_table5_reports_ratios(reproduced) -> None:
+    """Table 5 has seconds and ratio to pinv for every method and m = 3..6, pinv's ratio 1."""
+    data, _ = reproduced
+    rows = data["table5"]
+    assert {(r["method"], r["m"]) for r in rows} == {
+        (meth, m)
+        for meth in ("pinv", "transpose", "mlm", "approx1", "approx2")
+        for m in (3, 4, 5, 6)
+    }
+    for r in rows:
+        assert r["seconds"] > 0 and r["ratio_to_pinv"] > 0
+        if r["method"] == "pinv":
+            assert r["ratio_to_pinv"] == 1.0
+
+
+def test_table6_iterations_match_the_paper(reproduced) -> None:
+    """Table 6 iterations within 1 % (Tasks 1-2) and 2 % (Task 3) of the paper, all converged."""
+    data, _ = reproduced
+    assert len(data["table6"]) == 15
+    for row in data["table6"]:
+        paper = TABLE6[row["task"]][row["method"]][0]
+        assert row["status"] == "converged"
+        assert abs(row["iterations"] - paper) / paper * 100 <= ITER_TOL[row["task"]], row
+
+
+def test_figures_are_written(reproduced) -> None:
+    """Figs 1-4 exist as non-trivial PNG files."""
+    _, figs = reproduced
+    for k in range(1, 5):
+        png = figs / f"fig{k}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
