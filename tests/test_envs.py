@@ -1,0 +1,242 @@
+"""Reach environments: checkers, determinism, pickling, backends, vector env, policies, errors."""
+
+from __future__ import annotations
+
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import jacobian_ik.envs
+from jacobian_ik.envs import DEFAULTS, ENV_IDS, JacobianPolicy, ReachVectorEnv
+from jacobian_ik.solvers import METHODS
+
+gym.register_envs(jacobian_ik.envs)
+
+BACKENDS = ("analytic", "mujoco")
+
+
+def _rollout(env: gym.Env, seed: int, steps: int, actions_seed: int = 7) -> list[np.ndarray]:
+    rng = np.random.default_rng(actions_seed)
+    obs, _ = env.reset(seed=seed)
+    out = [np.asarray(obs, dtype=float)]
+    for _ in range(steps):
+        a = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
+        obs, reward, term, trunc, info = env.step(a)
+        out.append(np.concatenate([np.asarray(obs, float), [reward, term, trunc], info["q"]]))
+        if term or trunc:
+            obs, _ = env.reset()
+            out.append(np.asarray(obs, dtype=float))
+    return out
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("goal_conditioned", [False, True])
+def test_checkers_pass_without_warnings(robot_name: str, backend: str, goal_conditioned: bool):
+    """Gymnasium's and SB3's env checkers pass, with every warning an error."""
+    env = gym.make(ENV_IDS[robot_name], backend=backend, goal_conditioned=goal_conditioned)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=True)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_same_seed_same_episodes_and_pickles(robot_name: str, backend: str):
+    """Two envs with one seed give identical episodes; a pickled env continues identically."""
+    a = gym.make(ENV_IDS[robot_name], backend=backend)
+    b = gym.make(ENV_IDS[robot_name], backend=backend)
+    ra, rb = _rollout(a, 3, 60), _rollout(b, 3, 60)
+    assert len(ra) == len(rb)
+    for u, v in zip(ra, rb):
+        np.testing.assert_array_equal(u, v)
+    c = pickle.loads(pickle.dumps(a))
+    act = np.full(a.action_space.shape, 0.3, dtype=np.float32)
+    np.testing.assert_array_equal(a.step(act)[0], c.step(act)[0])
+
+
+def test_backends_give_same_trajectories(robot_name: str):
+    """Analytic and MuJoCo kinematics give the same episodes to 1e-9."""
+    ra = _rollout(gym.make(ENV_IDS[robot_name], backend="analytic"), 11, 80)
+    rm = _rollout(gym.make(ENV_IDS[robot_name], backend="mujoco"), 11, 80)
+    assert len(ra) == len(rm)
+    for u, v in zip(ra, rm):
+        np.testing.assert_allclose(u, v, rtol=0, atol=1e-6)  # obs are float32
+    ea, em = gym.make(ENV_IDS[robot_name]), gym.make(ENV_IDS[robot_name], backend="mujoco")
+    pa, pm = JacobianPolicy(ea, "pinv"), JacobianPolicy(em, "pinv")
+    oa, ia = ea.reset(seed=5)
+    om, im = em.reset(seed=5)
+    for _ in range(30):
+        oa, _, ta, _, ia = ea.step(pa.predict(oa)[0])
+        om, _, tm, _, im = em.step(pm.predict(om)[0])
+        assert abs(ia["distance"] - im["distance"]) < 1e-9
+        np.testing.assert_allclose(ia["q"], im["q"], rtol=0, atol=1e-9)
+        if ta or tm:
+            assert ta == tm
+            break
+
+
+@pytest.mark.parametrize("goal_conditioned", [False, True])
+def test_vector_env_equals_single_env(robot_name: str, goal_conditioned: bool):
+    """The native vector env matches single envs (seed + i) step by step, autoreset included."""
+    eid, k, seed = ENV_IDS[robot_name], 3, 20
+    vec = gym.make_vec(
+        eid, k, vectorization_mode="vector_entry_point", goal_conditioned=goal_conditioned
+    )
+    assert isinstance(vec.unwrapped, ReachVectorEnv)
+    singles = [
+        gym.make(eid, goal_conditioned=goal_conditioned, max_episode_steps=25) for _ in range(k)
+    ]
+    vec.unwrapped.max_episode_steps = 25  # short episodes exercise truncation and autoreset
+    flat = gym.spaces.flatten
+    vo, _ = vec.reset(seed=seed)
+    for i, env in enumerate(singles):
+        env.reset(seed=seed + i)
+    rng = np.random.default_rng(0)
+    done = [False] * k
+    policy = JacobianPolicy(vec, "pinv")
+    for t in range(80):
+        if t % 2:
+            acts = rng.uniform(-1, 1, vec.action_space.shape).astype(np.float32)
+        else:
+            acts = policy.predict(vo)[0]
+        vo, vr, vterm, vtrunc, vinfo = vec.step(acts)
+        for i, env in enumerate(singles):
+            if done[i]:
+                o, r, term, trunc = env.reset()[0], 0.0, False, False
+            else:
+                o, r, term, trunc, info = env.step(acts[i])
+                assert info["distance"] == vinfo["distance"][i]
+            done[i] = term or trunc
+            vo_i = {key: val[i] for key, val in vo.items()} if goal_conditioned else vo[i]
+            np.testing.assert_array_equal(
+                flat(env.observation_space, o), flat(env.observation_space, vo_i)
+            )
+            assert (r, term, trunc) == (vr[i], vterm[i], vtrunc[i])
+    assert vec.unwrapped.elapsed.max() <= 25
+
+
+@pytest.mark.parametrize("robot", list(ENV_IDS))
+def test_pinv_policy_reaches_random_goals(robot: str):
+    """The pinv scripted policy reaches >= 99 % of 600 random goals within the episode limit."""
+    n = 600
+    limit = DEFAULTS[robot].max_episode_steps
+    vec = ReachVectorEnv(n, max_episode_steps=limit, robot=robot)
+    policy = JacobianPolicy(vec, "pinv")
+    obs, _ = vec.reset(seed=2024)
+    success = np.zeros(n, dtype=bool)
+    ended = np.zeros(n, dtype=bool)
+    for _ in range(limit):
+        obs, _, term, trunc, info = vec.step(policy.predict(obs)[0])
+        success |= term & ~ended
+        ended |= term | trunc
+        assert np.all(np.isfinite(obs))
+    assert ended.all()
+    assert success.mean() >= 0.99, success.mean()
+    assert set(info["method"]) == {"pinv"}
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_every_method_runs_in_evaluate_policy(method: str):
+    """Every method runs unchanged in SB3's evaluate_policy on a DummyVecEnv."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    venv = make_vec_env(ENV_IDS["puma"], n_envs=2, seed=0)
+    policy = JacobianPolicy(venv, method, alpha="a3" if METHODS[method].uses_alpha else None)
+    mean, _ = evaluate_policy(policy, venv, n_eval_episodes=4, warn=False)  # type: ignore[arg-type]
+    assert np.isfinite(mean) and mean <= 0
+    assert venv.get_attr("method", [0])[0].startswith(method)
+    obs = venv.reset()
+    assert np.all(np.abs(policy.predict(obs)[0]) <= 1)
+
+
+def test_paper_tasks_are_expressible():
+    """The paper's Tasks 1 and 3 are set by reset options and pinv solves them."""
+    tasks = {
+        "planar4": (np.deg2rad([15, -30, 45, 10]), [-2.0, -2.0, np.pi / 2]),
+        "puma": (np.deg2rad([-45, -15, 25, 50, -10]), [0.803, -0.06, 0.018]),
+    }
+    for robot, (q0, goal) in tasks.items():
+        env = gym.make(ENV_IDS[robot], goal_mode="fixed", max_episode_steps=400)
+        obs, info = env.reset(seed=0, options={"q0": q0, "goal": goal})
+        np.testing.assert_allclose(info["q"], q0)
+        np.testing.assert_allclose(obs[-2 * len(goal) : -len(goal)], goal, atol=1e-6)
+        policy = JacobianPolicy(env, "pinv")
+        for _ in range(400):
+            obs, _, term, trunc, info = env.step(policy.predict(obs)[0])
+            if term or trunc:
+                break
+        assert term and info["distance"] <= env.unwrapped.tolerance
+        env.reset()  # fixed mode keeps the goal
+        np.testing.assert_allclose(env.unwrapped.goal, goal, atol=1e-12)
+
+
+def test_policy_does_not_overshoot_a_close_goal():
+    """With the goal closer than a full step the pinv action reaches it in one step."""
+    env = gym.make(ENV_IDS["planar3"], goal_mode="fixed")
+    q0 = np.array([0.3, 0.6, 0.9])
+    goal = env.unwrapped.robot.fk(q0 + np.array([0.004, -0.003, 0.002]))
+    obs, _ = env.reset(options={"q0": q0, "goal": goal})
+    action = JacobianPolicy(env, "pinv").predict(obs)[0]
+    assert np.max(np.abs(action)) < 1
+    _, _, term, _, info = env.step(action)
+    assert term and info["distance"] < 1e-4
+
+
+def test_goal_conditioned_reward_matches_compute_reward():
+    """Sparse and dense rewards equal the vectorised compute_reward used by HER."""
+    for reward_type in ("dense", "sparse"):
+        env = gym.make(ENV_IDS["scara"], goal_conditioned=True, reward_type=reward_type)
+        obs, _ = env.reset(seed=1)
+        obs, reward, *_, info = env.step(env.action_space.sample())
+        batch = env.unwrapped.compute_reward(
+            np.stack([obs["achieved_goal"]] * 3), np.stack([obs["desired_goal"]] * 3), [info] * 3
+        )
+        assert batch.shape == (3,) and np.all(batch == reward)
+
+
+def test_rgb_array_frame(robot_name: str):
+    """An rgb_array frame has the requested shape and is not blank."""
+    env = gym.make(ENV_IDS[robot_name], render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(env.action_space.sample())
+    frame = env.render()
+    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+    assert frame.std() > 5 and frame.max() > 50
+    env.close()
+
+
+def test_bad_input_raises():
+    """Bad actions, options and names raise ValueError naming what was expected."""
+    env = gym.make(ENV_IDS["puma"])
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(4, dtype=np.float32))
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([0, np.nan, 0, 0, 0], dtype=np.float32))
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([0, np.inf, 0, 0, 0], dtype=np.float32))
+    with pytest.raises(ValueError, match="joint limits"):
+        env.reset(options={"q0": np.deg2rad([170, 0, 0, 0, 0])})
+    with pytest.raises(ValueError, match="shape"):
+        env.reset(options={"goal": [0.5, 0.2]})
+    with pytest.raises(ValueError, match="planar3, planar4, scara, puma"):
+        jacobian_ik.envs.ReachEnv(robot="pumma")
+    with pytest.raises(ValueError, match="analytic, mujoco"):
+        gym.make(ENV_IDS["puma"], backend="pybullet")
+    with pytest.raises(ValueError, match="mlm"):
+        JacobianPolicy(env, "newton")
+    with pytest.raises(ValueError, match="dense, sparse"):
+        gym.make(ENV_IDS["puma"], reward_type="shaped")
+    with pytest.raises(ValueError, match="fixed"):
+        gym.make(ENV_IDS["puma"], goal_mode="fixed").reset(seed=0)
+    vec = ReachVectorEnv(2, robot="puma")
+    vec.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        vec.step(np.zeros((3, 5), dtype=np.float32))
