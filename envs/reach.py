@@ -88,9 +88,10 @@ class ReachEnv(gym.Env):
     | goal    | m    | goal x_f, angles wrapped                           | +-workspace, +-pi|
     | error   | m    | x_f - k(q), angles wrapped                         | +-2 workspace, +-pi|
 
-    Sizes: planar3 9, planar4 17, scara 16 (raw = q3), puma 24 (raw = all five joints).
+    Sizes: planar3 12, planar4 17, scara 16 (raw = q3), puma 24 (raw = all five joints).
     ``goal_conditioned=True`` gives a ``Dict`` with ``observation`` (cos, sin, raw),
-    ``achieved_goal`` (x) and ``desired_goal`` (goal), and ``compute_reward`` (= :meth:`goal_reward`) for HER.
+    ``achieved_goal`` (x) and ``desired_goal`` (goal), and ``compute_reward``
+    (= :meth:`goal_reward`) for HER.
 
     ## Rewards
 
