@@ -240,3 +240,18 @@ def test_bad_input_raises():
     vec.reset(seed=0)
     with pytest.raises(ValueError, match="shape"):
         vec.step(np.zeros((3, 5), dtype=np.float32))
+
+
+def test_evaluate_writes_table_and_json(tmp_path, capsys):
+    """`jacobian-ik evaluate` prints every policy and writes a JSON with one row per policy."""
+    from jacobian_ik.envs.evaluate import POLICIES
+    from jacobian_ik.train.cli import main
+
+    out = tmp_path / "eval.json"
+    assert main(["evaluate", "--robot", "planar3", "--episodes", "8", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert all(method in text for method, _ in POLICIES)
+    import json
+
+    rows = json.loads(out.read_text())["rows"]
+    assert len(rows) == len(POLICIES) and all(0 <= r["success"] <= 1 for r in rows)
