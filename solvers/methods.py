@@ -179,6 +179,11 @@ class Adjoint(Method):
         )
         return np.where(ok[..., None, None], b, 0.0), ok
 
+    def scale(self, M, alpha="a1"):  # type: ignore[no-untyped-def]
+        # adj(M) / det(M) = M^-1: the natural step of the adjoint is the pinv step
+        det = np.linalg.det(M)
+        return np.where(det > 0, 1.0 / np.where(det > 0, det, 1.0), 0.0)
+
 
 def _check_damping(damping: float | np.ndarray) -> np.ndarray:
     lam = np.asarray(damping, dtype=float)

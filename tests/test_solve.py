@@ -35,23 +35,37 @@ def test_every_method_converges_with_a_bounded_task_step(method: str, rng) -> No
     of near PUMA goals with a 1 cm task-space step bound."""
     robot = load("puma")
     q0, goal = _near_tasks(robot, rng, 20, spread=0.2)
-    res = solve(robot, q0, goal, method, step=0.01, step_space="task", tol=1e-4,
-                max_iter=20_000, alpha="a1" if METHODS[method].uses_alpha else None)
+    res = solve(
+        robot,
+        q0,
+        goal,
+        method,
+        step=0.01,
+        step_space="task",
+        tol=1e-4,
+        max_iter=20_000,
+        alpha="a1" if METHODS[method].uses_alpha else None,
+    )
     assert res.success_rate >= 0.9
     assert np.all(np.isfinite(res.q))
 
 
 @pytest.mark.parametrize(
     ("robot_name", "goal"),
-    [("planar3", [10.0, 0.0]), ("planar4", [0.0, 12.0, 0.0]), ("scara", [0.2, 2.0, 0.0]),
-     ("puma", [1.5, 0.0, 0.0])],
+    [
+        ("planar3", [10.0, 0.0]),
+        ("planar4", [0.0, 12.0, 0.0]),
+        ("scara", [0.2, 2.0, 0.0]),
+        ("puma", [1.5, 0.0, 0.0]),
+    ],
 )
 @pytest.mark.parametrize("method", [None, "pinv", "mlm", "transpose"])
 def test_unreachable_goal_is_reported_as_failure(robot_name, goal, method) -> None:
     """A goal outside the workspace never ends 'converged', and nothing is NaN."""
     robot = load(robot_name)
-    res = solve(robot, robot.home, goal, method, step=None if method is None else 0.05,
-                max_iter=3000)
+    res = solve(
+        robot, robot.home, goal, method, step=None if method is None else 0.05, max_iter=3000
+    )
     assert str(res.status) != "converged"
     assert np.isfinite(res.error) and res.error > 1e-3
     assert np.all(np.isfinite(res.q))
@@ -64,8 +78,17 @@ def test_mlm_without_fallback_stalls_instead_of_ascending(rng) -> None:
     robot = load("puma")
     q0, goal = _near_tasks(robot, rng, 40, spread=0.3)
     plain = solve(robot, q0, goal, "mlm", step=0.01, tol=1e-4, max_iter=3000, record=True)
-    gated = solve(robot, q0, goal, "mlm", step=0.01, tol=1e-4, max_iter=3000, record=True,
-                  fallback="transpose")
+    gated = solve(
+        robot,
+        q0,
+        goal,
+        "mlm",
+        step=0.01,
+        tol=1e-4,
+        max_iter=3000,
+        record=True,
+        fallback="transpose",
+    )
     assert np.any(plain.status == "stalled")
     assert not np.any(gated.status == "stalled")
     assert np.sum(gated.fallbacks) > 0 and np.sum(plain.fallbacks) == 0
@@ -78,9 +101,9 @@ def test_batch_equals_one_at_a_time(rng) -> None:
     """N tasks solved in lockstep give the same result as N separate calls."""
     robot = load("scara")
     q0, goal = _near_tasks(robot, rng, 8)
-    batch = solve(robot, q0, goal, "mlm", step=0.01)
+    batch = solve(robot, q0, goal, "mlm", step=0.01, max_iter=2000)
     for k in range(8):
-        one = solve(robot, q0[k], goal[k], "mlm", step=0.01)
+        one = solve(robot, q0[k], goal[k], "mlm", step=0.01, max_iter=2000)
         assert np.allclose(one.q, batch.q[k]) and one.iterations == batch.iterations[k]
         assert one.status == batch.status[k]
 
