@@ -100,7 +100,9 @@ def angle_stats(angles_deg: np.ndarray, bins: int = 18) -> AngleStats:
     )
 
 
-def goal_offsets(robot_name: str, radius: float = 0.1, step: float = np.pi / 18) -> np.ndarray:
+def goal_offsets(
+    robot_name: str, radius: float = 0.1, step: float = np.pi / 18, angle_scale: float = 1.0
+) -> np.ndarray:
     """Goal offsets ``e = x_f - x_0`` of eqs 22-24, shape ``(G, m)``.
 
     * planar3 (eq 22): ``R (cos psi, sin psi)``, psi in [-pi, pi) -> 36 goals.
@@ -110,6 +112,8 @@ def goal_offsets(robot_name: str, radius: float = 0.1, step: float = np.pi / 18)
       psi in [0, 2 pi) -> 1296 goals (eq 24's phi range covers the sphere twice).
     * planar4 (not in the paper's tables): treated like the SCARA (a position circle and a
       full-circle angular offset).
+
+    ``angle_scale`` multiplies the angular offset phi (SCARA, planar4); eq 23 as printed is 1.
     """
     ticks = np.arange(-np.pi, np.pi - 1e-12, step)
     if robot_name == "planar3":
@@ -117,7 +121,7 @@ def goal_offsets(robot_name: str, radius: float = 0.1, step: float = np.pi / 18)
     psi, phi = np.meshgrid(ticks, ticks, indexing="ij")
     psi, phi = psi.ravel(), phi.ravel()
     if robot_name in ("scara", "planar4"):
-        return np.stack([radius * np.cos(psi), radius * np.sin(psi), phi], axis=-1)
+        return np.stack([radius * np.cos(psi), radius * np.sin(psi), angle_scale * phi], axis=-1)
     if robot_name == "puma":
         psi = psi + np.pi  # [0, 2 pi)
         return radius * np.stack(
@@ -132,13 +136,15 @@ def random_nonsingular(
     """``count`` configurations uniform within the limits with ``det(J J^T) > threshold``."""
     out: list[np.ndarray] = []
     have = 0
+    chunk = max(2 * count, 10_000)
     while have < count:
-        q = robot.random_q(rng, 2 * count)
+        q = robot.random_q(rng, chunk)
         jac = robot.jacobian(q)
         det = np.linalg.det(jac @ np.swapaxes(jac, -1, -2))
         keep = q[det > threshold]
         out.append(keep)
         have += keep.shape[0]
+        chunk = min(4 * chunk, 1_000_000)  # strict thresholds keep few draws (PUMA: ~0.7 %)
     return np.concatenate(out)[:count]
 
 

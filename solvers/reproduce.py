@@ -31,6 +31,7 @@ from .paper_data import STATS_ROWS, TABLE1, TABLE5, TABLE6, TABLES_234
 from .solve import solve
 
 __all__ = [
+    "LITERAL_READING",
     "STATS_READINGS",
     "TASKS",
     "TASK_READINGS",
@@ -64,25 +65,32 @@ class StatsReading:
     """The unstated choices behind Tables 2-4.
 
     Attributes:
-        configs: Number of random configurations.
-        threshold: Non-singularity threshold on det(M).
+        configs: Number of random configurations (uniform within the joint limits; free
+            revolute joints in [-pi, pi)).
+        threshold: Non-singularity threshold: keep configurations with det(M) > threshold
+            (SI units). The paper gives none; 0.02 reproduces every table (with 1e-3 Tables 3-4
+            miss by 24 and 9 deg; the PUMA's e_max column pins 0.02 to about 2 %).
         task: SCARA task coordinates (``"xzphi"`` eq 19, ``"xyphi"`` eq 23).
+        angle_scale: Factor on the SCARA's angular goal offset phi of eq 23. Printed: 1 (phi
+            spans [-pi, pi)); 0.2 (= 2R) reproduces Table 3 and is a fitted value.
         aggregate: ``"pooled"`` (statistics over all configuration-goal pairs) or
             ``"per_config"`` (per-configuration statistics averaged over configurations).
-        fixed_q: Evaluate at this single configuration [rad] instead of random ones.
     """
 
     configs: int = 1000
-    threshold: float = 1e-3
+    threshold: float = 0.02
     task: str = "xzphi"
+    angle_scale: float = 1.0
     aggregate: str = "pooled"
-    fixed_q: tuple[float, ...] | None = None
 
+
+#: The literal reading (threshold 1e-3, eq 23 unscaled): reproduces Table 2 only.
+LITERAL_READING = StatsReading(threshold=1e-3)
 
 #: Default reading per table (the one that reproduces the paper).
 STATS_READINGS: dict[int, StatsReading] = {
     2: StatsReading(),
-    3: StatsReading(),
+    3: StatsReading(angle_scale=0.2),
     4: StatsReading(),
 }
 
@@ -92,13 +100,10 @@ def _setup(table: int, reading: StatsReading, seed: int):  # type: ignore[no-unt
     name = TABLE_ROBOT[table]
     robot = load(name, task=reading.task) if name == "scara" else load(name)
     rng = np.random.default_rng(seed)
-    if reading.fixed_q is not None:
-        q = np.array(reading.fixed_q)[None]
-    else:
-        q = random_nonsingular(robot, rng, reading.configs, reading.threshold)
+    q = random_nonsingular(robot, rng, reading.configs, reading.threshold)
     jac = robot.jacobian(q)
     mm = jac @ np.swapaxes(jac, -1, -2)
-    return robot, q, mm, goal_offsets(name)
+    return robot, q, mm, goal_offsets(name, angle_scale=reading.angle_scale)
 
 
 def _angles(table: int, reading: StatsReading, seed: int) -> dict[str, np.ndarray]:
@@ -272,7 +277,8 @@ def table6(readings: dict[int, TaskReading] | None = None) -> tuple[list[dict], 
                 {
                     "task": task,
                     "method": method,
-                    "iterations": int(res.iterations),
+                    "iterations": int(res.iterations) + (reading.count == "configurations"),
+                    "steps": int(res.iterations),
                     "seconds": res.seconds,
                     "status": str(res.status),
                 }

@@ -188,6 +188,7 @@ def solve(
     lead = np.broadcast_shapes(q0.shape[:-1], goal.shape[:-1])
     q = np.broadcast_to(q0, (*lead, robot.n)).reshape(-1, robot.n).copy()
     xf = np.broadcast_to(goal, (*lead, robot.m)).reshape(-1, robot.m)
+    joint_limits = bool(joint_limits and np.any(robot.limited))
     if joint_limits and not np.all(robot.within_limits(q, atol=1e-12)):
         lo, hi = np.round(robot.lower, 4).tolist(), np.round(robot.upper, 4).tolist()
         raise InvalidInputError(
@@ -233,18 +234,28 @@ def solve(
             bad = idx[~ok]
             status[bad] = np.where(status[bad] == "limit", "limit", "singular")
             active[bad] = False
-        xi = step_coefficient(e, d, u, meth.scale(mm, alpha), step, step_space)
+        scale = meth.scale(mm, alpha) if full else None  # only the full step uses it
+        xi = step_coefficient(e, d, u, scale, step, step_space)
         xi = np.where(ok, xi, 0.0)
         if fallback_meth is not None:
             # the paper's advice (section 3): where the method would not descend, take one
             # step of a method that always does (the transpose)
             rows = np.flatnonzero(ok & (xi <= 0))
             if rows.size:
-                jr = ja[rows] if not joint_limits else np.where(
-                    _blocked(robot, qa[rows], ja[rows], e[rows]), 0.0, ja[rows])
+                jr = (
+                    ja[rows]
+                    if not joint_limits
+                    else np.where(_blocked(robot, qa[rows], ja[rows], e[rows]), 0.0, ja[rows])
+                )
                 mf, _, okf, df, uf = _direction(fallback_meth, jr, e[rows], "a1", 1.0)
-                xf_ = step_coefficient(e[rows], df, uf, fallback_meth.scale(mf, "a1"), step,
-                                       step_space)
+                xf_ = step_coefficient(
+                    e[rows],
+                    df,
+                    uf,
+                    fallback_meth.scale(mf, "a1") if full else None,
+                    step,
+                    step_space,
+                )
                 d[rows], xi[rows] = df, np.where(okf, xf_, 0.0)
                 fallbacks[idx[rows]] += 1
 

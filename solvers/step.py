@@ -41,7 +41,7 @@ def step_coefficient(
     e: np.ndarray,
     d: np.ndarray,
     u: np.ndarray,
-    scale: np.ndarray,
+    scale: np.ndarray | None,
     step: float | None,
     step_space: str,
 ) -> np.ndarray:
@@ -51,7 +51,7 @@ def step_coefficient(
         e: Task errors ``(N, m)``.
         d: Joint directions ``J^T B e``, ``(N, n)``.
         u: Predicted task motions ``M B e``, ``(N, m)``.
-        scale: The method's natural scale ``(N,)``.
+        scale: The method's natural scale ``(N,)`` (needed for the full step only).
         step: Bound on the step, or None for the full step.
         step_space: ``"joint"`` or ``"task"``.
 
@@ -62,6 +62,7 @@ def step_coefficient(
     uu = np.einsum("...i,...i->...", u, u)
     xi_star = np.where((eu > 0) & (uu > _TINY), eu / np.maximum(uu, _TINY), 0.0)
     if step is None:
+        assert scale is not None, "the full step needs the method's scale"
         return np.minimum(scale, xi_star)
     length = np.linalg.norm(d if step_space == "joint" else u, axis=-1)
     bound = np.where(length > _TINY, step / np.maximum(length, _TINY), 0.0)

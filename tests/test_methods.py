@@ -74,8 +74,9 @@ def test_closed_forms_of_the_other_methods(rng) -> None:
     det = np.linalg.det(M)
     assert np.allclose(method_matrix("adjoint", M), det[:, None, None] * inv)
     lam = 0.05
-    assert np.allclose(method_matrix("levenberg", M, damping=lam),
-                       np.linalg.inv(M + lam * np.eye(3)))
+    assert np.allclose(
+        method_matrix("levenberg", M, damping=lam), np.linalg.inv(M + lam * np.eye(3))
+    )
     d = np.diagonal(M, axis1=1, axis2=2)
     lm_ref = np.linalg.inv(M + lam * np.einsum("ni,ij->nij", d, np.eye(3)))
     assert np.allclose(method_matrix("lm", M, damping=lam), lm_ref)
@@ -95,8 +96,13 @@ def test_batch_first_over_leading_axes(rng) -> None:
 @st.composite
 def _pd_and_error(draw):
     m = draw(st.integers(2, 6))
-    a = draw(arrays(np.float64, (m, m + draw(st.integers(0, 3))),
-                    elements=st.floats(-10, 10, allow_subnormal=False)))
+    a = draw(
+        arrays(
+            np.float64,
+            (m, m + draw(st.integers(0, 3))),
+            elements=st.floats(-10, 10, allow_subnormal=False),
+        )
+    )
     M = a @ a.T + 1e-3 * np.eye(m)
     e = draw(arrays(np.float64, (m,), elements=st.floats(-10, 10, allow_subnormal=False)))
     return M, e
@@ -121,8 +127,14 @@ def test_singular_m_is_an_error_not_nan() -> None:
     singular = np.array([[1.0, 1.0], [1.0, 1.0]])
     zero_diag = np.array([[1.0, 0.0], [0.0, 0.0]])
     zero = np.zeros((2, 2))
-    cases = [("pinv", singular), ("lm", zero_diag), ("mlm", zero_diag), ("approx1", zero),
-             ("approx2", zero), ("adjoint", zero)]
+    cases = [
+        ("pinv", singular),
+        ("lm", zero_diag),
+        ("mlm", zero_diag),
+        ("approx1", zero),
+        ("approx2", zero),
+        ("adjoint", zero),
+    ]
     for name, M in cases:
         with pytest.raises(SingularMatrixError, match=name):
             method_matrix(name, M)
