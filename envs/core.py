@@ -10,7 +10,9 @@ and goal are reported wrapped. The joint configuration itself is kept unwrapped.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 from gymnasium import spaces
@@ -277,7 +279,7 @@ def check_action(action: ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
 def check_distance(value: ArrayLike) -> tuple[float, float]:
     """A goal distance range ``(low, high)`` with ``0 <= low < high``."""
     try:
-        low, high = (float(v) for v in value)  # type: ignore[union-attr]
+        low, high = (float(v) for v in cast("Iterable[Any]", value))
     except (TypeError, ValueError):
         raise InvalidInputError(f"`goal_distance` must be (low, high), got {value!r}") from None
     if not (np.isfinite(low) and np.isfinite(high) and 0 <= low < high):

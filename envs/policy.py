@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -17,7 +17,7 @@ __all__ = ["JacobianPolicy", "jacobian_step"]
 LIMIT_ATOL = 1e-5
 
 
-def _direction(method, J, e, alpha, damping):  # type: ignore[no-untyped-def]
+def _direction(method, J, e, alpha, damping):
     """M, ok, the joint direction d = J^T B e (N, n) and the task motion u = M B e (N, m)."""
     mm = J @ np.swapaxes(J, -1, -2)  # (N, m, m)
     b, ok = method.matrix(mm, alpha=alpha, damping=damping)
@@ -63,7 +63,7 @@ def jacobian_step(
     rows = np.flatnonzero(np.any(blocked, axis=-1))
     if rows.size:
         jb = np.where(blocked[rows, None, :], 0.0, J[rows])
-        lam_b = lam[rows] if np.ndim(lam) else lam
+        lam_b = cast(np.ndarray, lam)[rows] if np.ndim(lam) else lam
         mm[rows], ok[rows], d[rows], u[rows] = _direction(meth, jb, e[rows], alpha, lam_b)
     xi = step_coefficient(e, d, u, meth.scale(mm, alpha), None, "joint")
     dq = np.where(ok[:, None], xi[:, None] * d, 0.0)

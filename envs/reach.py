@@ -129,7 +129,7 @@ class ReachEnv(gym.Env):
         height: Frame height [px].
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}  # type: ignore[misc]
 
     def __init__(
         self,

@@ -38,7 +38,7 @@ class ReachVectorEnv(VectorEnv):
     and ``reset_mask`` ``(num_envs,)`` bool to reset only some sub-environments.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {
+    metadata: ClassVar[dict[str, Any]] = {  # type: ignore[misc]
         "render_modes": ["rgb_array"],
         "render_fps": 30,
         "autoreset_mode": AutoresetMode.NEXT_STEP,
@@ -79,7 +79,7 @@ class ReachVectorEnv(VectorEnv):
         self.elapsed = np.zeros(k, dtype=int)
         self._autoreset = np.zeros(k, dtype=bool)
         self._rngs: list[np.random.Generator] | None = None
-        self._trails = [deque(maxlen=TRAIL_LENGTH) for _ in range(k)]
+        self._trails: list[deque[np.ndarray]] = [deque(maxlen=TRAIL_LENGTH) for _ in range(k)]
         self._renderer: Any = None
         assert self.q.shape == (k, n)
 
@@ -162,8 +162,8 @@ class ReachVectorEnv(VectorEnv):
             for i, s in enumerate(seeds):
                 if s is not None and mask[i]:
                     self._rngs[i] = seeding.np_random(s)[0]
-        for i in np.flatnonzero(mask):
-            self._reset_one(int(i), options)
+        for j in np.flatnonzero(mask):
+            self._reset_one(int(j), options)
         self._autoreset[mask] = False
         obs, info, _ = self._obs_info()
         return obs, info

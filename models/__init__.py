@@ -8,6 +8,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from .errors import InvalidInputError, JacobianIKError
 from .planar3 import SPEC as _PLANAR3
 from .planar3 import Planar3
@@ -69,7 +71,12 @@ def load(name: str, backend: str = "analytic", *, task: str | None = None) -> Ro
     if backend == "analytic":
         if name == "scara":
             return Scara(task or "xzphi")
-        return {"planar3": Planar3, "planar4": Planar4, "puma": Puma}[name]()
+        analytic: dict[str, Callable[[], Robot]] = {
+            "planar3": Planar3,
+            "planar4": Planar4,
+            "puma": Puma,
+        }
+        return analytic[name]()
     from .mujoco_backend import MujocoRobot
 
     return MujocoRobot(scara_spec(task or "xzphi") if name == "scara" else base)

@@ -136,7 +136,7 @@ def pinv_laplace(M: Matrix, alpha: object = None) -> Matrix:
     adj = _adjugate(M)
     m = len(M)
     det = sum((M[0][j] * adj[j][0] for j in range(1, m)), M[0][0] * adj[0][0]) if m > 1 else M[0][0]
-    inv_det = 1.0 / det  # type: ignore[operator]
+    inv_det = 1.0 / det
     return _symmetric(m, lambda i, j: adj[i][j] * inv_det)
 
 
@@ -173,7 +173,7 @@ def inverse_cholesky(a: Matrix) -> Matrix:
             for k in range(j, i):
                 t = low[i][k] * inv_l[k][j]
                 s = t if s is None else s + t
-            inv_l[i][j] = -(s * inv_l[i][i])  # type: ignore[operator]
+            inv_l[i][j] = -(s * inv_l[i][i])
 
     def entry(i: int, j: int) -> object:
         s = None
@@ -229,7 +229,7 @@ def _sym_product(a: Matrix, b: Matrix) -> Matrix:
 def approx2_scalar(M: Matrix, alpha: object) -> Matrix:
     """B = I + Ma (-3/2 I + Ma (I - Ma / 4)), Ma = alpha M, Horner form of row 4 of eq 16."""
     m = len(M)
-    ma = _symmetric(m, lambda i, j: alpha * M[i][j])  # type: ignore[operator]
+    ma = _symmetric(m, lambda i, j: alpha * M[i][j])
     inner = _symmetric(m, lambda i, j: 1.0 - ma[i][i] * 0.25 if i == j else -(ma[i][j] * 0.25))
     p = _sym_product(ma, inner)
     mid = [[p[i][j] - 1.5 if i == j else p[i][j] for j in range(m)] for i in range(m)]

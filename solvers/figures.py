@@ -95,8 +95,8 @@ def write_figures(out: Path, seed: int = 0, paths: dict | None = None) -> list[P
                 ax.plot(p[:, 0], p[:, 1], label=names[method])
         start = paths[(task, "pinv")][0]
         if three_d:
-            ax.scatter(*start[:3], color="k", s=15)
-            ax.set_zlabel("z [m]")
+            ax.scatter(*start[:3], color="k", s=15)  # type: ignore[misc]
+            ax.set_zlabel("z [m]")  # type: ignore[attr-defined]
         else:
             ax.plot(*start[:2], "ko", ms=4)
             ax.set_aspect("equal", adjustable="datalim")

@@ -151,7 +151,7 @@ class PseudoInverse(Method):
     label: ClassVar[str] = "pseudo-inverse"
     equation: ClassVar[str] = "3"
 
-    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+    def matrix(self, M, alpha="a1", damping=1e-3):
         ok = _nonsingular(M)
         return _safe_inv(M, ok), ok
 
@@ -169,7 +169,7 @@ class Adjoint(Method):
     label: ClassVar[str] = "adjoint"
     equation: ClassVar[str] = "3 (adj)"
 
-    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+    def matrix(self, M, alpha="a1", damping=1e-3):
         lam, vec = np.linalg.eigh(M)
         m = M.shape[-1]
         others = np.stack([np.prod(np.delete(lam, i, axis=-1), axis=-1) for i in range(m)], axis=-1)
@@ -179,7 +179,7 @@ class Adjoint(Method):
         )
         return np.where(ok[..., None, None], b, 0.0), ok
 
-    def scale(self, M, alpha="a1"):  # type: ignore[no-untyped-def]
+    def scale(self, M, alpha="a1"):
         # adj(M) / det(M) = M^-1: the natural step of the adjoint is the pinv step
         det = np.linalg.det(M)
         return np.where(det > 0, 1.0 / np.where(det > 0, det, 1.0), 0.0)
@@ -201,7 +201,7 @@ class Levenberg(Method):
     equation: ClassVar[str] = "6"
     uses_damping: ClassVar[bool] = True
 
-    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+    def matrix(self, M, alpha="a1", damping=1e-3):
         lam = _check_damping(damping)
         a = M + lam[..., None, None] * _eye_like(M)
         b = np.linalg.inv(a)  # M PSD and lambda > 0: always invertible
@@ -218,7 +218,7 @@ class LevenbergMarquardt(Method):
     equation: ClassVar[str] = "6"
     uses_damping: ClassVar[bool] = True
 
-    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+    def matrix(self, M, alpha="a1", damping=1e-3):
         lam = _check_damping(damping)
         d = _diag(M)
         a = M + lam[..., None, None] * (d[..., None, :] * _eye_like(M))
@@ -234,10 +234,10 @@ class Transpose(Method):
     label: ClassVar[str] = "Jacobian transp."
     equation: ClassVar[str] = "7"
 
-    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+    def matrix(self, M, alpha="a1", damping=1e-3):
         return np.array(_eye_like(M)), np.ones(M.shape[:-2], dtype=bool)
 
-    def scale(self, M, alpha="a1"):  # type: ignore[no-untyped-def]
+    def scale(self, M, alpha="a1"):
         # 1 / lambda_max would be exact for the dominant direction; tr M is its cheap bound
         tr = _trace(M)
         return np.where(tr > 0, 1.0 / np.where(tr > 0, tr, 1.0), 0.0)
@@ -251,7 +251,7 @@ class ModifiedLM(Method):
     label: ClassVar[str] = "L-M modified"
     equation: ClassVar[str] = "8"
 
-    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+    def matrix(self, M, alpha="a1", damping=1e-3):
         d = _diag(M)
         ok = np.all(d > SINGULAR_RTOL * np.maximum(_trace(M)[..., None], 1e-300), axis=-1)
         inv = np.where(ok[..., None], 1.0 / np.where(ok[..., None], d, 1.0), 0.0)
@@ -268,12 +268,12 @@ class FirstApprox(Method):
     equation: ClassVar[str] = "12"
     uses_alpha: ClassVar[bool] = True
 
-    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+    def matrix(self, M, alpha="a1", damping=1e-3):
         a, ok = alpha_value(alpha, M)
         b = _eye_like(M) - 0.5 * a[..., None, None] * M
         return np.where(ok[..., None, None], b, 0.0), ok
 
-    def scale(self, M, alpha="a1"):  # type: ignore[no-untyped-def]
+    def scale(self, M, alpha="a1"):
         return 2.0 * alpha_value(alpha, M)[0]
 
 
@@ -287,14 +287,14 @@ class SecondApprox(Method):
     equation: ClassVar[str] = "13"
     uses_alpha: ClassVar[bool] = True
 
-    def matrix(self, M, alpha="a1", damping=1e-3):  # type: ignore[no-untyped-def]
+    def matrix(self, M, alpha="a1", damping=1e-3):
         a, ok = alpha_value(alpha, M)
         ma = a[..., None, None] * M
         eye = _eye_like(M)
         b = eye + ma @ (-1.5 * eye + ma @ (eye - 0.25 * ma))
         return np.where(ok[..., None, None], b, 0.0), ok
 
-    def scale(self, M, alpha="a1"):  # type: ignore[no-untyped-def]
+    def scale(self, M, alpha="a1"):
         return 4.0 * alpha_value(alpha, M)[0]
 
 

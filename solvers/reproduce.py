@@ -95,7 +95,7 @@ STATS_READINGS: dict[int, StatsReading] = {
 }
 
 
-def _setup(table: int, reading: StatsReading, seed: int):  # type: ignore[no-untyped-def]
+def _setup(table: int, reading: StatsReading, seed: int):
     """(robot, q, M, goal offsets) of Table 2, 3 or 4 under ``reading``."""
     name = TABLE_ROBOT[table]
     robot = load(name, task=reading.task) if name == "scara" else load(name)
@@ -283,6 +283,7 @@ def table6(readings: dict[int, TaskReading] | None = None) -> tuple[list[dict], 
                     "status": str(res.status),
                 }
             )
+            assert res.task_trajectory is not None  # record=True
             paths[(task, method)] = res.task_trajectory[: int(res.iterations) + 1]
     return rows, paths
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -64,7 +65,7 @@ def _check_positive(name: str, value: float) -> float:
     return value
 
 
-def _direction(meth, ja, e, alpha, lam):  # type: ignore[no-untyped-def]
+def _direction(meth, ja, e, alpha, lam):
     """M, B, ok, the joint direction J^T B e and the predicted task motion M B e."""
     mm = ja @ np.swapaxes(ja, -1, -2)  # (k, m, m)
     b, ok = meth.matrix(mm, alpha=alpha, damping=lam)
@@ -168,7 +169,7 @@ def solve(
             f"`damping` must be a positive number or 'adaptive', got {damping!r}"
         )
     if not adaptive:
-        _check_positive("damping", float(damping))  # type: ignore[arg-type]
+        _check_positive("damping", float(damping))
     check_step(step, step_space)
     fallback_meth = None if fallback is None else get_method(fallback)
     tol = _check_positive("tol", tol)
@@ -183,8 +184,8 @@ def solve(
     if patience is None:
         patience = 30 if full else 20_000
 
-    q0 = robot.check_q(q0, "q0")
-    goal = robot.check_x(goal, "goal")
+    q0 = cast(np.ndarray, robot.check_q(q0, "q0"))
+    goal = cast(np.ndarray, robot.check_x(goal, "goal"))
     lead = np.broadcast_shapes(q0.shape[:-1], goal.shape[:-1])
     q = np.broadcast_to(q0, (*lead, robot.n)).reshape(-1, robot.n).copy()
     xf = np.broadcast_to(goal, (*lead, robot.m)).reshape(-1, robot.m)
@@ -214,7 +215,7 @@ def solve(
             break
         qa, ja = q[idx], jac[idx]
         e = xf[idx] - x[idx]
-        lam = np.maximum(err[idx] ** 2, 1e-300) if adaptive else float(damping)  # type: ignore[arg-type]
+        lam = np.maximum(err[idx] ** 2, 1e-300) if adaptive else float(damping)
         mm, b, ok, d, u = _direction(meth, ja, e, alpha, lam)
         if joint_limits:
             # active set: a joint at a limit that the step pushes further is locked (its
@@ -223,7 +224,7 @@ def solve(
             rows = np.flatnonzero(np.any(blocked, axis=-1))
             if rows.size:
                 jb = np.where(blocked[rows, None, :], 0.0, ja[rows])
-                lam_b = lam[rows] if np.ndim(lam) else lam
+                lam_b = cast(np.ndarray, lam)[rows] if np.ndim(lam) else lam
                 mm[rows], b[rows], ok_b, d[rows], u[rows] = _direction(
                     meth, jb, e[rows], alpha, lam_b
                 )

@@ -35,7 +35,7 @@ def _format_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     return "\n".join(out)
 
 
-def _limits_text(robot) -> str:  # type: ignore[no-untyped-def]
+def _limits_text(robot) -> str:
     parts = []
     for j in range(robot.n):
         if not robot.limited[j]:
@@ -70,7 +70,7 @@ def _cmd_models(args: argparse.Namespace) -> int:
     return 0
 
 
-def _robot_and_q(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+def _robot_and_q(args: argparse.Namespace):
     from ..models import load
 
     robot = load(
@@ -83,7 +83,7 @@ def _robot_and_q(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     return robot, q
 
 
-def _task_value_text(robot, x: np.ndarray) -> list[list[str]]:  # type: ignore[no-untyped-def]
+def _task_value_text(robot, x: np.ndarray) -> list[list[str]]:
     rows = []
     for name, val, ang in zip(robot.task_names, x, robot.angular_task):
         rows.append(
@@ -92,7 +92,7 @@ def _task_value_text(robot, x: np.ndarray) -> list[list[str]]:  # type: ignore[n
     return rows
 
 
-def _joint_header(robot, q: np.ndarray) -> str:  # type: ignore[no-untyped-def]
+def _joint_header(robot, q: np.ndarray) -> str:
     vals = [f"{np.rad2deg(v):g} deg" if r else f"{v:g} m" for v, r in zip(q, robot.revolute)]
     return f"{robot.name} ({robot.backend}) at q = ({', '.join(vals)})"
 
@@ -170,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _lazy(module: str, attr: str):  # type: ignore[no-untyped-def]
+def _lazy(module: str, attr: str):
     """A subcommand handler that imports its module only when run."""
 
     def handler(args: argparse.Namespace) -> int:
