@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..models import Robot
+from ..models import InvalidInputError, Robot
 
 __all__ = [
     "AngleStats",
@@ -127,7 +127,9 @@ def goal_offsets(
         return radius * np.stack(
             [np.cos(phi) * np.cos(psi), np.cos(phi) * np.sin(psi), np.sin(phi)], axis=-1
         )
-    raise ValueError(f"no goal grid for robot {robot_name!r}")
+    raise InvalidInputError(
+        f"no goal grid for robot {robot_name!r}; known: planar3, planar4, scara, puma"
+    )
 
 
 def random_nonsingular(
