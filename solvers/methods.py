@@ -192,6 +192,20 @@ def _check_damping(damping: float | np.ndarray) -> np.ndarray:
     return lam
 
 
+def _damped_inverse(
+    M: np.ndarray, A: np.ndarray, damping: float | np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(M + lambda A)^-1 of eq 6 and its mask. With A = I the matrix is positive definite for
+    any lambda > 0, however small (no relative singularity threshold applies); with
+    A = diag(M) it is singular only where M has a zero row."""
+    lam = _check_damping(damping)
+    a = M + lam[..., None, None] * A
+    ok = np.linalg.det(a) > 0
+    b = _safe_inv(a, ok)
+    ok &= np.all(np.isfinite(b), axis=(-2, -1))
+    return np.where(ok[..., None, None], b, 0.0), ok
+
+
 @dataclass(frozen=True)
 class Levenberg(Method):
     """Levenberg's singularity-robust inverse, eq 6 with A = I: ``B = (M + lambda I)^-1``."""
@@ -202,11 +216,7 @@ class Levenberg(Method):
     uses_damping: ClassVar[bool] = True
 
     def matrix(self, M, alpha="a1", damping=1e-3):
-        lam = _check_damping(damping)
-        a = M + lam[..., None, None] * _eye_like(M)
-        b = np.linalg.inv(a)  # M PSD and lambda > 0: always invertible
-        ok = np.all(np.isfinite(b), axis=(-2, -1))
-        return np.where(ok[..., None, None], b, 0.0), ok
+        return _damped_inverse(M, _eye_like(M), damping)
 
 
 @dataclass(frozen=True)
@@ -219,11 +229,7 @@ class LevenbergMarquardt(Method):
     uses_damping: ClassVar[bool] = True
 
     def matrix(self, M, alpha="a1", damping=1e-3):
-        lam = _check_damping(damping)
-        d = _diag(M)
-        a = M + lam[..., None, None] * (d[..., None, :] * _eye_like(M))
-        ok = _nonsingular(a)
-        return _safe_inv(a, ok), ok
+        return _damped_inverse(M, _diag(M)[..., None, :] * _eye_like(M), damping)
 
 
 @dataclass(frozen=True)
