@@ -2,27 +2,19 @@
 
 from __future__ import annotations
 
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError, Robot, load
-from ..solvers import ALPHAS, get_method, step_coefficient
+from ..solvers import ALPHAS, get_method, limited_direction, step_coefficient
 from .core import ObsLayout, check_positive, robot_defaults
 
 __all__ = ["JacobianPolicy", "jacobian_step"]
 
 #: A limited joint within this of a limit counts as at the limit (observations are float32).
 LIMIT_ATOL = 1e-5
-
-
-def _direction(method, J, e, alpha, damping):
-    """M, ok, the joint direction d = J^T B e (N, n) and the task motion u = M B e (N, m)."""
-    mm = J @ np.swapaxes(J, -1, -2)  # (N, m, m)
-    b, ok = method.matrix(mm, alpha=alpha, damping=damping)
-    be = np.einsum("kij,kj->ki", b, e)
-    return mm, ok, np.einsum("kji,kj->ki", J, be), np.einsum("kij,kj->ki", mm, be)
 
 
 def jacobian_step(
@@ -56,15 +48,7 @@ def jacobian_step(
     meth = get_method(method)
     J = robot.jacobian(q)  # (N, m, n)
     lam = np.maximum(np.sum(e * e, axis=-1), 1e-300) if damping is None else damping
-    mm, ok, d, u = _direction(meth, J, e, alpha, lam)
-    blocked = robot.limited & (
-        ((q <= robot.lower + LIMIT_ATOL) & (d < 0)) | ((q >= robot.upper - LIMIT_ATOL) & (d > 0))
-    )
-    rows = np.flatnonzero(np.any(blocked, axis=-1))
-    if rows.size:
-        jb = np.where(blocked[rows, None, :], 0.0, J[rows])
-        lam_b = cast(np.ndarray, lam)[rows] if np.ndim(lam) else lam
-        mm[rows], ok[rows], d[rows], u[rows] = _direction(meth, jb, e[rows], alpha, lam_b)
+    mm, ok, d, u, _ = limited_direction(meth, robot, q, J, e, alpha, lam, atol=LIMIT_ATOL)
     xi = step_coefficient(e, d, u, meth.scale(mm, alpha), None, "joint")
     dq = np.where(ok[:, None], xi[:, None] * d, 0.0)
     big = np.max(np.abs(dq), axis=-1)

@@ -12,6 +12,7 @@
 'converged'
 """
 
+from .direction import limited_direction, method_direction
 from .methods import (
     ALPHAS,
     METHODS,
@@ -35,6 +36,8 @@ __all__ = [
     "SolveResult",
     "alpha_value",
     "get_method",
+    "limited_direction",
+    "method_direction",
     "method_matrix",
     "solve",
     "step_coefficient",

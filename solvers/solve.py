@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError, Robot
+from .direction import limited_direction, method_direction
 from .methods import ALPHAS, get_method
 from .step import check_step, step_coefficient
 
@@ -63,28 +64,6 @@ def _check_positive(name: str, value: float) -> float:
     if not np.isfinite(value) or value <= 0:
         raise InvalidInputError(f"`{name}` must be a positive number, got {value!r}")
     return value
-
-
-def _direction(meth, ja, e, alpha, lam):
-    """M, B, ok, the joint direction J^T B e and the predicted task motion M B e."""
-    mm = ja @ np.swapaxes(ja, -1, -2)  # (k, m, m)
-    b, ok = meth.matrix(mm, alpha=alpha, damping=lam)
-    be = np.einsum("kij,kj->ki", b, e)
-    d = np.einsum("kji,kj->ki", ja, be)  # (k, n)
-    u = np.einsum("kij,kj->ki", mm, be)  # (k, m)
-    return mm, b, ok, d, u
-
-
-def _at_limit_pushing(robot: Robot, q: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """(k, n) True for limited joints at a bound that the direction d pushes further out."""
-    return robot.limited & (
-        ((q <= robot.lower + 1e-12) & (d < 0)) | ((q >= robot.upper - 1e-12) & (d > 0))
-    )
-
-
-def _blocked(robot: Robot, q: np.ndarray, ja: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """(k, 1, n) columns to lock for the transpose direction J^T e."""
-    return _at_limit_pushing(robot, q, np.einsum("kji,kj->ki", ja, e))[:, None, :]
 
 
 def solve(
@@ -216,21 +195,11 @@ def solve(
         qa, ja = q[idx], jac[idx]
         e = xf[idx] - x[idx]
         lam = np.maximum(err[idx] ** 2, 1e-300) if adaptive else float(damping)
-        mm, b, ok, d, u = _direction(meth, ja, e, alpha, lam)
         if joint_limits:
-            # active set: a joint at a limit that the step pushes further is locked (its
-            # Jacobian column zeroed) and the direction recomputed without it
-            blocked = _at_limit_pushing(robot, qa, d)
-            rows = np.flatnonzero(np.any(blocked, axis=-1))
-            if rows.size:
-                jb = np.where(blocked[rows, None, :], 0.0, ja[rows])
-                lam_b = cast(np.ndarray, lam)[rows] if np.ndim(lam) else lam
-                mm[rows], b[rows], ok_b, d[rows], u[rows] = _direction(
-                    meth, jb, e[rows], alpha, lam_b
-                )
-                # undefined only because of the locked joints: the goal lies past a limit
-                status[idx[rows[ok[rows] & ~ok_b]]] = "limit"
-                ok[rows] = ok_b
+            mm, ok, d, u, past_limit = limited_direction(meth, robot, qa, ja, e, alpha, lam)
+            status[idx[past_limit]] = "limit"
+        else:
+            mm, ok, d, u = method_direction(meth, ja, e, alpha, lam)
         if not np.all(ok):
             bad = idx[~ok]
             status[bad] = np.where(status[bad] == "limit", "limit", "singular")
@@ -243,12 +212,12 @@ def solve(
             # step of a method that always does (the transpose)
             rows = np.flatnonzero(ok & (xi <= 0))
             if rows.size:
-                jr = (
-                    ja[rows]
-                    if not joint_limits
-                    else np.where(_blocked(robot, qa[rows], ja[rows], e[rows]), 0.0, ja[rows])
-                )
-                mf, _, okf, df, uf = _direction(fallback_meth, jr, e[rows], "a1", 1.0)
+                if joint_limits:
+                    mf, okf, df, uf, _ = limited_direction(
+                        fallback_meth, robot, qa[rows], ja[rows], e[rows], "a1", 1.0
+                    )
+                else:
+                    mf, okf, df, uf = method_direction(fallback_meth, ja[rows], e[rows], "a1", 1.0)
                 xf_ = step_coefficient(
                     e[rows],
                     df,

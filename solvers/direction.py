@@ -1,0 +1,55 @@
+"""The joint direction ``d = J^T B e`` of a method, with joints at a limit locked."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models import Robot
+from .methods import Method
+
+__all__ = ["limited_direction", "method_direction"]
+
+
+def method_direction(
+    meth: Method, J: np.ndarray, e: np.ndarray, alpha: str | float, damping: float | np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """M ``(k, m, m)``, ok ``(k,)``, ``d = J^T B e`` ``(k, n)`` and ``u = M B e`` ``(k, m)``."""
+    mm = J @ np.swapaxes(J, -1, -2)
+    b, ok = meth.matrix(mm, alpha=alpha, damping=damping)
+    be = np.einsum("kij,kj->ki", b, e)
+    return mm, ok, np.einsum("kji,kj->ki", J, be), np.einsum("kij,kj->ki", mm, be)
+
+
+def limited_direction(
+    meth: Method,
+    robot: Robot,
+    q: np.ndarray,
+    J: np.ndarray,
+    e: np.ndarray,
+    alpha: str | float,
+    damping: float | np.ndarray,
+    atol: float = 1e-12,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`method_direction` with an active set for the joint limits.
+
+    A limited joint within ``atol`` of a bound that ``d`` pushes further out is locked: its
+    Jacobian column is zeroed and the direction recomputed without it.
+
+    Returns:
+        M, ok, d, u as :func:`method_direction`, and ``(k,)`` True where B was defined before
+        locking but not after (the goal lies past a limit).
+    """
+    mm, ok, d, u = method_direction(meth, J, e, alpha, damping)
+    blocked = robot.limited & (
+        ((q <= robot.lower + atol) & (d < 0)) | ((q >= robot.upper - atol) & (d > 0))
+    )
+    rows = np.flatnonzero(np.any(blocked, axis=-1))
+    past_limit = np.zeros(ok.shape, dtype=bool)
+    if rows.size:
+        jb = np.where(blocked[rows, None, :], 0.0, J[rows])
+        lam = np.asarray(damping)
+        lam_b = lam[rows] if lam.ndim else damping
+        mm[rows], ok_b, d[rows], u[rows] = method_direction(meth, jb, e[rows], alpha, lam_b)
+        past_limit[rows] = ok[rows] & ~ok_b
+        ok[rows] = ok_b
+    return mm, ok, d, u, past_limit
