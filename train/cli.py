@@ -167,6 +167,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", default=None, help="write a bar plot (PNG) here")
     p.add_argument("--video", default=None, help="record one episode per method into DIR")
     p.set_defaults(func=_lazy("jacobian_ik.envs.evaluate", "run"))
+
+    p = sub.add_parser("train", help="train a method selector (SB3) on jacobian_ik/MethodSelect-*")
+    p.add_argument("--robot", default="puma", help="planar3, planar4, scara or puma")
+    p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"))
+    p.add_argument("--timesteps", type=int, default=300_000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="runs/selector", help="directory for model, config, logs")
+    p.add_argument("--n-envs", type=int, default=8, help="parallel envs (DummyVecEnv)")
+    p.add_argument("--eval-freq", type=int, default=10_000, help="validate every N steps")
+    p.add_argument("--cost", default="iterations", choices=("iterations", "flops"))
+    p.add_argument("--methods", default=None, help="action set, e.g. transpose,mlm (default)")
+    p.add_argument("--step", type=float, default=None, help="task-space step bound h")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_lazy("jacobian_ik.train.training", "run"))
+
+    p = sub.add_parser(
+        "evaluate-selector", help="a trained selector vs every baseline on held-out tasks"
+    )
+    p.add_argument("--robot", default="puma", help="planar3, planar4, scara or puma")
+    p.add_argument("--model", default=None, help="model.zip (default: the shipped model)")
+    p.add_argument("--episodes", type=int, default=500)
+    p.add_argument("--seed", type=int, default=1_000_000, help="first held-out task seed")
+    p.add_argument("--json", dest="json_path", default=None, help="write the table as JSON")
+    p.add_argument("--plot", default=None, help="write a bar plot (PNG) here")
+    p.set_defaults(func=_lazy("jacobian_ik.train.selector", "run"))
     return parser
 
 

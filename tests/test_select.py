@@ -1,0 +1,285 @@
+"""The method-selector env, its gates, training and evaluation."""
+
+from __future__ import annotations
+
+import json
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import jacobian_ik.envs  # noqa: F401  (registers the ids)
+from jacobian_ik.envs import SELECT_DEFAULTS, SELECT_IDS, GatePolicy, MethodSelectEnv
+from jacobian_ik.envs.select import iteration_ops
+from jacobian_ik.models import InvalidInputError, load
+from jacobian_ik.solvers.paper_data import TABLE1
+from jacobian_ik.train.cli import main
+from jacobian_ik.train.selector import (
+    BASELINES,
+    evaluate_selector,
+    held_out_tasks,
+    load_model,
+    rollout,
+    shipped_model,
+)
+from jacobian_ik.train.training import TrainConfig, train
+
+
+def test_checkers_pass(robot_name: str):
+    env = gym.make(SELECT_IDS[robot_name])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped)
+    assert env.spec.max_episode_steps == SELECT_DEFAULTS[robot_name].max_episode_steps
+
+
+@pytest.mark.parametrize("methods", [("transpose", "mlm"), ("pinv", "approx2", "levenberg")])
+def test_observations_finite_and_inside_the_space(methods):
+    env = MethodSelectEnv("scara", methods=methods)
+    rng = np.random.default_rng(0)
+    for seed in range(5):
+        obs, _ = env.reset(seed=seed)
+        for _ in range(60):
+            assert env.observation_space.contains(obs)
+            obs, reward, term, trunc, info = env.step(int(rng.integers(len(methods))))
+            assert np.isfinite(reward) and np.all(np.isfinite(info["q"]))
+            if term:
+                break
+
+
+def _direction(robot, q, e, method):
+    """Independent d = J^T B e and u = J d with numpy.linalg (no limits active)."""
+    jac = robot.jacobian(q)
+    mm = jac @ jac.T
+    b = np.eye(robot.m) if method == "transpose" else np.diag(1.0 / np.diag(mm))
+    d = jac.T @ b @ e
+    return d, jac @ d
+
+
+@pytest.mark.parametrize("method", ["transpose", "mlm"])
+def test_step_rule_moves_the_predicted_task_motion_by_h(method):
+    env = MethodSelectEnv("planar3", methods=(method,))
+    robot, h = env.robot, SELECT_DEFAULTS["planar3"].step
+    env.reset(seed=3, options={"q0": [0.3, 0.8, -0.5], "goal": [3.0, 2.0]})
+    q = env.core.q[0].copy()
+    e = env.core.e[0].copy()
+    d, u = _direction(robot, q, e, method)
+    xi_star = (e @ u) / (u @ u)
+    expected = q + min(h / np.linalg.norm(u), xi_star) * d
+    env.step(0)
+    np.testing.assert_allclose(env.core.q[0], expected, atol=1e-12)
+    assert np.linalg.norm(robot.jacobian(q) @ (expected - q)) == pytest.approx(h)
+
+
+def test_full_step_and_joint_step_options():
+    env = MethodSelectEnv("puma", step="full")
+    assert env.core.h is None
+    env = MethodSelectEnv("puma", step=0.01, step_space="joint")
+    env.reset(seed=0)
+    q = env.core.q[0].copy()
+    env.step(1)
+    assert np.linalg.norm(env.core.q[0] - q) <= 0.01 + 1e-12
+
+
+def test_cost_models():
+    it = MethodSelectEnv("puma")
+    fl = MethodSelectEnv("puma", cost="flops", methods=("transpose", "mlm", "pinv"))
+    np.testing.assert_array_equal(it.step_costs(), [1.0, 1.0])
+    n, m = 5, 3
+    ops = [iteration_ops(k, n, m) for k in ("transpose", "mlm", "pinv")]
+    np.testing.assert_allclose(fl.step_costs(), np.array(ops) / ops[0])
+    # Table 1's count of B is part of each iteration's count; the shared work is the same
+    pinv_b = sum(TABLE1["pinv"][m])
+    assert ops[2] - pinv_b > ops[0]
+    assert ops[1] - ops[0] == sum(TABLE1["mlm"][m]) + m
+    fl.reset(seed=1)
+    _, reward, *_, info = fl.step(2)
+    prev_floor = 0.1 * fl.tolerance
+    assert info["ops"] == ops[2]
+    assert np.isfinite(reward) and prev_floor > 0
+
+
+def test_unreachable_goal_never_succeeds():
+    env = MethodSelectEnv("planar3")
+    obs, info = env.reset(seed=0, options={"goal": [6.4, 0.0]})  # reach is 6 m
+    for _ in range(300):
+        obs, reward, term, trunc, info = env.step(1)
+        assert not term and not info["is_success"]
+        assert np.all(np.isfinite(obs)) and np.isfinite(reward)
+    assert info["distance"] > 0.3
+
+
+def test_bad_input_raises():
+    with pytest.raises(InvalidInputError, match="method"):
+        MethodSelectEnv("puma", methods=("transpose", "newton"))
+    with pytest.raises(InvalidInputError, match="distinct"):
+        MethodSelectEnv("puma", methods=("mlm", "mlm"))
+    with pytest.raises(InvalidInputError, match="cost"):
+        MethodSelectEnv("puma", cost="joules")
+    with pytest.raises(InvalidInputError, match="robot"):
+        MethodSelectEnv("kuka")
+    with pytest.raises(InvalidInputError, match="step"):
+        MethodSelectEnv("puma", step=-1.0)
+    env = MethodSelectEnv("puma")
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(0)
+    env.reset(seed=0)
+    with pytest.raises(InvalidInputError, match="action"):
+        env.step(2)
+    with pytest.raises(InvalidInputError, match="action"):
+        env.step("mlm")
+    with pytest.raises(InvalidInputError, match="gate"):
+        GatePolicy(("pinv",), MethodSelectEnv("puma", methods=("pinv",)).layout, "safeguard")
+
+
+def _run_gate(robot: str, rule: str, episodes: int = 40):
+    env = MethodSelectEnv(robot)
+    gate = GatePolicy.for_env(env, rule)
+    steps = []
+    for seed in range(episodes):
+        obs, info = env.reset(seed=seed)
+        for _ in range(SELECT_DEFAULTS[robot].max_episode_steps):
+            core = env.core
+            facts = {
+                "episode": seed,
+                "dist": float(core.dist[0]),
+                "obs": obs,
+                "uphill": core.predicted_ascent()[0].copy(),
+                "cos": [
+                    (core.e[0] @ core.u[0, k]) / (np.linalg.norm(core.e[0]) * np.linalg.norm(core.u[0, k]) + 1e-300)
+                    for k in range(core.k)
+                ],
+            }
+            action = int(gate.predict(obs)[0])
+            obs, _, term, _, info = env.step(action)
+            steps.append((facts, action, info))
+            if term:
+                break
+    return env, steps
+
+
+@pytest.mark.parametrize("robot", ["scara", "puma"])
+def test_safeguard_never_takes_an_uphill_step(robot):
+    env, steps = _run_gate(robot, "safeguard")
+    switched = 0
+    for facts, action, info in steps:
+        assert not info["predicted_ascent"]
+        # mLM unless its direction points uphill
+        assert action == (0 if facts["uphill"][1] else 1)
+        switched += action == 0
+    assert switched > 0  # the test has teeth: mLM does point uphill on these tasks
+
+
+def test_paper_gate_switches_after_a_step_without_progress():
+    _, steps = _run_gate("scara", "paper_gate")
+    switched = 0
+    for (f_prev, a_prev, info_prev), (facts, action, _) in zip(steps, steps[1:]):
+        if facts["episode"] != f_prev["episode"]:
+            assert action == 1  # a new episode starts with mLM
+            continue
+        stuck = a_prev == 1 and not info_prev["distance"] < f_prev["dist"]
+        assert action == (0 if stuck else 1)
+        switched += stuck
+    assert switched > 0
+
+
+def test_greedy_takes_the_better_aligned_direction():
+    _, steps = _run_gate("planar3", "greedy")
+    for facts, action, _ in steps:
+        cos = facts["cos"]
+        if abs(cos[0] - cos[1]) > 1e-6:
+            assert action == int(np.argmax(cos))
+
+
+def test_transpose_never_points_uphill():
+    _, steps = _run_gate("puma", "transpose", episodes=20)
+    assert not any(info["predicted_ascent"] for _, _, info in steps)
+
+
+def test_baselines_on_held_out_tasks_match_the_single_env():
+    """The batched evaluator replays exactly the single env's episodes."""
+    env = MethodSelectEnv("planar3")
+    tasks = held_out_tasks(env, 5, 77)
+    out = rollout(env, GatePolicy.for_env(env, "mlm"), tasks, 200)
+    for i in range(5):
+        env.reset(seed=77 + i)
+        np.testing.assert_array_equal(env.core.q[0], tasks[0][i])
+        n = 0
+        for n in range(1, 201):
+            *_, term, _, _ = env.step(1)
+            if term:
+                break
+        assert out["iterations"][i] == n
+        assert out["success"][i] == term
+    rows = evaluate_selector("planar3", None, episodes=20, seed=5)
+    assert [r.policy for r in rows] == list(BASELINES)
+    pinv = rows[-1]
+    assert pinv.success == 1.0 and pinv.mean_iterations < rows[0].mean_iterations
+
+
+def test_tiny_training_run_and_round_trip(tmp_path):
+    config = TrainConfig(robot="planar3", timesteps=256, n_envs=2, eval_freq=128, eval_episodes=2)
+    config.algo_kwargs = {"n_steps": 64, "batch_size": 64}
+    path = train(config, tmp_path, progress_bar=False)
+    assert path.is_file() and (tmp_path / "final_model.zip").is_file()
+    saved = json.loads((tmp_path / "config.json").read_text())
+    assert saved["robot"] == "planar3" and saved["algo"] == "ppo"
+    model, cfg = load_model(path)
+    assert cfg["timesteps"] == 256
+    env = MethodSelectEnv("planar3")
+    obs, _ = env.reset(seed=0)
+    a1, _ = model.predict(obs, deterministic=True)
+    model2, _ = load_model(path)
+    a2, _ = model2.predict(obs, deterministic=True)
+    assert int(a1) == int(a2) and env.action_space.contains(int(a1))
+
+
+def test_dqn_trains(tmp_path):
+    config = TrainConfig(robot="puma", algo="dqn", timesteps=300, n_envs=1, eval_freq=10_000)
+    config.algo_kwargs = {"learning_starts": 100}
+    path = train(config, tmp_path, progress_bar=False)
+    model, cfg = load_model(path)
+    assert cfg["algo"] == "dqn" and type(model).__name__ == "DQN"
+
+
+def test_shipped_models_exist(robot_name: str):
+    model, config = load_model(shipped_model(robot_name))
+    assert config["robot"] == robot_name
+    assert config["seed"] is not None and config["command"].startswith("jacobian-ik train")
+
+
+def test_evaluate_selector_cli_json(tmp_path, capsys):
+    out = tmp_path / "sel.json"
+    plot = tmp_path / "sel.png"
+    code = main(
+        ["evaluate-selector", "--robot", "puma", "--episodes", "20", "--json", str(out),
+         "--plot", str(plot)]
+    )
+    assert code == 0
+    payload = json.loads(out.read_text())
+    assert payload["robot"] == "puma"
+    assert [r["policy"] for r in payload["rows"]] == ["agent", *BASELINES]
+    for row in payload["rows"]:
+        assert {"success", "mean_iterations", "median_iterations", "flops"} <= set(row)
+        assert all(np.isfinite(v) for v in row.values() if isinstance(v, float))
+    assert plot.stat().st_size > 0
+    assert "agent vs best" in capsys.readouterr().out
+
+
+def test_evaluate_selector_rejects_wrong_robot(tmp_path):
+    assert main(["evaluate-selector", "--robot", "scara", "--model", str(shipped_model("puma"))]) == 2
+    assert main(["evaluate-selector", "--robot", "scara", "--model", str(tmp_path / "x.zip")]) == 2
+
+
+def test_rgb_array_frame():
+    env = gym.make(SELECT_IDS["planar3"], render_mode="rgb_array", width=64, height=48)
+    env.reset(seed=0)
+    env.step(1)
+    frame = env.render()
+    assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8
+    env.close()
+    assert load("planar3").n == 3

@@ -1,0 +1,332 @@
+"""``jacobian-ik evaluate-selector``: a trained selector against every baseline on held-out tasks.
+
+All policies solve the same tasks: task ``i`` is what ``env.reset(seed=seed + i)`` of the selector
+env draws (start and goal), so the numbers compare like with like. All tasks run in lockstep
+through :class:`jacobian_ik.envs.SelectCore` (the arithmetic of the env itself), with the
+policies' ``predict`` called on the whole batch.
+
+Counting:
+
+* ``iterations``: steps until ``|e| <= tolerance``; a task not solved within the episode
+  budget counts the whole budget (so ``mean_iterations`` penalises failures; the mean over the
+  solved tasks only is reported as ``mean_iterations_solved``).
+* ``flops``: mean arithmetic operations per task (:func:`jacobian_ik.envs.select.iteration_ops`)
+  of what the policy must compute per iteration: the chosen method (pure methods, the paper's
+  gate), mLM plus the transpose where it switches (safeguard), every candidate (greedy, and the
+  agent, whose observation holds every candidate's predicted motion). The agent's network is
+  extra and reported separately (``network_flops_per_step``).
+* ``ascending``: fraction of steps that increased the distance.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import asdict, dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+
+from ..envs import SELECT_DEFAULTS, GatePolicy, MethodSelectEnv, SelectCore
+from ..envs.select import DEFAULT_METHODS, sample_task
+from ..models import InvalidInputError
+
+__all__ = [
+    "BASELINES",
+    "DEFAULT_EVAL_SEED",
+    "SelectorRow",
+    "evaluate_selector",
+    "held_out_tasks",
+    "rollout",
+    "run",
+    "shipped_model",
+]
+
+#: The baselines, in table order (pinv runs in an env whose only action is pinv).
+BASELINES = ("transpose", "mlm", "paper_gate", "safeguard", "greedy", "pinv")
+
+#: Default first seed of the held-out tasks; training uses seeds far below it.
+DEFAULT_EVAL_SEED = 1_000_000
+
+
+@dataclass(frozen=True)
+class SelectorRow:
+    """One policy's outcome over the held-out tasks (see the module docstring)."""
+
+    policy: str
+    success: float
+    mean_iterations: float
+    median_iterations: float
+    mean_iterations_solved: float
+    flops: float
+    ascending: float
+    mlm_share: float
+    network_flops_per_step: int = 0
+
+
+def held_out_tasks(env: MethodSelectEnv, episodes: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """``q0 (episodes, n)`` and goals ``(episodes, m)``: task ``i`` = ``env.reset(seed=seed + i)``."""
+    q0, goal = [], []
+    for i in range(episodes):
+        rng, _ = seeding.np_random(seed + i)
+        a, b = sample_task(env.robot, rng, env.goal_distance, env.goal_spread)
+        q0.append(a)
+        goal.append(b)
+    return np.array(q0), np.array(goal)
+
+
+def rollout(
+    env: MethodSelectEnv,
+    policy: Any,
+    tasks: tuple[np.ndarray, np.ndarray],
+    max_steps: int,
+    evaluates: str = "chosen",
+) -> dict[str, np.ndarray]:
+    """Run ``policy`` on every task in lockstep; per-task arrays.
+
+    Args:
+        env: A selector env (its robot, action set, step rule and tolerance are used).
+        policy: Anything with SB3's ``predict(obs, deterministic=True)``.
+        tasks: ``(q0, goal)`` from :func:`held_out_tasks`.
+        max_steps: Iteration budget.
+        evaluates: What the policy computes per step: ``"chosen"`` (the chosen method),
+            ``"all"`` (every candidate) or ``"safeguard"`` (mLM, plus the transpose when taken).
+
+    Returns:
+        ``success``, ``iterations``, ``ops``, ``ascents``, ``steps`` and ``mlm_steps``.
+    """
+    core = SelectCore(
+        env.robot, env.methods, env.core.h, env.core.step_space, env.tolerance, env.core.alpha
+    )
+    core.set_tasks(*tasks)
+    n_tasks = core.q.shape[0]
+    done = core.dist <= env.tolerance
+    iterations = np.zeros(n_tasks, dtype=int)
+    ops = np.zeros(n_tasks)
+    ascents = np.zeros(n_tasks, dtype=int)
+    mlm_steps = np.zeros(n_tasks, dtype=int)
+    mlm = env.methods.index("mlm") if "mlm" in env.methods else -1
+    all_ops = float(core.ops.sum())
+    for _ in range(max_steps):
+        if done.all():
+            break
+        active = ~done
+        actions = np.asarray(policy.predict(core.observe(), deterministic=True)[0]).reshape(-1)
+        facts = core.step(actions, active)
+        if evaluates == "all":
+            step_ops = np.full(n_tasks, all_ops)
+        elif evaluates == "safeguard":
+            step_ops = core.ops[mlm] + np.where(actions == mlm, 0.0, facts["ops"])
+        else:
+            step_ops = facts["ops"].astype(float)
+        iterations += active
+        ops += np.where(active, step_ops, 0.0)
+        ascents += active & facts["ascended"]
+        mlm_steps += active & (actions == mlm)
+        done |= core.dist <= env.tolerance
+    success = core.dist <= env.tolerance
+    return {
+        "success": success,
+        "iterations": iterations,
+        "ops": ops,
+        "ascents": ascents,
+        "steps": iterations,
+        "mlm_steps": mlm_steps,
+    }
+
+
+def _row(name: str, out: dict[str, np.ndarray], network_flops: int = 0) -> SelectorRow:
+    it, ok = out["iterations"], out["success"]
+    steps = max(int(out["steps"].sum()), 1)
+    return SelectorRow(
+        policy=name,
+        success=float(ok.mean()),
+        mean_iterations=float(it.mean()),
+        median_iterations=float(np.median(it)),
+        mean_iterations_solved=float(it[ok].mean()) if ok.any() else 0.0,
+        flops=float(out["ops"].mean()),
+        ascending=float(out["ascents"].sum() / steps),
+        mlm_share=float(out["mlm_steps"].sum() / steps),
+        network_flops_per_step=int(network_flops),
+    )
+
+
+def network_flops(model: Any) -> int:
+    """Multiply-adds x 2 of one forward pass of an SB3 model's action network."""
+    import torch
+
+    total = 0
+    net = getattr(model.policy, "q_net", None) or model.policy
+    for module in net.modules():
+        if isinstance(module, torch.nn.Linear):
+            total += 2 * module.in_features * module.out_features
+    if hasattr(model.policy, "value_net"):  # PPO: the value head is not needed to act
+        v = model.policy.value_net
+        total -= 2 * v.in_features * v.out_features
+        for module in model.policy.mlp_extractor.value_net.modules():
+            if isinstance(module, torch.nn.Linear):
+                total -= 2 * module.in_features * module.out_features
+    return total
+
+
+def shipped_model(robot: str) -> Path:
+    """Path of the trained selector shipped for ``robot`` (``train/models/<robot>/model.zip``)."""
+    path = Path(str(resources.files("jacobian_ik.train").joinpath("models", robot, "model.zip")))
+    if not path.is_file():
+        raise InvalidInputError(f"no shipped selector model for {robot!r} (looked at {path})")
+    return path
+
+
+def load_model(path: str | Path) -> tuple[Any, dict[str, Any]]:
+    """An SB3 model and its training config (``config.json`` next to it, if present)."""
+    from stable_baselines3 import DQN, PPO
+
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"`model` must be a saved SB3 model (.zip), not found: {path}")
+    config_path = path.with_name("config.json")
+    config = json.loads(config_path.read_text()) if config_path.is_file() else {}
+    algo = config.get("algo", "ppo")
+    cls = {"ppo": PPO, "dqn": DQN}.get(algo)
+    if cls is None:
+        raise InvalidInputError(f"unknown algo {algo!r} in {config_path}")
+    return cls.load(str(path), device="cpu"), config
+
+
+def evaluate_selector(
+    robot: str,
+    model: Any = None,
+    episodes: int = 500,
+    seed: int = DEFAULT_EVAL_SEED,
+    env_kwargs: dict[str, Any] | None = None,
+    baselines: tuple[str, ...] = BASELINES,
+) -> list[SelectorRow]:
+    """The agent (if given) and the baselines on ``episodes`` held-out tasks.
+
+    Args:
+        robot: Robot name.
+        model: An SB3 model (or anything with ``predict``), or None for the baselines only.
+        episodes: Number of tasks.
+        seed: Task ``i`` is drawn as ``env.reset(seed=seed + i)``.
+        env_kwargs: Options of :class:`MethodSelectEnv` (the model's training config).
+        baselines: Which baselines to run.
+    """
+    if int(episodes) < 1:
+        raise InvalidInputError(f"`episodes` must be >= 1, got {episodes!r}")
+    kwargs = dict(env_kwargs or {})
+    kwargs["robot"] = robot
+    env = MethodSelectEnv(**kwargs)
+    limit = SELECT_DEFAULTS[robot].max_episode_steps
+    tasks = held_out_tasks(env, int(episodes), int(seed))
+    rows = []
+    if model is not None:
+        flops = network_flops(model) if hasattr(model, "policy") else 0
+        rows.append(_row("agent", rollout(env, model, tasks, limit, "all"), flops))
+    gate_kwargs = dict(kwargs, methods=DEFAULT_METHODS)
+    gate_env = MethodSelectEnv(**gate_kwargs)
+    for name in baselines:
+        if name == "pinv":
+            pinv_env = MethodSelectEnv(**dict(kwargs, methods=("pinv",)))
+            policy = GatePolicy.for_env(pinv_env, "pinv")
+            rows.append(_row(name, rollout(pinv_env, policy, tasks, limit)))
+            continue
+        policy = GatePolicy.for_env(gate_env, name)
+        evaluates = {"greedy": "all", "safeguard": "safeguard"}.get(name, "chosen")
+        rows.append(_row(name, rollout(gate_env, policy, tasks, limit, evaluates)))
+    return rows
+
+
+def format_table(rows: list[SelectorRow]) -> str:
+    """The rows as a fixed-width text table."""
+    header = ["policy", "success %", "mean it", "median it", "mean it (solved)", "ops/task",
+              "ascending %", "mLM %"]
+    cells = [
+        [
+            r.policy,
+            f"{100 * r.success:.1f}",
+            f"{r.mean_iterations:.1f}",
+            f"{r.median_iterations:.0f}",
+            f"{r.mean_iterations_solved:.1f}",
+            f"{r.flops:.0f}",
+            f"{100 * r.ascending:.2f}",
+            f"{100 * r.mlm_share:.1f}",
+        ]
+        for r in rows
+    ]
+    widths = [max(len(c) for c in col) for col in zip(header, *cells)]
+    lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths))]
+    lines.append("  ".join("-" * w for w in widths))
+    lines += ["  ".join(c.rjust(w) for c, w in zip(row, widths)) for row in cells]
+    return "\n".join(lines)
+
+
+def _plot(rows: list[SelectorRow], path: str, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [r.policy for r in rows]
+    colors = ["tab:red" if r.policy == "agent" else "tab:blue" for r in rows]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    axes[0].bar(labels, [100 * r.success for r in rows], color=colors)
+    axes[0].set_ylabel("success [%]")
+    axes[1].bar(labels, [r.mean_iterations for r in rows], color=colors)
+    axes[1].set_ylabel("mean iterations (failures = budget)")
+    axes[2].bar(labels, [r.flops for r in rows], color=colors)
+    axes[2].set_ylabel("operations per task")
+    for ax in axes:
+        ax.tick_params(axis="x", rotation=45)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``evaluate-selector`` subcommand. Returns 0."""
+    if args.robot not in SELECT_DEFAULTS:
+        raise InvalidInputError(
+            f"unknown robot {args.robot!r}; known: {', '.join(SELECT_DEFAULTS)}"
+        )
+    path = Path(args.model) if args.model else shipped_model(args.robot)
+    model, config = load_model(path)
+    if config.get("robot", args.robot) != args.robot:
+        raise InvalidInputError(
+            f"the model at {path} was trained for {config['robot']!r}, not {args.robot!r}"
+        )
+    env_kwargs = config.get("env_kwargs", {})
+    rows = evaluate_selector(args.robot, model, int(args.episodes), int(args.seed), env_kwargs)
+    d = SELECT_DEFAULTS[args.robot]
+    title = (
+        f"{args.robot}: {args.episodes} held-out tasks from seed {args.seed}, step h = "
+        f"{env_kwargs.get('step', d.step)} (task space), tolerance {d.tolerance}, budget "
+        f"{d.max_episode_steps}; model {path}"
+    )
+    print(title)
+    print(format_table(rows))
+    best = [r for r in rows if r.policy in ("transpose", "mlm", "paper_gate", "safeguard")]
+    agent = rows[0]
+    best_it = min(r.mean_iterations for r in best)
+    best_ok = max(r.success for r in best)
+    print(
+        f"\nagent vs best of transpose/mlm/paper_gate/safeguard: success "
+        f"{100 * agent.success:.1f} % vs {100 * best_ok:.1f} %, mean iterations "
+        f"{agent.mean_iterations:.1f} vs {best_it:.1f} ({100 * (agent.mean_iterations / best_it - 1):+.1f} %)"
+    )
+    if args.json_path:
+        payload = {
+            "robot": args.robot,
+            "episodes": int(args.episodes),
+            "seed": int(args.seed),
+            "model": str(path),
+            "config": config,
+            "rows": [asdict(r) for r in rows],
+        }
+        Path(args.json_path).write_text(json.dumps(payload, indent=2))
+    if args.plot:
+        _plot(rows, args.plot, title)
+    return 0

@@ -1,0 +1,187 @@
+"""``jacobian-ik train``: learn, step by step, when to use modified LM and when the transpose.
+
+Stable-Baselines3 trains PPO (default) or DQN on ``jacobian_ik/MethodSelect-<Robot>-v0``
+(:class:`jacobian_ik.envs.MethodSelectEnv`) with SB3's own pieces: ``make_vec_env`` (DummyVecEnv;
+on 2 cores it is as fast as SubprocVecEnv), ``EvalCallback`` (periodic validation on separately
+seeded tasks, keeps the best model), ``CheckpointCallback``, TensorBoard logging and the
+progress bar. ``torch`` runs single-threaded (with two threads and another process on the other
+core, PPO's update became 15-35x slower on this kind of machine).
+
+The output directory holds ``model.zip`` (the checkpoint with the best validation return, which
+``evaluate-selector`` loads), ``final_model.zip``, ``config.json`` (everything needed to rebuild
+the env and repeat the run), ``evaluations.npz``, ``checkpoints/`` and ``tb/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..envs import SELECT_IDS
+from ..models import InvalidInputError
+
+__all__ = ["ALGOS", "TrainConfig", "run", "train"]
+
+ALGOS = ("ppo", "dqn")
+
+#: PPO settings used for the shipped models (SB3 defaults except where noted).
+PPO_KWARGS: dict[str, Any] = {
+    "n_steps": 256,  # x 8 envs = 2048 per update, SB3's default batch of experience
+    "batch_size": 256,
+    "gamma": 0.995,  # episodes last 10-300 steps; a per-step cost needs a long horizon
+    "ent_coef": 0.01,
+    "learning_rate": 3e-4,
+    "policy_kwargs": {"net_arch": [64, 64]},
+}
+
+DQN_KWARGS: dict[str, Any] = {
+    "learning_starts": 2_000,
+    "buffer_size": 100_000,
+    "exploration_fraction": 0.2,
+    "gamma": 0.995,
+    "target_update_interval": 2_000,
+    "train_freq": 4,
+    "policy_kwargs": {"net_arch": [64, 64]},
+}
+
+
+@dataclass
+class TrainConfig:
+    """A training run (written to ``config.json``)."""
+
+    robot: str
+    algo: str = "ppo"
+    timesteps: int = 300_000
+    seed: int = 0
+    n_envs: int = 8
+    eval_freq: int = 10_000
+    eval_episodes: int = 100
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    algo_kwargs: dict[str, Any] = field(default_factory=dict)
+    command: str = ""
+    seconds: float = 0.0
+    versions: dict[str, str] = field(default_factory=dict)
+
+
+def _versions() -> dict[str, str]:
+    import gymnasium
+    import numpy
+    import stable_baselines3
+    import torch
+
+    return {
+        "python": sys.version.split()[0],
+        "numpy": numpy.__version__,
+        "gymnasium": gymnasium.__version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "torch": torch.__version__,
+    }
+
+
+def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Path:
+    """Train a selector; returns the path of ``model.zip`` in ``out``.
+
+    The validation env uses seeds from ``seed + 10_000``; the held-out tasks of
+    ``evaluate-selector`` start at seed 1 000 000, so validation and test never share tasks.
+    """
+    import torch
+    from stable_baselines3 import DQN, PPO
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.env_util import make_vec_env
+
+    if config.robot not in SELECT_IDS:
+        raise InvalidInputError(
+            f"unknown robot {config.robot!r}; known: {', '.join(SELECT_IDS)}"
+        )
+    if config.algo not in ALGOS:
+        raise InvalidInputError(f"unknown algo {config.algo!r}; known: {', '.join(ALGOS)}")
+    if config.timesteps < 1 or config.n_envs < 1:
+        raise InvalidInputError(
+            f"`timesteps` and `n_envs` must be >= 1, got {config.timesteps}, {config.n_envs}"
+        )
+    torch.set_num_threads(1)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    env_id = SELECT_IDS[config.robot]
+    kwargs = dict(config.env_kwargs)
+    env = make_vec_env(env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=kwargs)
+    eval_env = make_vec_env(env_id, n_envs=1, seed=config.seed + 10_000, env_kwargs=kwargs)
+    defaults = PPO_KWARGS if config.algo == "ppo" else DQN_KWARGS
+    algo_kwargs = {**defaults, **config.algo_kwargs}
+    if config.algo == "ppo":
+        algo_kwargs["batch_size"] = min(algo_kwargs["batch_size"], algo_kwargs["n_steps"] * config.n_envs)
+    config.algo_kwargs = algo_kwargs
+    try:
+        import tensorboard  # noqa: F401
+
+        tb: str | None = str(out / "tb")
+    except ImportError:
+        tb = None
+    cls = PPO if config.algo == "ppo" else DQN
+    model = cls(
+        "MlpPolicy",
+        env,
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+        tensorboard_log=tb,
+        **algo_kwargs,
+    )
+    freq = max(config.eval_freq // config.n_envs, 1)
+    callbacks = [
+        EvalCallback(
+            eval_env,
+            n_eval_episodes=config.eval_episodes,
+            eval_freq=freq,
+            best_model_save_path=str(out),
+            log_path=str(out),
+            deterministic=True,
+            verbose=0,
+        ),
+        CheckpointCallback(save_freq=max(5 * freq, 1), save_path=str(out / "checkpoints")),
+    ]
+    start = time.perf_counter()
+    model.learn(config.timesteps, callback=callbacks, progress_bar=progress_bar)
+    config.seconds = round(time.perf_counter() - start, 1)
+    config.versions = _versions()
+    model.save(str(out / "final_model.zip"))
+    best = out / "best_model.zip"
+    if best.is_file():
+        shutil.move(str(best), str(out / "model.zip"))
+    else:  # the run was shorter than one evaluation period
+        shutil.copy(str(out / "final_model.zip"), str(out / "model.zip"))
+    (out / "config.json").write_text(json.dumps(asdict(config), indent=2) + "\n")
+    env.close()
+    eval_env.close()
+    return out / "model.zip"
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``train`` subcommand. Returns 0."""
+    env_kwargs: dict[str, Any] = {}
+    if args.cost != "iterations":
+        env_kwargs["cost"] = args.cost
+    if args.methods:
+        env_kwargs["methods"] = list(args.methods.split(","))
+    if args.step is not None:
+        env_kwargs["step"] = args.step
+    config = TrainConfig(
+        robot=args.robot,
+        algo=args.algo,
+        timesteps=int(args.timesteps),
+        seed=int(args.seed),
+        n_envs=int(args.n_envs),
+        eval_freq=int(args.eval_freq),
+        env_kwargs=env_kwargs,
+        command="jacobian-ik " + " ".join(sys.argv[1:]) if sys.argv[1:] else "",
+    )
+    path = train(config, args.out, progress_bar=not args.no_progress)
+    print(f"trained {config.algo} on {config.robot} for {config.timesteps} steps in "
+          f"{config.seconds:.0f} s; model: {path}")
+    return 0
