@@ -79,7 +79,7 @@ class GatePolicy:
         episode_start: Any = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """Actions ``(...)`` int64 for observations ``(..., size)``; SB3 style ``(action, state)``."""
+        """Actions ``(...)`` int64 for observations ``(..., size)``; returns ``(action, state)``."""
         obs = np.asarray(observation, dtype=float)
         lead = obs.shape[:-1]
         if self.rule not in GATES:

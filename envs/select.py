@@ -125,7 +125,7 @@ def sample_task(
     distance: tuple[float, float],
     spread: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """A start ``q0`` uniform within the limits and a reachable goal, as the reach env draws them."""
+    """A start ``q0`` uniform within the limits and a reachable goal, as in the reach env."""
     q0 = robot.random_q(rng)
     goal = sample_goal(robot, rng, q0, robot.fk(q0), distance, spread)
     return q0, goal
@@ -146,11 +146,18 @@ class SelectLayout:
     ``log_trace``      1             ``log10(tr M)`` clipped to [-8, 8]
     ``cosine``         k             cosine between ``e`` and method k's predicted motion ``u_k``
     ``remaining``      k             ``|e - xi_k u_k| / |e|``, method k's linearised outcome
+    ``uphill``         k             1 where ``<e, u_k> <= 0`` (method k would not move), else 0
     ``cos``, ``sin``   n_r each      of the revolute joints
     ``limited``        n_l           limited joints scaled to [-1, 1] over their range
     ``last_action``    k             one-hot of the previous action (zeros at the start)
     ``last_progress``  1             ``log(|e_prev| / |e|)`` of the previous step, clipped [-1, 1]
+    ``no_progress``    1             1 if the previous step did not shorten the distance, else 0
     =================  ============  ============================================================
+
+    The two flags repeat, as exact 0/1, what the ``cosine`` and ``last_progress`` signs say: a
+    stalled step (an uphill method gets ``xi = 0``) leaves the rest of the observation unchanged,
+    and without an unmistakable input a deterministic policy that chose the stalling method once
+    chooses it forever.
 
     Everything is cheaper than the pseudo-inverse: ``M`` (which the pseudo-inverse needs too) and
     ``O(m^2)`` products per method; no inverse, determinant or eigenvalue.
@@ -173,13 +180,22 @@ class SelectLayout:
             "log_trace": 1,
             "cosine": k,
             "remaining": k,
+            "uphill": k,
             "cos": self.rev.size,
             "sin": self.rev.size,
             "limited": self.lim.size,
             "last_action": k,
             "last_progress": 1,
+            "no_progress": 1,
         }
-        lows = {"log_error": -2.0, "diag": 0.0, "log_trace": -8.0, "remaining": 0.0}
+        lows = {
+            "log_error": -2.0,
+            "diag": 0.0,
+            "log_trace": -8.0,
+            "remaining": 0.0,
+            "uphill": 0.0,
+            "no_progress": 0.0,
+        }
         highs = {"log_error": 6.0, "log_trace": 8.0}
         self.slices: dict[str, slice] = {}
         low, high = [], []
@@ -277,9 +293,9 @@ class SelectCore:
         obs = np.zeros((n_tasks, lay.size))
         dist = np.maximum(self.dist, 1e-300)
         obs[:, lay.slices["direction"]] = self.e / dist[:, None]
-        obs[:, lay.slices["log_error"]] = np.clip(
-            np.log10(dist / self.tolerance), -2.0, 6.0
-        )[:, None]
+        obs[:, lay.slices["log_error"]] = np.clip(np.log10(dist / self.tolerance), -2.0, 6.0)[
+            :, None
+        ]
         tr = np.trace(self.M, axis1=-2, axis2=-1)
         trs = np.maximum(tr, 1e-300)[:, None]
         obs[:, lay.slices["diag"]] = np.diagonal(self.M, axis1=-2, axis2=-1) / trs
@@ -295,6 +311,7 @@ class SelectCore:
         )
         rem = self.e[:, None, :] - self.xi[..., None] * self.u
         obs[:, lay.slices["remaining"]] = np.linalg.norm(rem, axis=-1) / dist[:, None]
+        obs[:, lay.slices["uphill"]] = eu <= 0.0
         qr = self.q[:, lay.rev]
         obs[:, lay.slices["cos"]] = np.cos(qr)
         obs[:, lay.slices["sin"]] = np.sin(qr)
@@ -305,6 +322,7 @@ class SelectCore:
         onehot[np.flatnonzero(started), self.last_action[started]] = 1.0
         obs[:, lay.slices["last_action"]] = onehot
         obs[:, lay.slices["last_progress"]] = np.clip(self.last_progress, -1.0, 1.0)[:, None]
+        obs[:, lay.slices["no_progress"]] = (started & (self.last_progress <= 0.0))[:, None]
         return np.clip(obs, lay.space.low, lay.space.high).astype(np.float32)
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> dict[str, np.ndarray]:
@@ -372,7 +390,7 @@ class MethodSelectEnv(gym.Env):
         robot: ``"planar3"``, ``"planar4"``, ``"scara"`` or ``"puma"``.
         methods: The action set, 1 to 8 distinct method names.
         backend: ``"analytic"`` or ``"mujoco"``.
-        step: Bound ``h`` (default per robot, :data:`SELECT_DEFAULTS`); ``"full"`` for the full step.
+        step: Bound ``h`` (default per robot, :data:`SELECT_DEFAULTS`); ``"full"``: full step.
         step_space: ``"task"`` (default) or ``"joint"``.
         tolerance: Success threshold (default per robot).
         cost: ``"iterations"`` or ``"flops"``.
@@ -465,7 +483,11 @@ class MethodSelectEnv(gym.Env):
             q0 = self.robot.random_q(self.np_random)
         if goal is None:
             goal = sample_goal(
-                self.robot, self.np_random, q0, self.robot.fk(q0), self.goal_distance,
+                self.robot,
+                self.np_random,
+                q0,
+                self.robot.fk(q0),
+                self.goal_distance,
                 self.goal_spread,
             )
         self.core.set_tasks(q0[None], goal[None])
@@ -501,7 +523,6 @@ class MethodSelectEnv(gym.Env):
             ops=int(facts["ops"][0]),
         )
         return self.core.observe()[0], reward, bool(info["is_success"]), False, info
-
 
     def render(self) -> np.ndarray | None:
         """An RGB frame ``(height, width, 3)`` uint8 of the arm, the goal and the trail."""

@@ -10,14 +10,26 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError, Robot
+from . import fast
 from .direction import limited_direction, method_direction
-from .methods import ALPHAS, get_method
+from .methods import ALPHAS, Method, get_method
 from .step import check_step, step_coefficient
 
 __all__ = ["DEFAULT_METHOD", "STATUSES", "SolveResult", "solve"]
 
 #: Final statuses of a task.
 STATUSES = ("converged", "max_iter", "stalled", "singular", "limit")
+
+#: Implementations of the iteration: ``auto`` picks the compiled one where it applies.
+ENGINES = ("auto", "numpy", "numba")
+
+#: Progress that counts for ``patience``: the error must shrink by this fraction (0.1 %).
+#: (A task creeping along a joint limit improves by ~1e-4 % per iteration for hundreds of
+#: iterations without ever converging.)
+STALL_RTOL = 1e-3
+
+#: Status names by the compiled kernel's codes.
+_CODES = ("converged", "max_iter", "stalled", "singular", "limit")
 
 #: The method ``solve`` uses when none is given (see :func:`solve`).
 DEFAULT_METHOD = "levenberg"
@@ -83,6 +95,9 @@ def solve(
     patience: int | None = None,
     fallback: str | None = None,
     record: bool = False,
+    restarts: int = 0,
+    seed: int | None = None,
+    engine: str = "auto",
 ) -> SolveResult:
     """Solve ``k(q) = goal`` from ``q0`` with one of the paper's methods.
 
@@ -119,13 +134,23 @@ def solve(
         joint_limits: Clip the limited joints into range after each step.
         backtrack: Halve ``xi`` while the actual error grows (default: on for full steps,
             off for bounded steps).
-        patience: A task whose best error has not improved for this many iterations is
+        patience: A task whose error has not fallen below ``1 - STALL_RTOL`` (0.1 %) of its
+            value at the last such improvement for this many iterations is
             ``stalled`` (or ``limit`` when a joint sits at a limit). Default 30 for full steps,
             20 000 for bounded steps.
         fallback: A method (e.g. ``"transpose"``) used for one step wherever ``method``'s
             step would not shorten the distance (``<e, M B e> <= 0``), as the paper advises
             for mLM. Without it such a task ends ``stalled``.
         record: Keep the trajectories.
+        restarts: Re-solve each task that did not converge from up to this many random
+            configurations within the limits (drawn from ``seed``). Off by default: a local
+            method that ends at a joint limit usually needs another arm branch, and only a new
+            start finds it. ``iterations`` then counts all attempts.
+        seed: Seed of the restart configurations.
+        engine: ``"auto"`` (the compiled kernels of :mod:`jacobian_ik.solvers.fast` where they
+            apply: numba installed, analytic kinematics, ``levenberg``/``lm``, the full step, no
+            fallback, no recording; numpy otherwise), ``"numpy"`` (the reference
+            implementation) or ``"numba"`` (raise if the kernel does not apply).
 
     Returns:
         A :class:`SolveResult`. An unreachable goal ends as ``stalled``, ``limit`` or
@@ -163,6 +188,28 @@ def solve(
     if patience is None:
         patience = 30 if full else 20_000
 
+    if engine not in ENGINES:
+        raise InvalidInputError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
+    if isinstance(restarts, bool) or int(restarts) != restarts or restarts < 0:
+        raise InvalidInputError(f"`restarts` must be an integer >= 0, got {restarts!r}")
+    restarts = int(restarts)
+    if record and restarts:
+        raise InvalidInputError("`record` keeps one trajectory per task; use restarts=0")
+    compiled = (
+        engine != "numpy"
+        and fast.AVAILABLE
+        and fast.kernel_spec(robot) is not None
+        and name in ("levenberg", "lm")
+        and full
+        and fallback_meth is None
+        and not record
+    )
+    if engine == "numba" and not compiled:
+        raise InvalidInputError(
+            "engine='numba' needs numba, the analytic backend, method levenberg or lm, the full "
+            "step (step=None), no fallback and record=False"
+        )
+
     q0 = cast(np.ndarray, robot.check_q(q0, "q0"))
     goal = cast(np.ndarray, robot.check_x(goal, "goal"))
     lead = np.broadcast_shapes(q0.shape[:-1], goal.shape[:-1])
@@ -176,6 +223,110 @@ def solve(
         )
     n_tasks = q.shape[0]
 
+    if compiled:
+        q, it, codes, final_err = fast.solve_kernel(
+            robot,
+            q,
+            xf,
+            tol=tol,
+            max_iter=max_iter,
+            patience=patience,
+            adaptive=adaptive,
+            damping=1.0 if adaptive else float(damping),
+            lm=name == "lm",
+            joint_limits=joint_limits,
+            backtrack=bool(backtrack),
+        )
+        iterations, status = it.astype(int), np.array(_CODES, dtype="<U9")[codes]
+        fallbacks = np.zeros(n_tasks, dtype=int)
+        traj_q: list[np.ndarray] = []
+        traj_x: list[np.ndarray] = []
+    else:
+        q, iterations, status, fallbacks, traj_q, traj_x = _iterate(
+            robot,
+            meth,
+            q,
+            xf,
+            alpha,
+            damping,
+            adaptive,
+            step,
+            step_space,
+            tol,
+            max_iter,
+            joint_limits,
+            bool(backtrack),
+            patience,
+            fallback_meth,
+            record,
+            full,
+        )
+        final_err = np.linalg.norm(xf - robot.fk(q), axis=-1)
+
+    rng = np.random.default_rng(seed)
+    for _ in range(restarts):
+        bad = np.flatnonzero(status != "converged")
+        if bad.size == 0:
+            break
+        sub = solve(
+            robot,
+            robot.random_q(rng, bad.size),
+            xf[bad],
+            method,
+            alpha=alpha if meth.uses_alpha else None,
+            damping=damping,
+            step=step,
+            step_space=step_space,
+            tol=tol,
+            max_iter=max_iter,
+            joint_limits=joint_limits,
+            backtrack=backtrack,
+            patience=patience,
+            fallback=fallback,
+            engine=engine,
+        )
+        q[bad], status[bad], final_err[bad] = sub.q, sub.status, sub.error
+        iterations[bad] += sub.iterations
+        fallbacks[bad] += sub.fallbacks if sub.fallbacks is not None else 0
+
+    shape_q = (*lead, robot.n)
+    trajectory = task_trajectory = None
+    if record:
+        trajectory = np.moveaxis(np.stack(traj_q), 0, -2).reshape(*lead, -1, robot.n)
+        task_trajectory = np.moveaxis(np.stack(traj_x), 0, -2).reshape(*lead, -1, robot.m)
+    return SolveResult(
+        q=q.reshape(shape_q),
+        iterations=iterations.reshape(lead),
+        status=status.reshape(lead),
+        error=final_err.reshape(lead),
+        seconds=time.perf_counter() - t_start,
+        fallbacks=fallbacks.reshape(lead),
+        trajectory=trajectory,
+        task_trajectory=task_trajectory,
+    )
+
+
+def _iterate(
+    robot: Robot,
+    meth: Method,
+    q: np.ndarray,
+    xf: np.ndarray,
+    alpha: str | float,
+    damping: float | str,
+    adaptive: bool,
+    step: float | None,
+    step_space: str,
+    tol: float,
+    max_iter: int,
+    joint_limits: bool,
+    backtrack: bool,
+    patience: int,
+    fallback_meth: Method | None,
+    record: bool,
+    full: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[np.ndarray], list[np.ndarray]]:
+    """The numpy reference loop: all tasks in lockstep, each frozen once finished."""
+    n_tasks = q.shape[0]
     x, jac = robot.fk_jacobian(q)
     err = np.linalg.norm(xf - x, axis=-1)
     iterations = np.zeros(n_tasks, dtype=int)
@@ -256,8 +407,8 @@ def solve(
         q[idx], x[idx], jac[idx], err[idx] = q_new, x_new, j_new, err_new
         iterations[idx[moving]] += 1
 
-        improved = err[idx] < best[idx] * (1.0 - 1e-12)
-        best[idx] = np.minimum(best[idx], err[idx])
+        improved = err[idx] < best[idx] * (1.0 - STALL_RTOL)
+        best[idx] = np.where(improved, err[idx], best[idx])
         since_best[idx] = np.where(improved, 0, since_best[idx] + 1)
         done = err[idx] <= tol
         status[idx[done & ok]] = "converged"
@@ -274,19 +425,4 @@ def solve(
             traj_q.append(q.copy())
             traj_x.append(x.copy())
 
-    final_err = np.linalg.norm(xf - x, axis=-1)
-    shape_q = (*lead, robot.n)
-    trajectory = task_trajectory = None
-    if record:
-        trajectory = np.moveaxis(np.stack(traj_q), 0, -2).reshape(*lead, -1, robot.n)
-        task_trajectory = np.moveaxis(np.stack(traj_x), 0, -2).reshape(*lead, -1, robot.m)
-    return SolveResult(
-        q=q.reshape(shape_q),
-        iterations=iterations.reshape(lead),
-        status=status.reshape(lead),
-        error=final_err.reshape(lead),
-        seconds=time.perf_counter() - t_start,
-        fallbacks=fallbacks.reshape(lead),
-        trajectory=trajectory,
-        task_trajectory=task_trajectory,
-    )
+    return q, iterations, status, fallbacks, traj_q, traj_x

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import warnings
 
@@ -45,7 +46,7 @@ def test_observations_finite_and_inside_the_space(methods):
         obs, _ = env.reset(seed=seed)
         for _ in range(60):
             assert env.observation_space.contains(obs)
-            obs, reward, term, trunc, info = env.step(int(rng.integers(len(methods))))
+            obs, reward, term, _trunc, info = env.step(int(rng.integers(len(methods))))
             assert np.isfinite(reward) and np.all(np.isfinite(info["q"]))
             if term:
                 break
@@ -107,7 +108,7 @@ def test_unreachable_goal_never_succeeds():
     env = MethodSelectEnv("planar3")
     obs, info = env.reset(seed=0, options={"goal": [6.4, 0.0]})  # reach is 6 m
     for _ in range(300):
-        obs, reward, term, trunc, info = env.step(1)
+        obs, reward, term, _trunc, info = env.step(1)
         assert not term and not info["is_success"]
         assert np.all(np.isfinite(obs)) and np.isfinite(reward)
     assert info["distance"] > 0.3
@@ -150,7 +151,8 @@ def _run_gate(robot: str, rule: str, episodes: int = 40):
                 "obs": obs,
                 "uphill": core.predicted_ascent()[0].copy(),
                 "cos": [
-                    (core.e[0] @ core.u[0, k]) / (np.linalg.norm(core.e[0]) * np.linalg.norm(core.u[0, k]) + 1e-300)
+                    (core.e[0] @ core.u[0, k])
+                    / (np.linalg.norm(core.e[0]) * np.linalg.norm(core.u[0, k]) + 1e-300)
                     for k in range(core.k)
                 ],
             }
@@ -164,7 +166,7 @@ def _run_gate(robot: str, rule: str, episodes: int = 40):
 
 @pytest.mark.parametrize("robot", ["scara", "puma"])
 def test_safeguard_never_takes_an_uphill_step(robot):
-    env, steps = _run_gate(robot, "safeguard")
+    _env, steps = _run_gate(robot, "safeguard")
     switched = 0
     for facts, action, info in steps:
         assert not info["predicted_ascent"]
@@ -177,7 +179,7 @@ def test_safeguard_never_takes_an_uphill_step(robot):
 def test_paper_gate_switches_after_a_step_without_progress():
     _, steps = _run_gate("scara", "paper_gate")
     switched = 0
-    for (f_prev, a_prev, info_prev), (facts, action, _) in zip(steps, steps[1:]):
+    for (f_prev, a_prev, info_prev), (facts, action, _) in itertools.pairwise(steps):
         if facts["episode"] != f_prev["episode"]:
             assert action == 1  # a new episode starts with mLM
             continue
@@ -208,12 +210,11 @@ def test_baselines_on_held_out_tasks_match_the_single_env():
     for i in range(5):
         env.reset(seed=77 + i)
         np.testing.assert_array_equal(env.core.q[0], tasks[0][i])
-        n = 0
-        for n in range(1, 201):
+        steps, term = 0, False
+        while steps < 200 and not term:
             *_, term, _, _ = env.step(1)
-            if term:
-                break
-        assert out["iterations"][i] == n
+            steps += 1
+        assert out["iterations"][i] == steps
         assert out["success"][i] == term
     rows = evaluate_selector("planar3", None, episodes=20, seed=5)
     assert [r.policy for r in rows] == list(BASELINES)
@@ -247,7 +248,7 @@ def test_dqn_trains(tmp_path):
 
 
 def test_shipped_models_exist(robot_name: str):
-    model, config = load_model(shipped_model(robot_name))
+    _model, config = load_model(shipped_model(robot_name))
     assert config["robot"] == robot_name
     assert config["seed"] is not None and config["command"].startswith("jacobian-ik train")
 
@@ -256,8 +257,17 @@ def test_evaluate_selector_cli_json(tmp_path, capsys):
     out = tmp_path / "sel.json"
     plot = tmp_path / "sel.png"
     code = main(
-        ["evaluate-selector", "--robot", "puma", "--episodes", "20", "--json", str(out),
-         "--plot", str(plot)]
+        [
+            "evaluate-selector",
+            "--robot",
+            "puma",
+            "--episodes",
+            "20",
+            "--json",
+            str(out),
+            "--plot",
+            str(plot),
+        ]
     )
     assert code == 0
     payload = json.loads(out.read_text())
@@ -271,7 +281,9 @@ def test_evaluate_selector_cli_json(tmp_path, capsys):
 
 
 def test_evaluate_selector_rejects_wrong_robot(tmp_path):
-    assert main(["evaluate-selector", "--robot", "scara", "--model", str(shipped_model("puma"))]) == 2
+    assert (
+        main(["evaluate-selector", "--robot", "scara", "--model", str(shipped_model("puma"))]) == 2
+    )
     assert main(["evaluate-selector", "--robot", "scara", "--model", str(tmp_path / "x.zip")]) == 2
 
 

@@ -68,7 +68,7 @@ class SelectorRow:
 
 
 def held_out_tasks(env: MethodSelectEnv, episodes: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """``q0 (episodes, n)`` and goals ``(episodes, m)``: task ``i`` = ``env.reset(seed=seed + i)``."""
+    """``q0 (episodes, n)``, goals ``(episodes, m)``: task ``i`` is ``env.reset(seed=seed + i)``."""
     q0, goal = [], []
     for i in range(episodes):
         rng, _ = seeding.np_random(seed + i)
@@ -241,8 +241,16 @@ def evaluate_selector(
 
 def format_table(rows: list[SelectorRow]) -> str:
     """The rows as a fixed-width text table."""
-    header = ["policy", "success %", "mean it", "median it", "mean it (solved)", "ops/task",
-              "ascending %", "mLM %"]
+    header = [
+        "policy",
+        "success %",
+        "mean it",
+        "median it",
+        "mean it (solved)",
+        "ops/task",
+        "ascending %",
+        "mLM %",
+    ]
     cells = [
         [
             r.policy,
@@ -315,7 +323,8 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"\nagent vs best of transpose/mlm/paper_gate/safeguard: success "
         f"{100 * agent.success:.1f} % vs {100 * best_ok:.1f} %, mean iterations "
-        f"{agent.mean_iterations:.1f} vs {best_it:.1f} ({100 * (agent.mean_iterations / best_it - 1):+.1f} %)"
+        f"{agent.mean_iterations:.1f} vs {best_it:.1f} "
+        f"({100 * (agent.mean_iterations / best_it - 1):+.1f} %)"
     )
     if args.json_path:
         payload = {

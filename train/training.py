@@ -60,7 +60,7 @@ class TrainConfig:
     timesteps: int = 300_000
     seed: int = 0
     n_envs: int = 8
-    eval_freq: int = 10_000
+    eval_freq: int = 25_000
     eval_episodes: int = 100
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -96,9 +96,7 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
     from stable_baselines3.common.env_util import make_vec_env
 
     if config.robot not in SELECT_IDS:
-        raise InvalidInputError(
-            f"unknown robot {config.robot!r}; known: {', '.join(SELECT_IDS)}"
-        )
+        raise InvalidInputError(f"unknown robot {config.robot!r}; known: {', '.join(SELECT_IDS)}")
     if config.algo not in ALGOS:
         raise InvalidInputError(f"unknown algo {config.algo!r}; known: {', '.join(ALGOS)}")
     if config.timesteps < 1 or config.n_envs < 1:
@@ -115,7 +113,9 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
     defaults = PPO_KWARGS if config.algo == "ppo" else DQN_KWARGS
     algo_kwargs = {**defaults, **config.algo_kwargs}
     if config.algo == "ppo":
-        algo_kwargs["batch_size"] = min(algo_kwargs["batch_size"], algo_kwargs["n_steps"] * config.n_envs)
+        algo_kwargs["batch_size"] = min(
+            algo_kwargs["batch_size"], algo_kwargs["n_steps"] * config.n_envs
+        )
     config.algo_kwargs = algo_kwargs
     try:
         import tensorboard  # noqa: F401
@@ -162,6 +162,29 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
     return out / "model.zip"
 
 
+def command_line(config: TrainConfig, out: str | Path) -> str:
+    """The ``jacobian-ik train`` command that repeats ``config``, every setting spelled out."""
+    parts = [
+        "jacobian-ik train",
+        f"--robot {config.robot}",
+        f"--algo {config.algo}",
+        f"--timesteps {config.timesteps}",
+        f"--seed {config.seed}",
+        f"--n-envs {config.n_envs}",
+        f"--eval-freq {config.eval_freq}",
+        f"--eval-episodes {config.eval_episodes}",
+    ]
+    kw = config.env_kwargs
+    if "cost" in kw:
+        parts.append(f"--cost {kw['cost']}")
+    if "methods" in kw:
+        parts.append(f"--methods {','.join(kw['methods'])}")
+    if "step" in kw:
+        parts.append(f"--step {kw['step']}")
+    parts.append(f"--out {out}")
+    return " ".join(parts)
+
+
 def run(args: argparse.Namespace) -> int:
     """The ``train`` subcommand. Returns 0."""
     env_kwargs: dict[str, Any] = {}
@@ -178,10 +201,13 @@ def run(args: argparse.Namespace) -> int:
         seed=int(args.seed),
         n_envs=int(args.n_envs),
         eval_freq=int(args.eval_freq),
+        eval_episodes=int(args.eval_episodes),
         env_kwargs=env_kwargs,
-        command="jacobian-ik " + " ".join(sys.argv[1:]) if sys.argv[1:] else "",
     )
+    config.command = command_line(config, args.out)
     path = train(config, args.out, progress_bar=not args.no_progress)
-    print(f"trained {config.algo} on {config.robot} for {config.timesteps} steps in "
-          f"{config.seconds:.0f} s; model: {path}")
+    print(
+        f"trained {config.algo} on {config.robot} for {config.timesteps} steps in "
+        f"{config.seconds:.0f} s; model: {path}"
+    )
     return 0

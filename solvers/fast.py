@@ -1,0 +1,382 @@
+"""Compiled (numba) kernels of :func:`jacobian_ik.solvers.solve`'s damped least-squares path.
+
+The numpy implementation in :mod:`.solve` is the reference: this module repeats its algorithm
+line for line (Levenberg or Levenberg-Marquardt with error-scaled or fixed damping, the full step
+``xi = min(1, xi*)``, backtracking, joint-limit clipping with the active set, patience, the same
+statuses) for the analytic kinematics of the four robots, one task per loop iteration. The tests
+compare both paths task by task. Differences are rounding only (a 2x2/3x3 Gauss-Jordan inverse
+here, LAPACK there).
+
+``solve()`` uses this path automatically (``engine="auto"``) when numba is installed, the robot
+uses the analytic backend and the options are the default kind (``levenberg``/``lm``, full
+step, no fallback, no recording); ``engine="numpy"`` forces the reference.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models import Robot
+from ..models.compiled import AVAILABLE, kernel_spec, nb
+
+if nb is not None:
+    from ..models.compiled import fkj
+
+#: Status codes of the kernel, in the order of :data:`jacobian_ik.solvers.solve.STATUSES`.
+CONVERGED, MAX_ITER, STALLED, SINGULAR, LIMIT = 0, 1, 2, 3, 4
+
+#: Relative progress that resets the patience counter (``solve.STALL_RTOL``).
+STALL_RTOL = 1e-3
+
+#: Tasks below this count run serially (thread start-up costs more than it saves).
+PARALLEL_MIN = 64
+
+
+if nb is not None:
+
+    @nb.njit(cache=True)
+    def _direction(J, e, lam, lm, cols, A, B, be, d, u):  # pragma: no cover - compiled
+        """d = J^T B e, u = M B e with B = (M + lam A)^-1 over the columns ``cols``; ok flag."""
+        m, n = J.shape
+        for i in range(m):
+            for k in range(i, m):
+                s = 0.0
+                for j in range(n):
+                    if cols[j]:
+                        s += J[i, j] * J[k, j]
+                A[i, k] = s
+                A[k, i] = s
+        diag = np.empty(m)
+        for i in range(m):
+            diag[i] = A[i, i]
+        for i in range(m):
+            A[i, i] += lam * (diag[i] if lm else 1.0)
+        # Gauss-Jordan with partial pivoting: B = A^-1, det = product of pivots (with sign)
+        W = A.copy()
+        for i in range(m):
+            for k in range(m):
+                B[i, k] = 1.0 if i == k else 0.0
+        det = 1.0
+        for c in range(m):
+            piv = c
+            big = abs(W[c, c])
+            for r in range(c + 1, m):
+                if abs(W[r, c]) > big:
+                    big = abs(W[r, c])
+                    piv = r
+            if big == 0.0:
+                return False
+            if piv != c:
+                det = -det
+                for k in range(m):
+                    W[c, k], W[piv, k] = W[piv, k], W[c, k]
+                    B[c, k], B[piv, k] = B[piv, k], B[c, k]
+            pv = W[c, c]
+            det *= pv
+            for k in range(m):
+                W[c, k] /= pv
+                B[c, k] /= pv
+            for r in range(m):
+                if r != c:
+                    f = W[r, c]
+                    if f != 0.0:
+                        for k in range(m):
+                            W[r, k] -= f * W[c, k]
+                            B[r, k] -= f * B[c, k]
+        if not det > 0.0:
+            return False
+        for i in range(m):
+            s = 0.0
+            for k in range(m):
+                s += B[i, k] * e[k]
+            if not np.isfinite(s):
+                return False
+            be[i] = s
+        for j in range(n):
+            s = 0.0
+            if cols[j]:
+                for i in range(m):
+                    s += J[i, j] * be[i]
+            d[j] = s
+        for i in range(m):
+            A[i, i] -= lam * (diag[i] if lm else 1.0)  # back to M
+        for i in range(m):
+            s = 0.0
+            for k in range(m):
+                s += A[i, k] * be[k]
+            u[i] = s
+        return True
+
+    @nb.njit(cache=True)
+    def _norm_err(goal, x, e):  # pragma: no cover - compiled
+        s = 0.0
+        for i in range(x.shape[0]):
+            e[i] = goal[i] - x[i]
+            s += e[i] * e[i]
+        return np.sqrt(s)
+
+    @nb.njit(cache=True)
+    def _trial(
+        kind, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en
+    ):  # pragma: no cover
+        for j in range(q.shape[0]):
+            v = q[j] + xi * d[j]
+            if joint_limits and limited[j]:
+                v = min(max(v, lower[j]), upper[j])
+            qn[j] = v
+        fkj(kind, par, qn, xn, Jn)
+        return _norm_err(goal, xn, en)
+
+    @nb.njit(cache=True)
+    def _solve_one(
+        kind,
+        par,
+        q,
+        goal,
+        lower,
+        upper,
+        limited,
+        tol,
+        max_iter,
+        patience,
+        adaptive,
+        damping,
+        lm,
+        joint_limits,
+        backtrack,
+    ):  # pragma: no cover
+        """Solve one task in place (q); returns (iterations, status, error)."""
+        n = q.shape[0]
+        m = goal.shape[0]
+        x = np.empty(m)
+        J = np.empty((m, n))
+        e = np.empty(m)
+        xn = np.empty(m)
+        Jn = np.empty((m, n))
+        en = np.empty(m)
+        qn = np.empty(n)
+        A = np.empty((m, m))
+        B = np.empty((m, m))
+        be = np.empty(m)
+        d = np.empty(n)
+        u = np.empty(m)
+        cols = np.ones(n, dtype=np.bool_)
+        fkj(kind, par, q, x, J)
+        err = _norm_err(goal, x, e)
+        if err <= tol:
+            return 0, CONVERGED, err
+        iterations = 0
+        best = err
+        since = 0
+        status = MAX_ITER
+        for _ in range(max_iter):
+            lam = max(err * err, 1e-300) if adaptive else damping
+            for j in range(n):
+                cols[j] = True
+            ok = _direction(J, e, lam, lm, cols, A, B, be, d, u)
+            if joint_limits:
+                blocked = False
+                for j in range(n):
+                    if limited[j] and (
+                        (q[j] <= lower[j] + 1e-12 and d[j] < 0.0)
+                        or (q[j] >= upper[j] - 1e-12 and d[j] > 0.0)
+                    ):
+                        cols[j] = False
+                        blocked = True
+                if blocked:
+                    ok_b = _direction(J, e, lam, lm, cols, A, B, be, d, u)
+                    if ok and not ok_b:
+                        status = LIMIT
+                    ok = ok_b
+            if not ok:
+                if status != LIMIT:
+                    status = SINGULAR
+                return iterations, status, err
+            eu = 0.0
+            uu = 0.0
+            for i in range(m):
+                eu += e[i] * u[i]
+                uu += u[i] * u[i]
+            xi = min(1.0, eu / uu) if (eu > 0.0 and uu > 1e-300) else 0.0
+            err_new = _trial(
+                kind, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en
+            )
+            if backtrack:
+                for _h in range(10):
+                    if not (err_new > err and xi > 0.0):
+                        break
+                    xi *= 0.5
+                    err_new = _trial(
+                        kind,
+                        par,
+                        q,
+                        d,
+                        xi,
+                        lower,
+                        upper,
+                        limited,
+                        joint_limits,
+                        qn,
+                        xn,
+                        Jn,
+                        goal,
+                        en,
+                    )
+                if err_new > err:
+                    xi = 0.0
+            moving = xi > 0.0
+            if moving:
+                for j in range(n):
+                    q[j] = qn[j]
+                for i in range(m):
+                    x[i] = xn[i]
+                    e[i] = en[i]
+                    for j in range(n):
+                        J[i, j] = Jn[i, j]
+                err = err_new
+                iterations += 1
+            improved = err < best * (1.0 - STALL_RTOL)
+            if improved:
+                best = err
+            since = 0 if improved else since + 1
+            if err <= tol:
+                return iterations, CONVERGED, err
+            if not moving or since >= patience:
+                at_limit = False
+                for j in range(n):
+                    if limited[j] and (q[j] <= lower[j] + 1e-9 or q[j] >= upper[j] - 1e-9):
+                        at_limit = True
+                return iterations, (LIMIT if at_limit else STALLED), err
+        return iterations, status, err
+
+    @nb.njit(cache=True)
+    def _solve_serial(
+        kind,
+        par,
+        q,
+        goal,
+        lower,
+        upper,
+        limited,
+        tol,
+        max_iter,
+        patience,
+        adaptive,
+        damping,
+        lm,
+        joint_limits,
+        backtrack,
+        it,
+        st,
+        er,
+    ):  # pragma: no cover
+        for t in range(q.shape[0]):
+            it[t], st[t], er[t] = _solve_one(
+                kind,
+                par,
+                q[t],
+                goal[t],
+                lower,
+                upper,
+                limited,
+                tol,
+                max_iter,
+                patience,
+                adaptive,
+                damping,
+                lm,
+                joint_limits,
+                backtrack,
+            )
+
+    @nb.njit(cache=True, parallel=True)
+    def _solve_parallel(
+        kind,
+        par,
+        q,
+        goal,
+        lower,
+        upper,
+        limited,
+        tol,
+        max_iter,
+        patience,
+        adaptive,
+        damping,
+        lm,
+        joint_limits,
+        backtrack,
+        it,
+        st,
+        er,
+    ):  # pragma: no cover
+        for t in nb.prange(q.shape[0]):
+            it[t], st[t], er[t] = _solve_one(
+                kind,
+                par,
+                q[t],
+                goal[t],
+                lower,
+                upper,
+                limited,
+                tol,
+                max_iter,
+                patience,
+                adaptive,
+                damping,
+                lm,
+                joint_limits,
+                backtrack,
+            )
+
+
+def solve_kernel(
+    robot: Robot,
+    q: np.ndarray,
+    goal: np.ndarray,
+    *,
+    tol: float,
+    max_iter: int,
+    patience: int,
+    adaptive: bool,
+    damping: float,
+    lm: bool,
+    joint_limits: bool,
+    backtrack: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Run the compiled solver on ``q (N, n)`` (modified in place) and ``goal (N, m)``.
+
+    Returns:
+        ``q``, iterations ``(N,)``, status codes ``(N,)`` and final errors ``(N,)``.
+    """
+    spec = kernel_spec(robot)
+    assert AVAILABLE and spec is not None, "no compiled kernel for this robot"
+    kind, par = spec
+    n_tasks = q.shape[0]
+    q = np.ascontiguousarray(q, dtype=float)
+    goal = np.ascontiguousarray(goal, dtype=float)
+    it = np.zeros(n_tasks, dtype=np.int64)
+    st = np.zeros(n_tasks, dtype=np.int64)
+    er = np.zeros(n_tasks)
+    fn = _solve_parallel if n_tasks >= PARALLEL_MIN else _solve_serial
+    fn(
+        kind,
+        par,
+        q,
+        goal,
+        robot.lower,
+        robot.upper,
+        robot.limited,
+        float(tol),
+        int(max_iter),
+        int(patience),
+        bool(adaptive),
+        float(damping),
+        bool(lm),
+        bool(joint_limits),
+        bool(backtrack),
+        it,
+        st,
+        er,
+    )
+    return q, it, st, er
