@@ -25,8 +25,12 @@ from .core import (
     task_distance,
     wrap_task,
 )
+from .fast import StepKernel
 
-__all__ = ["ReachEnv", "check_task_options"]
+__all__ = ["ENGINES", "ReachEnv", "check_task_options"]
+
+#: Implementations of the step: ``auto`` uses the compiled one where it applies.
+ENGINES = ("auto", "numpy", "numba")
 
 #: Configurations kept for the rendered end-effector trail.
 TRAIL_LENGTH = 200
@@ -127,6 +131,9 @@ class ReachEnv(gym.Env):
         render_mode: None, ``"rgb_array"`` or ``"human"``.
         width: Frame width [px].
         height: Frame height [px].
+        engine: ``"auto"`` (the compiled step of :mod:`jacobian_ik.envs.fast` where it applies:
+            numba, analytic kinematics, flat observations), ``"numpy"`` (the reference) or
+            ``"numba"`` (raise where the compiled step does not apply).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}  # type: ignore[misc]
@@ -145,6 +152,7 @@ class ReachEnv(gym.Env):
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
+        engine: str = "auto",
     ) -> None:
         defaults = robot_defaults(robot)
         check_choice("backend", backend, BACKENDS)
@@ -172,6 +180,15 @@ class ReachEnv(gym.Env):
         self.width, self.height = int(width), int(height)
 
         self.layout = ObsLayout(self.robot, defaults.workspace)
+        self.engine = check_choice("engine", engine, ENGINES)
+        kernel = StepKernel(self.robot, self.layout)
+        use = engine != "numpy" and kernel.ok and not self.goal_conditioned
+        if engine == "numba" and not use:
+            raise InvalidInputError(
+                "engine='numba' needs numba, the analytic backend and goal_conditioned=False"
+            )
+        #: The compiled step, or None for the numpy path.
+        self.kernel: StepKernel | None = kernel if use else None
         self.observation_space = self.layout.space(self.goal_conditioned)
         self.action_space = spaces.Box(-1.0, 1.0, (self.robot.n,), dtype=np.float32)
         if self.goal_conditioned:
@@ -216,6 +233,8 @@ class ReachEnv(gym.Env):
         """Apply ``dq = step_size * action``; return obs, reward, terminated, False, info."""
         if self.goal is None:
             raise gym.error.ResetNeeded("call reset() before step()")
+        if self.kernel is not None:
+            return self._fast_step(action)
         a = check_action(action, (self.robot.n,))
         self.q = self.robot.clip(self.q + self.step_size * a)
         self.x = self.robot.fk(self.q)
@@ -226,6 +245,29 @@ class ReachEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return obs, reward, bool(info["is_success"]), False, info
+
+    def _fast_step(self, action: ArrayLike) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """The compiled step: the same arithmetic as the numpy path in one call."""
+        assert self.kernel is not None and self.goal is not None
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            a = None
+        if a is None or a.shape != (self.robot.n,):
+            check_action(action, (self.robot.n,))  # raises the numpy path's error
+        obs, self.x, dist = self.kernel.single(self.q, a, self.step_size, self.goal)
+        if dist < 0.0:
+            check_action(action, (self.robot.n,))  # non-finite: the same error
+        if self.render_mode is not None:
+            self.trail.append(self.q.copy())
+        success = dist <= self.tolerance
+        info: dict[str, Any] = {"distance": dist, "is_success": success, "q": self.q.copy()}
+        if self.method is not None:
+            info["method"] = self.method
+        reward = -dist if self.reward_type == "dense" else -float(dist > self.tolerance)
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, success, False, info
 
     def _get_obs(self) -> Any:
         assert self.goal is not None

@@ -123,9 +123,12 @@ class ReachVectorEnv(VectorEnv):
         self._trails[i].clear()
         self._trails[i].append(self.q[i].copy())
 
-    def _obs_info(self) -> tuple[Any, dict[str, Any], np.ndarray]:
-        obs = self.layout.build(self.q, self.x, self.goal, self.goal_conditioned)
-        dist = task_distance(self.x, self.goal, self.robot.angular_task)
+    def _obs_info(
+        self, obs: Any = None, dist: np.ndarray | None = None
+    ) -> tuple[Any, dict[str, Any], np.ndarray]:
+        if obs is None or dist is None:
+            obs = self.layout.build(self.q, self.x, self.goal, self.goal_conditioned)
+            dist = task_distance(self.x, self.goal, self.robot.angular_task)
         success = dist <= self.tolerance
         info: dict[str, Any] = {"distance": dist, "is_success": success, "q": self.q.copy()}
         if self.method is not None:
@@ -172,19 +175,38 @@ class ReachVectorEnv(VectorEnv):
         """Step every sub-environment (resetting those whose episode ended at the last step)."""
         if self._rngs is None:
             raise InvalidInputError("call reset() before step()")
-        a = check_action(actions, (self.num_envs, self.robot.n))
         resetting = self._autoreset.copy()
         moving = ~resetting
-        q_new = self.robot.clip(self.q + self.step_size * a)
-        self.q[moving] = q_new[moving]
-        self.x = self.robot.fk(self.q)  # one batched call
+        kernel = self.template.kernel
+        obs = dist = None
+        if kernel is not None:
+            shape = (self.num_envs, self.robot.n)
+            try:
+                a = np.ascontiguousarray(actions, dtype=np.float64)
+            except (TypeError, ValueError):
+                a = None
+            if a is None or a.shape != shape:
+                check_action(actions, shape)  # raises the numpy path's error
+            obs, self.x, dist, bad = kernel.batch(self.q, a, moving, self.step_size, self.goal)
+            if bad >= 0:
+                check_action(actions, shape)  # non-finite: the same error
+        else:
+            a = check_action(actions, (self.num_envs, self.robot.n))
+            q_new = self.robot.clip(self.q + self.step_size * a)
+            self.q[moving] = q_new[moving]
+            self.x = self.robot.fk(self.q)  # one batched call
         self.elapsed[moving] += 1
         if self.render_mode is not None:
             for i in np.flatnonzero(moving):
                 self._trails[i].append(self.q[i].copy())
-        for i in np.flatnonzero(resetting):
+        reset_rows = np.flatnonzero(resetting)
+        for i in reset_rows:
             self._reset_one(int(i), {})
-        obs, info, reward = self._obs_info()
+        if obs is not None and dist is not None and reset_rows.size:
+            r = reset_rows
+            obs[r] = self.layout.build(self.q[r], self.x[r], self.goal[r], False)
+            dist[r] = task_distance(self.x[r], self.goal[r], self.robot.angular_task)
+        obs, info, reward = self._obs_info(obs, dist)
         terminated = info["is_success"] & moving
         truncated = np.zeros(self.num_envs, dtype=bool)
         if self.max_episode_steps is not None:

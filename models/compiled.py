@@ -48,7 +48,7 @@ def kernel_spec(robot: Robot) -> tuple[int, np.ndarray] | None:
 if nb is not None:
 
     @nb.njit(cache=True, fastmath=False)
-    def fkj(kind, par, q, x, J):  # pragma: no cover - compiled
+    def fkj(kind, par, q, x, J):
         """k(q) into x (m,) and J(q) into J (m, n), eqs 18-20 (as models/*/kinematics.py)."""
         n = q.shape[0]
         if kind == PLANAR or kind == PLANAR_ANGLE:

@@ -35,7 +35,7 @@ PARALLEL_MIN = 64
 if nb is not None:
 
     @nb.njit(cache=True)
-    def _direction(J, e, lam, lm, cols, A, B, be, d, u):  # pragma: no cover - compiled
+    def _direction(J, e, lam, lm, cols, A, B, be, d, u):
         """d = J^T B e, u = M B e with B = (M + lam A)^-1 over the columns ``cols``; ok flag."""
         m, n = J.shape
         for i in range(m):
@@ -108,7 +108,7 @@ if nb is not None:
         return True
 
     @nb.njit(cache=True)
-    def _norm_err(goal, x, e):  # pragma: no cover - compiled
+    def _norm_err(goal, x, e):
         s = 0.0
         for i in range(x.shape[0]):
             e[i] = goal[i] - x[i]
@@ -116,9 +116,7 @@ if nb is not None:
         return np.sqrt(s)
 
     @nb.njit(cache=True)
-    def _trial(
-        kind, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en
-    ):  # pragma: no cover
+    def _trial(kind, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en):
         for j in range(q.shape[0]):
             v = q[j] + xi * d[j]
             if joint_limits and limited[j]:
@@ -144,7 +142,7 @@ if nb is not None:
         lm,
         joint_limits,
         backtrack,
-    ):  # pragma: no cover
+    ):
         """Solve one task in place (q); returns (iterations, status, error)."""
         n = q.shape[0]
         m = goal.shape[0]
@@ -269,7 +267,7 @@ if nb is not None:
         it,
         st,
         er,
-    ):  # pragma: no cover
+    ):
         for t in range(q.shape[0]):
             it[t], st[t], er[t] = _solve_one(
                 kind,
@@ -309,7 +307,7 @@ if nb is not None:
         it,
         st,
         er,
-    ):  # pragma: no cover
+    ):
         for t in nb.prange(q.shape[0]):
             it[t], st[t], er[t] = _solve_one(
                 kind,

@@ -88,3 +88,49 @@ def test_compiled_kinematics_match_the_numpy_models(robot_name: str, rng):
             np.testing.assert_allclose(x, x_ref[i], atol=1e-12)
             np.testing.assert_allclose(jac, j_ref[i], atol=1e-12)
     assert kernel_spec(load(robot_name, backend="mujoco")) is None
+
+
+def test_compiled_env_step_equals_the_numpy_step(robot_name: str):
+    import gymnasium as gym
+
+    import jacobian_ik.envs
+    from jacobian_ik.envs import ENV_IDS
+
+    gym.register_envs(jacobian_ik.envs)
+    env_id = ENV_IDS[robot_name]
+    fast_env, ref_env = gym.make(env_id, engine="numba"), gym.make(env_id, engine="numpy")
+    rng = np.random.default_rng(0)
+    fast_env.reset(seed=1)
+    ref_env.reset(seed=1)
+    n = fast_env.unwrapped.robot.n
+    for _ in range(300):
+        action = rng.uniform(-1.5, 1.5, n).astype(np.float32)  # also outside the box
+        a, b = fast_env.step(action), ref_env.step(action)
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1:4] == b[1:4] and type(a[1]) is float and type(a[2]) is bool
+        np.testing.assert_array_equal(a[4]["q"], b[4]["q"])
+        if a[2] or a[3]:
+            fast_env.reset()
+            ref_env.reset()
+    for bad in ([np.nan] * n, [0.0] * (n + 1), "x"):
+        with pytest.raises(InvalidInputError, match="action"):
+            fast_env.step(bad)
+    vec = {
+        e: gym.make_vec(env_id, 16, vectorization_mode="vector_entry_point", engine=e)
+        for e in ("numba", "numpy")
+    }
+    obs = {e: v.reset(seed=5)[0] for e, v in vec.items()}
+    np.testing.assert_array_equal(obs["numba"], obs["numpy"])
+    for _ in range(250):  # long enough for autoresets
+        action = rng.uniform(-1, 1, (16, n))
+        a, b = vec["numba"].step(action), vec["numpy"].step(action)
+        for x, y in zip(a[:4], b[:4]):
+            np.testing.assert_array_equal(x, y)
+    q_before = vec["numba"].unwrapped.q.copy()
+    action = rng.uniform(-1, 1, (16, n))
+    action[7, 0] = np.inf
+    with pytest.raises(InvalidInputError, match="finite"):
+        vec["numba"].step(action)
+    np.testing.assert_array_equal(vec["numba"].unwrapped.q, q_before)  # nothing moved
+    with pytest.raises(InvalidInputError, match="engine"):
+        gym.make(env_id, engine="numba", goal_conditioned=True)

@@ -1,0 +1,188 @@
+"""Compiled (numba) step of the reach environments: joint update, kinematics and observation.
+
+One call does what :meth:`ReachEnv.step` and :meth:`ReachVectorEnv.step` do in numpy (clip the
+action to [-1, 1], ``q += step_size * a``, clip the limited joints, ``x = k(q)``, the flat
+observation of :class:`jacobian_ik.envs.core.ObsLayout` and the wrapped task distance), so a
+single env step costs one compiled call instead of ~40 numpy calls on arrays of 3-5 numbers.
+The numpy code stays the reference (``engine="numpy"``); the tests compare both step by step.
+
+It applies to the analytic kinematics and flat observations; the MuJoCo backend and
+``goal_conditioned=True`` run the numpy path.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..models.compiled import AVAILABLE, kernel_spec, nb
+
+__all__ = ["AVAILABLE", "StepKernel"]
+
+if nb is not None:
+    from ..models.compiled import fkj
+
+    @nb.njit(cache=True)
+    def _step_one(
+        kind, par, q, a, step, lower, upper, limited, goal, angular, rev, lim, obs, x, jac
+    ):
+        """Update q in place, write the observation row, return the distance (-1: bad action)."""
+        n = q.shape[0]
+        for j in range(n):
+            if not np.isfinite(a[j]):
+                return -1.0
+        for j in range(n):
+            v = q[j] + step * min(max(a[j], -1.0), 1.0)
+            if limited[j]:
+                v = min(max(v, lower[j]), upper[j])
+            q[j] = v
+        fkj(kind, par, q, x, jac)
+        return _observe(q, x, goal, angular, rev, lim, obs)
+
+    @nb.njit(cache=True)
+    def _observe(q, x, goal, angular, rev, lim, obs):
+        m = goal.shape[0]
+        nr = rev.shape[0]
+        k = 0
+        for i in range(nr):
+            obs[k] = np.cos(q[rev[i]])
+            k += 1
+        for i in range(nr):
+            obs[k] = np.sin(q[rev[i]])
+            k += 1
+        for i in range(lim.shape[0]):
+            obs[k] = q[lim[i]]
+            k += 1
+        two_pi = 2.0 * np.pi
+        for i in range(m):
+            v = x[i]
+            if angular[i]:
+                v = ((v + np.pi) % two_pi) - np.pi
+            obs[k + i] = v
+            obs[k + m + i] = goal[i]
+        s = 0.0
+        for i in range(m):
+            e = goal[i] - x[i]
+            if angular[i]:
+                e = ((e + np.pi) % two_pi) - np.pi
+            obs[k + 2 * m + i] = e
+            s += e * e
+        return np.sqrt(s)
+
+    @nb.njit(cache=True)
+    def _step_single(kind, par, q, a, step, lower, upper, limited, goal, angular, rev, lim, size):
+        m, n = goal.shape[0], q.shape[0]
+        obs = np.empty(size)
+        x = np.empty(m)
+        jac = np.empty((m, n))
+        dist = _step_one(
+            kind, par, q, a, step, lower, upper, limited, goal, angular, rev, lim, obs, x, jac
+        )
+        return obs.astype(np.float32), x, dist
+
+    @nb.njit(cache=True)
+    def _step_batch(
+        kind, par, q, a, moving, step, lower, upper, limited, goal, angular, rev, lim, size
+    ):
+        k, n = q.shape
+        m = goal.shape[1]
+        obs = np.empty((k, size), dtype=np.float32)
+        row = np.empty(size)
+        xs = np.empty((k, m))
+        dist = np.empty(k)
+        jac = np.empty((m, n))
+        zero = np.zeros(n)
+        for i in range(k):  # validate every row first: nothing moves on a bad action
+            for j in range(n):
+                if not np.isfinite(a[i, j]):
+                    return obs, xs, dist, i
+        for i in range(k):
+            act = a[i] if moving[i] else zero
+            d = _step_one(
+                kind,
+                par,
+                q[i],
+                act,
+                step,
+                lower,
+                upper,
+                limited,
+                goal[i],
+                angular,
+                rev,
+                lim,
+                row,
+                xs[i],
+                jac,
+            )
+            if d < 0.0:
+                return obs, xs, dist, i
+            dist[i] = d
+            for j in range(size):
+                obs[i, j] = row[j]
+        return obs, xs, dist, -1
+
+
+class StepKernel:
+    """The compiled step for one env's robot and layout (None-like when it does not apply).
+
+    Args:
+        robot: The env's robot.
+        layout: The env's :class:`jacobian_ik.envs.core.ObsLayout`.
+    """
+
+    def __init__(self, robot: Any, layout: Any) -> None:
+        spec = kernel_spec(robot) if AVAILABLE else None
+        self.ok = spec is not None
+        if spec is None:
+            return
+        self.kind, self.par = spec
+        self.lower = np.ascontiguousarray(robot.lower)
+        self.upper = np.ascontiguousarray(robot.upper)
+        self.limited = np.ascontiguousarray(robot.limited)
+        self.angular = np.ascontiguousarray(robot.angular_task)
+        self.rev = np.ascontiguousarray(layout.rev, dtype=np.int64)
+        self.lim = np.ascontiguousarray(layout.lim, dtype=np.int64)
+        self.size = int(layout.size)
+
+    def single(
+        self, q: np.ndarray, a: np.ndarray, step: float, goal: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """One env: updates ``q (n,)`` in place; returns obs float32, x and the distance."""
+        return _step_single(
+            self.kind,
+            self.par,
+            q,
+            a,
+            step,
+            self.lower,
+            self.upper,
+            self.limited,
+            goal,
+            self.angular,
+            self.rev,
+            self.lim,
+            self.size,
+        )
+
+    def batch(
+        self, q: np.ndarray, a: np.ndarray, moving: np.ndarray, step: float, goal: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """``k`` envs (rows with ``moving`` False keep q); returns obs, x, dist, bad row or -1."""
+        return _step_batch(
+            self.kind,
+            self.par,
+            q,
+            a,
+            moving,
+            step,
+            self.lower,
+            self.upper,
+            self.limited,
+            goal,
+            self.angular,
+            self.rev,
+            self.lim,
+            self.size,
+        )
