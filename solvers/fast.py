@@ -328,6 +328,112 @@ if nb is not None:
             )
 
 
+if nb is not None:
+
+    @nb.njit(cache=True, parallel=True)
+    def _restarts(
+        kind,
+        par,
+        starts,
+        goal,
+        lower,
+        upper,
+        limited,
+        tol,
+        max_iter,
+        patience,
+        adaptive,
+        damping,
+        lm,
+        joint_limits,
+        backtrack,
+        q_out,
+        it,
+        st,
+        er,
+    ):
+        for t in nb.prange(starts.shape[0]):
+            total = 0
+            best = np.inf
+            for r in range(starts.shape[1]):
+                qt = starts[t, r].copy()
+                i, s, e = _solve_one(
+                    kind,
+                    par,
+                    qt,
+                    goal[t],
+                    lower,
+                    upper,
+                    limited,
+                    tol,
+                    max_iter,
+                    patience,
+                    adaptive,
+                    damping,
+                    lm,
+                    joint_limits,
+                    backtrack,
+                )
+                total += i
+                if s == CONVERGED or e < best:
+                    best = e
+                    q_out[t] = qt
+                    st[t] = s
+                    er[t] = e
+                if s == CONVERGED:
+                    break
+            it[t] = total
+
+
+def restart_kernel(
+    robot: Robot,
+    starts: np.ndarray,
+    goal: np.ndarray,
+    **options: float | int | bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Solve task ``t`` from ``starts[t, 0]``, ``starts[t, 1]``, ... until one converges.
+
+    Args:
+        robot: Kinematics with a compiled kernel.
+        starts: Start configurations ``(N, R, n)``.
+        goal: Goals ``(N, m)``.
+        **options: The keyword options of :func:`solve_kernel`.
+
+    Returns:
+        The kept attempt's ``q``, the iterations of all attempts, its status code and error.
+    """
+    spec = kernel_spec(robot)
+    assert AVAILABLE and spec is not None, "no compiled kernel for this robot"
+    kind, par = spec
+    n_tasks = starts.shape[0]
+    q_out = np.zeros((n_tasks, robot.n))
+    it = np.zeros(n_tasks, dtype=np.int64)
+    st = np.zeros(n_tasks, dtype=np.int64)
+    er = np.zeros(n_tasks)
+    _restarts(
+        kind,
+        par,
+        np.ascontiguousarray(starts, dtype=float),
+        np.ascontiguousarray(goal, dtype=float),
+        robot.lower,
+        robot.upper,
+        robot.limited,
+        float(options["tol"]),
+        int(options["max_iter"]),
+        int(options["patience"]),
+        bool(options["adaptive"]),
+        float(options["damping"]),
+        bool(options["lm"]),
+        bool(options["joint_limits"]),
+        bool(options["backtrack"]),
+        q_out,
+        it,
+        st,
+        er,
+    )
+    return q_out, it, st, er
+
+
 def solve_kernel(
     robot: Robot,
     q: np.ndarray,
@@ -353,9 +459,9 @@ def solve_kernel(
     n_tasks = q.shape[0]
     q = np.ascontiguousarray(q, dtype=float)
     goal = np.ascontiguousarray(goal, dtype=float)
-    it = np.zeros(n_tasks, dtype=np.int64)
-    st = np.zeros(n_tasks, dtype=np.int64)
-    er = np.zeros(n_tasks)
+    it = np.empty(n_tasks, dtype=np.int64)
+    st = np.empty(n_tasks, dtype=np.int64)
+    er = np.empty(n_tasks)
     fn = _solve_parallel if n_tasks >= PARALLEL_MIN else _solve_serial
     fn(
         kind,

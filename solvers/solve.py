@@ -31,6 +31,8 @@ STALL_RTOL = 1e-3
 #: Status names by the compiled kernel's codes.
 _CODES = ("converged", "max_iter", "stalled", "singular", "limit")
 
+_CODE_NAMES = np.array(_CODES, dtype="<U9")
+
 #: The method ``solve`` uses when none is given (see :func:`solve`).
 DEFAULT_METHOD = "levenberg"
 
@@ -212,11 +214,19 @@ def solve(
 
     q0 = cast(np.ndarray, robot.check_q(q0, "q0"))
     goal = cast(np.ndarray, robot.check_x(goal, "goal"))
-    lead = np.broadcast_shapes(q0.shape[:-1], goal.shape[:-1])
-    q = np.broadcast_to(q0, (*lead, robot.n)).reshape(-1, robot.n).copy()
-    xf = np.broadcast_to(goal, (*lead, robot.m)).reshape(-1, robot.m)
-    joint_limits = bool(joint_limits and np.any(robot.limited))
-    if joint_limits and not np.all(robot.within_limits(q, atol=1e-12)):
+    lead = q0.shape[:-1]
+    if goal.shape[:-1] == lead:  # the common case, without broadcasting overhead
+        q = q0.reshape(-1, robot.n).copy()
+        xf = goal.reshape(-1, robot.m)
+    else:
+        lead = np.broadcast_shapes(q0.shape[:-1], goal.shape[:-1])
+        q = np.broadcast_to(q0, (*lead, robot.n)).reshape(-1, robot.n).copy()
+        xf = np.broadcast_to(goal, (*lead, robot.m)).reshape(-1, robot.m)
+    joint_limits = bool(joint_limits and robot.limited.any())
+    if (
+        joint_limits
+        and ((q < robot.lower - 1e-12) | (q > robot.upper + 1e-12))[:, robot.limited].any()
+    ):
         lo, hi = np.round(robot.lower, 4).tolist(), np.round(robot.upper, 4).tolist()
         raise InvalidInputError(
             f"`q0` must lie within the joint limits of {robot.name!r} (lower {lo}, upper {hi})"
@@ -237,7 +247,7 @@ def solve(
             joint_limits=joint_limits,
             backtrack=bool(backtrack),
         )
-        iterations, status = it.astype(int), np.array(_CODES, dtype="<U9")[codes]
+        iterations, status = it, _CODE_NAMES[codes]
         fallbacks = np.zeros(n_tasks, dtype=int)
         traj_q: list[np.ndarray] = []
         traj_x: list[np.ndarray] = []
@@ -263,31 +273,66 @@ def solve(
         )
         final_err = np.linalg.norm(xf - robot.fk(q), axis=-1)
 
-    rng = np.random.default_rng(seed)
-    for _ in range(restarts):
-        bad = np.flatnonzero(status != "converged")
-        if bad.size == 0:
-            break
-        sub = solve(
-            robot,
-            robot.random_q(rng, bad.size),
-            xf[bad],
-            method,
-            alpha=alpha if meth.uses_alpha else None,
-            damping=damping,
-            step=step,
-            step_space=step_space,
-            tol=tol,
-            max_iter=max_iter,
-            joint_limits=joint_limits,
-            backtrack=backtrack,
-            patience=patience,
-            fallback=fallback,
-            engine=engine,
-        )
-        q[bad], status[bad], final_err[bad] = sub.q, sub.status, sub.error
-        iterations[bad] += sub.iterations
-        fallbacks[bad] += sub.fallbacks if sub.fallbacks is not None else 0
+    bad = np.flatnonzero(status != "converged") if restarts else np.zeros(0, dtype=int)
+    if bad.size:
+        # every failed task gets its own list of start configurations, drawn at once, so the
+        # compiled and numpy paths try the same starts; the attempt with the smallest final
+        # error is kept (a converged one ends the list)
+        starts = robot.random_q(np.random.default_rng(seed), (bad.size, restarts))
+        if compiled:
+            q_b, it_b, codes_b, err_b = fast.restart_kernel(
+                robot,
+                starts,
+                xf[bad],
+                tol=tol,
+                max_iter=max_iter,
+                patience=patience,
+                adaptive=adaptive,
+                damping=1.0 if adaptive else float(damping),
+                lm=name == "lm",
+                joint_limits=joint_limits,
+                backtrack=bool(backtrack),
+            )
+            better = err_b < final_err[bad]
+            keep = bad[better]
+            q[keep], status[keep], final_err[keep] = (
+                q_b[better],
+                _CODE_NAMES[codes_b[better]],
+                err_b[better],
+            )
+            iterations[bad] += it_b
+        else:
+            todo = np.arange(bad.size)
+            for r in range(restarts):
+                if todo.size == 0:
+                    break
+                rows = bad[todo]
+                q_r, it_r, st_r, fb_r, _, _ = _iterate(
+                    robot,
+                    meth,
+                    starts[todo, r].copy(),
+                    xf[rows],
+                    alpha,
+                    damping,
+                    adaptive,
+                    step,
+                    step_space,
+                    tol,
+                    max_iter,
+                    joint_limits,
+                    bool(backtrack),
+                    patience,
+                    fallback_meth,
+                    False,
+                    full,
+                )
+                err_r = np.linalg.norm(xf[rows] - robot.fk(q_r), axis=-1)
+                better = (st_r == "converged") | (err_r < final_err[rows])
+                keep = rows[better]
+                q[keep], status[keep], final_err[keep] = q_r[better], st_r[better], err_r[better]
+                iterations[rows] += it_r
+                fallbacks[rows] += fb_r
+                todo = todo[st_r != "converged"]
 
     shape_q = (*lead, robot.n)
     trajectory = task_trajectory = None

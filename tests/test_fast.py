@@ -134,3 +134,13 @@ def test_compiled_env_step_equals_the_numpy_step(robot_name: str):
     np.testing.assert_array_equal(vec["numba"].unwrapped.q, q_before)  # nothing moved
     with pytest.raises(InvalidInputError, match="engine"):
         gym.make(env_id, engine="numba", goal_conditioned=True)
+
+
+def test_restarts_numpy_and_compiled_try_the_same_starts():
+    robot = load("puma")
+    q0, goal = _tasks(robot, 120, seed=2)
+    ref = solve(robot, q0, goal, tol=1e-6, restarts=5, seed=4, engine="numpy")
+    out = solve(robot, q0, goal, tol=1e-6, restarts=5, seed=4, engine="numba")
+    np.testing.assert_array_equal(out.status, ref.status)
+    np.testing.assert_allclose(out.q[ref.converged], ref.q[ref.converged], atol=1e-6)
+    assert np.mean(out.iterations == ref.iterations) >= 0.8
