@@ -10,7 +10,7 @@ and goal are reported wrapped. The joint configuration itself is kept unwrapped.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any, cast
 
@@ -98,6 +98,7 @@ def sample_goal(
     spread: float,
     batch: int = 16,
     max_batches: int = 1000,
+    fk: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> np.ndarray:
     """A reachable goal ``k(q_g)`` at a task distance in ``distance`` from ``x0 = k(q0)``.
 
@@ -107,6 +108,8 @@ def sample_goal(
     time from ``rng``; the first whose task distance (angular rows wrapped) lies in
     ``[low, high]`` is returned, angles wrapped.
 
+    ``fk`` replaces ``robot.fk`` (the compiled kinematics of the env's fast path).
+
     Raises:
         RuntimeError: no candidate in ``batch * max_batches`` draws (a range that is too narrow).
     """
@@ -115,7 +118,7 @@ def sample_goal(
     hi = np.where(robot.limited, np.minimum(robot.upper, q0 + spread), q0 + spread)
     for _ in range(max_batches):
         qg = rng.uniform(lo, hi, size=(batch, robot.n))
-        xg = robot.fk(qg)  # (batch, m)
+        xg = robot.fk(qg) if fk is None else fk(qg)  # (batch, m)
         dist = task_distance(x0, xg, robot.angular_task)
         hit = np.flatnonzero((dist >= low) & (dist <= high))
         if hit.size:

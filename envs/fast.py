@@ -21,7 +21,7 @@ from ..models.compiled import AVAILABLE, kernel_spec, nb
 __all__ = ["AVAILABLE", "StepKernel"]
 
 if nb is not None:
-    from ..models.compiled import fkj
+    from ..models.compiled import fk_rows, fkj
 
     @nb.njit(cache=True)
     def _step_one(
@@ -81,25 +81,24 @@ if nb is not None:
         )
         return obs.astype(np.float32), x, dist
 
-    @nb.njit(cache=True)
+    @nb.njit(cache=True, parallel=True)
     def _step_batch(
         kind, par, q, a, moving, step, lower, upper, limited, goal, angular, rev, lim, size
     ):
         k, n = q.shape
         m = goal.shape[1]
         obs = np.empty((k, size), dtype=np.float32)
-        row = np.empty(size)
         xs = np.empty((k, m))
         dist = np.empty(k)
-        jac = np.empty((m, n))
-        zero = np.zeros(n)
         for i in range(k):  # validate every row first: nothing moves on a bad action
             for j in range(n):
                 if not np.isfinite(a[i, j]):
                     return obs, xs, dist, i
-        for i in range(k):
-            act = a[i] if moving[i] else zero
-            d = _step_one(
+        for i in nb.prange(k):
+            row = np.empty(size)
+            jac = np.empty((m, n))
+            act = a[i] if moving[i] else np.zeros(n)
+            dist[i] = _step_one(
                 kind,
                 par,
                 q[i],
@@ -116,9 +115,6 @@ if nb is not None:
                 xs[i],
                 jac,
             )
-            if d < 0.0:
-                return obs, xs, dist, i
-            dist[i] = d
             for j in range(size):
                 obs[i, j] = row[j]
         return obs, xs, dist, -1
@@ -145,6 +141,13 @@ class StepKernel:
         self.rev = np.ascontiguousarray(layout.rev, dtype=np.int64)
         self.lim = np.ascontiguousarray(layout.lim, dtype=np.int64)
         self.size = int(layout.size)
+        self.m = int(robot.m)
+
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """Compiled ``k(q)`` for ``q (..., n)`` (the reset path's kinematics)."""
+        q = np.asarray(q, dtype=float)
+        flat = np.ascontiguousarray(q.reshape(-1, q.shape[-1]))
+        return fk_rows(self.kind, self.par, flat, self.m).reshape(*q.shape[:-1], self.m)
 
     def single(
         self, q: np.ndarray, a: np.ndarray, step: float, goal: np.ndarray

@@ -212,12 +212,19 @@ class ReachEnv(gym.Env):
         super().reset(seed=seed)
         q0, goal = check_task_options(self, options)
         self.q = self.robot.random_q(self.np_random) if q0 is None else q0.copy()
-        self.x = self.robot.fk(self.q)
+        fk = self.robot.fk if self.kernel is None else self.kernel.fk
+        self.x = fk(self.q)
         if goal is not None:
             self.goal = goal
         elif self.goal_mode == "random":
             self.goal = sample_goal(
-                self.robot, self.np_random, self.q, self.x, self.goal_distance, self.goal_spread
+                self.robot,
+                self.np_random,
+                self.q,
+                self.x,
+                self.goal_distance,
+                self.goal_spread,
+                fk=fk,
             )
         elif self.goal is None:
             raise InvalidInputError('goal_mode="fixed" needs reset(options={"goal": ...})')
@@ -255,6 +262,7 @@ class ReachEnv(gym.Env):
             a = None
         if a is None or a.shape != (self.robot.n,):
             check_action(action, (self.robot.n,))  # raises the numpy path's error
+        assert a is not None
         obs, self.x, dist = self.kernel.single(self.q, a, self.step_size, self.goal)
         if dist < 0.0:
             check_action(action, (self.robot.n,))  # non-finite: the same error

@@ -368,8 +368,8 @@ class MethodSelectEnv(gym.Env):
 
     ## Observation space
 
-    ``Box(float32)`` of :class:`SelectLayout` (sizes with the default two methods: planar3 19,
-    planar4 28, SCARA 25, PUMA 23).
+    ``Box(float32)`` of :class:`SelectLayout` (sizes with the default two methods: planar3 23,
+    planar4 29, SCARA 28, PUMA 36).
 
     ## Reward
 

@@ -110,12 +110,14 @@ class ReachVectorEnv(VectorEnv):
         q0, goal = check_task_options(self, opts)
         rng = self._rngs[i]
         self.q[i] = self.robot.random_q(rng) if q0 is None else q0
-        self.x[i] = self.robot.fk(self.q[i])
+        kernel = self.template.kernel
+        fk = self.robot.fk if kernel is None else kernel.fk
+        self.x[i] = fk(self.q[i])
         if goal is not None:
             self.goal[i] = goal
         elif self.goal_mode == "random":
             self.goal[i] = sample_goal(
-                self.robot, rng, self.q[i], self.x[i], self.goal_distance, self.goal_spread
+                self.robot, rng, self.q[i], self.x[i], self.goal_distance, self.goal_spread, fk=fk
             )
         elif np.any(np.isnan(self.goal[i])):
             raise InvalidInputError('goal_mode="fixed" needs reset(options={"goal": ...})')
@@ -187,6 +189,7 @@ class ReachVectorEnv(VectorEnv):
                 a = None
             if a is None or a.shape != shape:
                 check_action(actions, shape)  # raises the numpy path's error
+            assert a is not None
             obs, self.x, dist, bad = kernel.batch(self.q, a, moving, self.step_size, self.goal)
             if bad >= 0:
                 check_action(actions, shape)  # non-finite: the same error

@@ -23,7 +23,7 @@ try:  # numba is a regular dependency, but the numpy paths must keep working wit
     #: True when the compiled paths can be used (set JACOBIAN_IK_DISABLE_NUMBA=1 to turn them off).
     AVAILABLE = os.environ.get("JACOBIAN_IK_DISABLE_NUMBA", "") == ""
 except ImportError:  # pragma: no cover - exercised only where numba is missing
-    nb = None
+    nb = None  # type: ignore[assignment]
     AVAILABLE = False
 
 PLANAR, PLANAR_ANGLE, SCARA_XZ, SCARA_XY, PUMA = 0, 1, 2, 3, 4
@@ -31,6 +31,15 @@ PLANAR, PLANAR_ANGLE, SCARA_XZ, SCARA_XY, PUMA = 0, 1, 2, 3, 4
 
 def kernel_spec(robot: Robot) -> tuple[int, np.ndarray] | None:
     """``(kind, params)`` of the compiled kinematics for ``robot``, or None if there is none."""
+    cached = robot.__dict__.get("_kernel_spec", False)
+    if cached is not False:
+        return cached
+    spec = _kernel_spec(robot)
+    robot.__dict__["_kernel_spec"] = spec
+    return spec
+
+
+def _kernel_spec(robot: Robot) -> tuple[int, np.ndarray] | None:
     if robot.backend != "analytic":
         return None
     p = robot.spec.params
@@ -130,3 +139,13 @@ if nb is not None:
             J[2, 2] = -(a - a2 * c2)
             J[2, 3] = d6 * s4 * s5 * s23
             J[2, 4] = -d6 * (s5 * c23 + c4 * c5 * s23)
+
+    @nb.njit(cache=True)
+    def fk_rows(kind, par, q, m):
+        """k(q) ``(N, m)`` for configurations ``q (N, n)`` (each row through :func:`fkj`)."""
+        k, n = q.shape
+        out = np.empty((k, m))
+        jac = np.empty((m, n))
+        for i in range(k):
+            fkj(kind, par, q[i], out[i], jac)
+        return out

@@ -174,7 +174,8 @@ def network_flops(model: Any) -> int:
 
 def shipped_model(robot: str) -> Path:
     """Path of the trained selector shipped for ``robot`` (``train/models/<robot>/model.zip``)."""
-    path = Path(str(resources.files("jacobian_ik.train").joinpath("models", robot, "model.zip")))
+    root = resources.files("jacobian_ik.train")
+    path = Path(str(root.joinpath("models").joinpath(robot).joinpath("model.zip")))
     if not path.is_file():
         raise InvalidInputError(f"no shipped selector model for {robot!r} (looked at {path})")
     return path
@@ -190,7 +191,7 @@ def load_model(path: str | Path) -> tuple[Any, dict[str, Any]]:
     config_path = path.with_name("config.json")
     config = json.loads(config_path.read_text()) if config_path.is_file() else {}
     algo = config.get("algo", "ppo")
-    cls = {"ppo": PPO, "dqn": DQN}.get(algo)
+    cls: Any = {"ppo": PPO, "dqn": DQN}.get(algo)
     if cls is None:
         raise InvalidInputError(f"unknown algo {algo!r} in {config_path}")
     return cls.load(str(path), device="cpu"), config
