@@ -14,6 +14,9 @@ step, no fallback, no recording); ``engine="numpy"`` forces the reference.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import numpy as np
 
 from ..models import Robot
@@ -26,7 +29,10 @@ if nb is not None:
 CONVERGED, MAX_ITER, STALLED, SINGULAR, LIMIT = 0, 1, 2, 3, 4
 
 #: Relative progress that resets the patience counter (``solve.STALL_RTOL``).
-STALL_RTOL = 1e-3
+STALL_RTOL = 1e-2
+
+#: Tasks per chunk handed to a thread by the parallel loops.
+CHUNK = 4
 
 #: Tasks below this count run serially (thread start-up costs more than it saves).
 PARALLEL_MIN = 64
@@ -385,6 +391,19 @@ if nb is not None:
             it[t] = total
 
 
+@contextmanager
+def _chunks(size: int = CHUNK) -> Iterator[None]:
+    """Hand out the tasks of the parallel loops in chunks of ``size``: task lengths differ by
+    10-50x (a converging task takes ~10 iterations, a failing one 30-100), and numba's static
+    split of a prange would leave one thread idle while the other finishes the slow half."""
+    old = nb.get_parallel_chunksize()
+    nb.set_parallel_chunksize(size)
+    try:
+        yield
+    finally:
+        nb.set_parallel_chunksize(old)
+
+
 def restart_kernel(
     robot: Robot,
     starts: np.ndarray,
@@ -410,27 +429,28 @@ def restart_kernel(
     it = np.zeros(n_tasks, dtype=np.int64)
     st = np.zeros(n_tasks, dtype=np.int64)
     er = np.zeros(n_tasks)
-    _restarts(
-        kind,
-        par,
-        np.ascontiguousarray(starts, dtype=float),
-        np.ascontiguousarray(goal, dtype=float),
-        robot.lower,
-        robot.upper,
-        robot.limited,
-        float(options["tol"]),
-        int(options["max_iter"]),
-        int(options["patience"]),
-        bool(options["adaptive"]),
-        float(options["damping"]),
-        bool(options["lm"]),
-        bool(options["joint_limits"]),
-        bool(options["backtrack"]),
-        q_out,
-        it,
-        st,
-        er,
-    )
+    with _chunks():
+        _restarts(
+            kind,
+            par,
+            np.ascontiguousarray(starts, dtype=float),
+            np.ascontiguousarray(goal, dtype=float),
+            robot.lower,
+            robot.upper,
+            robot.limited,
+            float(options["tol"]),
+            int(options["max_iter"]),
+            int(options["patience"]),
+            bool(options["adaptive"]),
+            float(options["damping"]),
+            bool(options["lm"]),
+            bool(options["joint_limits"]),
+            bool(options["backtrack"]),
+            q_out,
+            it,
+            st,
+            er,
+        )
     return q_out, it, st, er
 
 
@@ -463,24 +483,25 @@ def solve_kernel(
     st = np.empty(n_tasks, dtype=np.int64)
     er = np.empty(n_tasks)
     fn = _solve_parallel if n_tasks >= PARALLEL_MIN else _solve_serial
-    fn(
-        kind,
-        par,
-        q,
-        goal,
-        robot.lower,
-        robot.upper,
-        robot.limited,
-        float(tol),
-        int(max_iter),
-        int(patience),
-        bool(adaptive),
-        float(damping),
-        bool(lm),
-        bool(joint_limits),
-        bool(backtrack),
-        it,
-        st,
-        er,
-    )
+    with _chunks():
+        fn(
+            kind,
+            par,
+            q,
+            goal,
+            robot.lower,
+            robot.upper,
+            robot.limited,
+            float(tol),
+            int(max_iter),
+            int(patience),
+            bool(adaptive),
+            float(damping),
+            bool(lm),
+            bool(joint_limits),
+            bool(backtrack),
+            it,
+            st,
+            er,
+        )
     return q, it, st, er

@@ -23,10 +23,13 @@ STATUSES = ("converged", "max_iter", "stalled", "singular", "limit")
 #: Implementations of the iteration: ``auto`` picks the compiled one where it applies.
 ENGINES = ("auto", "numpy", "numba")
 
-#: Progress that counts for ``patience``: the error must shrink by this fraction (0.1 %).
+#: Progress that counts for ``patience``: the error must shrink by this fraction (1 %).
 #: (A task creeping along a joint limit improves by ~1e-4 % per iteration for hundreds of
 #: iterations without ever converging.)
-STALL_RTOL = 1e-3
+STALL_RTOL = 1e-2
+
+#: Patience of a restart attempt (a random start that stops progressing is cheaper to replace).
+RESTART_PATIENCE = 10
 
 #: Status names by the compiled kernel's codes.
 _CODES = ("converged", "max_iter", "stalled", "singular", "limit")
@@ -136,7 +139,7 @@ def solve(
         joint_limits: Clip the limited joints into range after each step.
         backtrack: Halve ``xi`` while the actual error grows (default: on for full steps,
             off for bounded steps).
-        patience: A task whose error has not fallen below ``1 - STALL_RTOL`` (0.1 %) of its
+        patience: A task whose error has not fallen below ``1 - STALL_RTOL`` (99 %) of its
             value at the last such improvement for this many iterations is
             ``stalled`` (or ``limit`` when a joint sits at a limit). Default 30 for full steps,
             20 000 for bounded steps.
@@ -147,7 +150,9 @@ def solve(
         restarts: Re-solve each task that did not converge from up to this many random
             configurations within the limits (drawn from ``seed``). Off by default: a local
             method that ends at a joint limit usually needs another arm branch, and only a new
-            start finds it. ``iterations`` then counts all attempts.
+            start finds it. ``iterations`` then counts all attempts; an attempt from a random
+            start gives up after ``min(patience, RESTART_PATIENCE)`` (10) iterations without 1 %
+            progress.
         seed: Seed of the restart configurations.
         engine: ``"auto"`` (the compiled kernels of :mod:`jacobian_ik.solvers.fast` where they
             apply: numba installed, analytic kinematics, ``levenberg``/``lm``, the full step, no
@@ -275,6 +280,7 @@ def solve(
 
     bad = np.flatnonzero(status != "converged") if restarts else np.zeros(0, dtype=int)
     if bad.size:
+        patience = min(patience, RESTART_PATIENCE)
         # every failed task gets its own list of start configurations, drawn at once, so the
         # compiled and numpy paths try the same starts; the attempt with the smallest final
         # error is kept (a converged one ends the list)
