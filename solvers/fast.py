@@ -41,8 +41,13 @@ PARALLEL_MIN = 64
 if nb is not None:
 
     @nb.njit(cache=True)
-    def _direction(J, e, lam, lm, cols, A, B, be, d, u):
-        """d = J^T B e, u = M B e with B = (M + lam A)^-1 over the columns ``cols``; ok flag."""
+    def _direction(J, e, lam, lm, cols, M, A, B, be, d, u):
+        """d = J^T B e, u = M B e with B = (M + lam A)^-1 over the columns ``cols``; ok flag.
+
+        ``M``, ``A``, ``B`` (m, m), ``be`` (m,) are work buffers (no allocation per call). The
+        inverse is the adjugate formula for m = 2, 3 and Gauss-Jordan otherwise; ``ok`` is
+        ``det > 0`` and a finite ``B e``, as the numpy path's mask.
+        """
         m, n = J.shape
         for i in range(m):
             for k in range(i, m):
@@ -50,47 +55,70 @@ if nb is not None:
                 for j in range(n):
                     if cols[j]:
                         s += J[i, j] * J[k, j]
-                A[i, k] = s
-                A[k, i] = s
-        diag = np.empty(m)
-        for i in range(m):
-            diag[i] = A[i, i]
-        for i in range(m):
-            A[i, i] += lam * (diag[i] if lm else 1.0)
-        # Gauss-Jordan with partial pivoting: B = A^-1, det = product of pivots (with sign)
-        W = A.copy()
+                M[i, k] = s
+                M[k, i] = s
         for i in range(m):
             for k in range(m):
-                B[i, k] = 1.0 if i == k else 0.0
-        det = 1.0
-        for c in range(m):
-            piv = c
-            big = abs(W[c, c])
-            for r in range(c + 1, m):
-                if abs(W[r, c]) > big:
-                    big = abs(W[r, c])
-                    piv = r
-            if big == 0.0:
+                A[i, k] = M[i, k]
+            A[i, i] += lam * (M[i, i] if lm else 1.0)
+        if m == 3:
+            a0, a1, a2 = A[0, 0], A[0, 1], A[0, 2]
+            a4, a5, a8 = A[1, 1], A[1, 2], A[2, 2]
+            c0 = a4 * a8 - a5 * a5
+            c1 = a2 * a5 - a1 * a8
+            c2 = a1 * a5 - a2 * a4
+            det = a0 * c0 + a1 * c1 + a2 * c2
+            if not det > 0.0:
                 return False
-            if piv != c:
-                det = -det
+            inv = 1.0 / det
+            B[0, 0] = c0 * inv
+            B[0, 1] = B[1, 0] = c1 * inv
+            B[0, 2] = B[2, 0] = c2 * inv
+            B[1, 1] = (a0 * a8 - a2 * a2) * inv
+            B[1, 2] = B[2, 1] = (a1 * a2 - a0 * a5) * inv
+            B[2, 2] = (a0 * a4 - a1 * a1) * inv
+        elif m == 2:
+            det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+            if not det > 0.0:
+                return False
+            inv = 1.0 / det
+            B[0, 0] = A[1, 1] * inv
+            B[1, 1] = A[0, 0] * inv
+            B[0, 1] = -A[0, 1] * inv
+            B[1, 0] = -A[1, 0] * inv
+        else:  # Gauss-Jordan with partial pivoting on A (destroyed)
+            for i in range(m):
                 for k in range(m):
-                    W[c, k], W[piv, k] = W[piv, k], W[c, k]
-                    B[c, k], B[piv, k] = B[piv, k], B[c, k]
-            pv = W[c, c]
-            det *= pv
-            for k in range(m):
-                W[c, k] /= pv
-                B[c, k] /= pv
-            for r in range(m):
-                if r != c:
-                    f = W[r, c]
-                    if f != 0.0:
-                        for k in range(m):
-                            W[r, k] -= f * W[c, k]
-                            B[r, k] -= f * B[c, k]
-        if not det > 0.0:
-            return False
+                    B[i, k] = 1.0 if i == k else 0.0
+            det = 1.0
+            for c in range(m):
+                piv = c
+                big = abs(A[c, c])
+                for r in range(c + 1, m):
+                    if abs(A[r, c]) > big:
+                        big = abs(A[r, c])
+                        piv = r
+                if big == 0.0:
+                    return False
+                if piv != c:
+                    det = -det
+                    for k in range(m):
+                        A[c, k], A[piv, k] = A[piv, k], A[c, k]
+                        B[c, k], B[piv, k] = B[piv, k], B[c, k]
+                pv = A[c, c]
+                det *= pv
+                for k in range(m):
+                    A[c, k] /= pv
+                    B[c, k] /= pv
+                for r in range(m):
+                    if r != c:
+                        f = A[r, c]
+                        if f != 0.0:
+                            for k in range(m):
+                                A[r, k] -= f * A[c, k]
+                                B[r, k] -= f * B[c, k]
+            if not det > 0.0:
+                return False
         for i in range(m):
             s = 0.0
             for k in range(m):
@@ -105,11 +133,9 @@ if nb is not None:
                     s += J[i, j] * be[i]
             d[j] = s
         for i in range(m):
-            A[i, i] -= lam * (diag[i] if lm else 1.0)  # back to M
-        for i in range(m):
             s = 0.0
             for k in range(m):
-                s += A[i, k] * be[k]
+                s += M[i, k] * be[k]
             u[i] = s
         return True
 
@@ -159,6 +185,7 @@ if nb is not None:
         Jn = np.empty((m, n))
         en = np.empty(m)
         qn = np.empty(n)
+        Mw = np.empty((m, m))
         A = np.empty((m, m))
         B = np.empty((m, m))
         be = np.empty(m)
@@ -174,10 +201,10 @@ if nb is not None:
         since = 0
         status = MAX_ITER
         for _ in range(max_iter):
-            lam = max(err * err, 1e-300) if adaptive else damping
+            lam = max(0.5 * err * err, 1e-300) if adaptive else damping
             for j in range(n):
                 cols[j] = True
-            ok = _direction(J, e, lam, lm, cols, A, B, be, d, u)
+            ok = _direction(J, e, lam, lm, cols, Mw, A, B, be, d, u)
             if joint_limits:
                 blocked = False
                 for j in range(n):
@@ -188,7 +215,7 @@ if nb is not None:
                         cols[j] = False
                         blocked = True
                 if blocked:
-                    ok_b = _direction(J, e, lam, lm, cols, A, B, be, d, u)
+                    ok_b = _direction(J, e, lam, lm, cols, Mw, A, B, be, d, u)
                     if ok and not ok_b:
                         status = LIMIT
                     ok = ok_b

@@ -112,8 +112,9 @@ def solve(
     (any broadcastable leading axes) run in lockstep, each task frozen once it has finished.
 
     With nothing but ``tol`` given, the robust practical default is used: damped least
-    squares (``levenberg``) with error-scaled damping ``lambda = |e|^2`` (Sugihara's rule,
-    large far from the goal, vanishing near it, so the last steps are Gauss-Newton steps), the
+    squares (``levenberg``) with error-scaled damping ``lambda = |e|^2 / 2`` (Sugihara's
+    ``E = e^T e / 2``: large far from the goal, vanishing near it, so the last steps are
+    Gauss-Newton steps), the
     full step, and backtracking (``xi`` halved up to 10 times while the actual error grows).
     The paper's experiments (``jacobian-ik reproduce``) instead pass their settings explicitly:
     a method, ``step=0.0005`` and no backtracking.
@@ -130,7 +131,7 @@ def solve(
         alpha: For ``approx1``/``approx2``: ``"a1"``..``"a5"`` or a positive number (default
             ``"a1"``, the pessimistic value that always preserves convergence).
         damping: lambda of ``levenberg``/``lm``: a positive number or ``"adaptive"``
-            (``|e|^2``, the default).
+            (``|e|^2 / 2``, the default).
         step: Bound on each step (None: the full step).
         step_space: ``"task"`` (bound the predicted task motion ``|J dq|``) or ``"joint"``
             (bound ``|dq|``).
@@ -396,7 +397,7 @@ def _iterate(
             break
         qa, ja = q[idx], jac[idx]
         e = xf[idx] - x[idx]
-        lam = np.maximum(err[idx] ** 2, 1e-300) if adaptive else float(damping)
+        lam = np.maximum(0.5 * err[idx] ** 2, 1e-300) if adaptive else float(damping)
         if joint_limits:
             mm, ok, d, u, past_limit = limited_direction(meth, robot, qa, ja, e, alpha, lam)
             status[idx[past_limit]] = "limit"
