@@ -151,9 +151,10 @@ def solve(
         restarts: Re-solve each task that did not converge from up to this many random
             configurations within the limits (drawn from ``seed``). Off by default: a local
             method that ends at a joint limit usually needs another arm branch, and only a new
-            start finds it. ``iterations`` then counts all attempts; an attempt from a random
-            start gives up after ``min(patience, RESTART_PATIENCE)`` (10) iterations without 1 %
-            progress.
+            start finds it. ``iterations`` then counts all attempts. With restarts every attempt
+            (the first one too, unless ``patience`` is given) gives up after
+            ``RESTART_PATIENCE`` (10) iterations without 1 % progress: a start that stops
+            progressing is cheaper to replace than to wait on.
         seed: Seed of the restart configurations.
         engine: ``"auto"`` (the compiled kernels of :mod:`jacobian_ik.solvers.fast` where they
             apply: numba installed, analytic kinematics, ``levenberg``/``lm``, the full step, no
@@ -195,6 +196,8 @@ def solve(
         backtrack = full
     if patience is None:
         patience = 30 if full else 20_000
+        if restarts:  # a start that stops progressing is cheaper to replace than to wait on
+            patience = min(patience, RESTART_PATIENCE)
 
     if engine not in ENGINES:
         raise InvalidInputError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")

@@ -7,6 +7,7 @@ import pytest
 
 from jacobian_ik.models import InvalidInputError, load
 from jacobian_ik.solvers import fast, solve
+from jacobian_ik.solvers.solve import RESTART_PATIENCE
 
 pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba is a dependency; not importable")
 
@@ -63,8 +64,11 @@ def test_restarts_reach_the_goals_the_local_method_misses():
     assert plain.success_rate < 0.9  # limits: about a quarter need another arm branch
     again = solve(robot, q0, goal, tol=1e-6, restarts=10, seed=0)
     assert again.success_rate >= 0.99
-    assert np.all(again.iterations >= plain.iterations)
-    np.testing.assert_array_equal(again.q[plain.converged], plain.q[plain.converged])
+    # with restarts every attempt gives up sooner; the first attempt is the plain solve with
+    # that patience, and its converged tasks are kept as they are
+    first = solve(robot, q0, goal, tol=1e-6, patience=RESTART_PATIENCE)
+    assert np.all(again.iterations >= first.iterations)
+    np.testing.assert_array_equal(again.q[first.converged], first.q[first.converged])
     same = solve(robot, q0, goal, tol=1e-6, restarts=10, seed=0)
     np.testing.assert_array_equal(same.q, again.q)
     assert np.all(np.linalg.norm(goal - robot.fk(again.q), axis=-1)[again.converged] <= 1e-6)
