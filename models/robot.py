@@ -119,7 +119,7 @@ class Robot(ABC):
             raise InvalidInputError(
                 f"`{name}` must have shape (..., {self.n}) for {self.name!r}, got {arr.shape}"
             )
-        if not np.all(np.isfinite(arr)):
+        if not np.isfinite(arr).all():
             raise InvalidInputError(f"`{name}` must be finite, got {arr!r}")
         return arr
 
@@ -131,7 +131,7 @@ class Robot(ABC):
                 f"`{name}` must have shape (..., {self.m}) for {self.name!r} "
                 f"(task {', '.join(self.task_names)}), got {arr.shape}"
             )
-        if not np.all(np.isfinite(arr)):
+        if not np.isfinite(arr).all():
             raise InvalidInputError(f"`{name}` must be finite, got {arr!r}")
         return arr
 

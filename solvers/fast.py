@@ -509,26 +509,29 @@ def solve_kernel(
     it = np.empty(n_tasks, dtype=np.int64)
     st = np.empty(n_tasks, dtype=np.int64)
     er = np.empty(n_tasks)
-    fn = _solve_parallel if n_tasks >= PARALLEL_MIN else _solve_serial
-    with _chunks():
-        fn(
-            kind,
-            par,
-            q,
-            goal,
-            robot.lower,
-            robot.upper,
-            robot.limited,
-            float(tol),
-            int(max_iter),
-            int(patience),
-            bool(adaptive),
-            float(damping),
-            bool(lm),
-            bool(joint_limits),
-            bool(backtrack),
-            it,
-            st,
-            er,
-        )
+    args = (
+        kind,
+        par,
+        q,
+        goal,
+        robot.lower,
+        robot.upper,
+        robot.limited,
+        float(tol),
+        int(max_iter),
+        int(patience),
+        bool(adaptive),
+        float(damping),
+        bool(lm),
+        bool(joint_limits),
+        bool(backtrack),
+        it,
+        st,
+        er,
+    )
+    if n_tasks < PARALLEL_MIN:
+        _solve_serial(*args)
+    else:
+        with _chunks():
+            _solve_parallel(*args)
     return q, it, st, er

@@ -232,10 +232,8 @@ def solve(
         q = np.broadcast_to(q0, (*lead, robot.n)).reshape(-1, robot.n).copy()
         xf = np.broadcast_to(goal, (*lead, robot.m)).reshape(-1, robot.m)
     joint_limits = bool(joint_limits and robot.limited.any())
-    if (
-        joint_limits
-        and ((q < robot.lower - 1e-12) | (q > robot.upper + 1e-12))[:, robot.limited].any()
-    ):
+    bound_lo, bound_hi = _limit_bounds(robot)
+    if joint_limits and ((q < bound_lo).any() or (q > bound_hi).any()):
         lo, hi = np.round(robot.lower, 4).tolist(), np.round(robot.upper, 4).tolist()
         raise InvalidInputError(
             f"`q0` must lie within the joint limits of {robot.name!r} (lower {lo}, upper {hi})"
@@ -359,6 +357,16 @@ def solve(
         trajectory=trajectory,
         task_trajectory=task_trajectory,
     )
+
+
+def _limit_bounds(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """The joint limits with 1e-12 slack, +-inf for unlimited joints (cached on the robot)."""
+    cached = robot.__dict__.get("_limit_bounds")
+    if cached is None:
+        lo = np.where(robot.limited, robot.lower - 1e-12, -np.inf)
+        hi = np.where(robot.limited, robot.upper + 1e-12, np.inf)
+        cached = robot.__dict__["_limit_bounds"] = (lo, hi)
+    return cached
 
 
 def _iterate(
