@@ -73,7 +73,7 @@ POS_SLACK = 1e-9  #: slack on TOL when counting a success [m]
 LIMIT_SLACK = 1e-9  #: slack on the joint limits when counting a success [rad]
 MODEL_TOL = 1e-9  #: largest accepted FK difference between a peer's model and ours [m]
 WARMUP = 5  #: tasks solved before timing
-BATCH_REPEATS = 3  #: timed calls of the batched rows (the median is reported)
+BATCH_REPEATS = 15  #: timed calls of the batched rows (the median is reported)
 RESTARTS = 20  #: random restarts of our "restarts" rows (rtb's default allows 100 searches)
 CAP = 1000  #: iteration cap of the loops written here (pinocchio CLIK, mink)
 
