@@ -10,7 +10,8 @@ Counting:
 * ``iterations``: steps until ``|e| <= tolerance``; a task not solved within the episode
   budget counts the whole budget (so ``mean_iterations`` penalises failures; the mean over the
   solved tasks only is reported as ``mean_iterations_solved``).
-* ``flops``: mean arithmetic operations per task (:func:`jacobian_ik.envs.select.iteration_ops`)
+* ``flops`` / ``flops_total``: arithmetic operations per task (mean) / over all tasks
+  (:func:`jacobian_ik.envs.select.iteration_ops`)
   of what the policy must compute per iteration: the chosen method (pure methods, the paper's
   gate), mLM plus the transpose where it switches (safeguard), every candidate (greedy, and the
   agent, whose observation holds every candidate's predicted motion). The agent's network is
@@ -62,6 +63,7 @@ class SelectorRow:
     median_iterations: float
     mean_iterations_solved: float
     flops: float
+    flops_total: float
     ascending: float
     mlm_share: float
     network_flops_per_step: int = 0
@@ -148,6 +150,7 @@ def _row(name: str, out: dict[str, np.ndarray], network_flops: int = 0) -> Selec
         median_iterations=float(np.median(it)),
         mean_iterations_solved=float(it[ok].mean()) if ok.any() else 0.0,
         flops=float(out["ops"].mean()),
+        flops_total=float(out["ops"].sum()),
         ascending=float(out["ascents"].sum() / steps),
         mlm_share=float(out["mlm_steps"].sum() / steps),
         network_flops_per_step=int(network_flops),
