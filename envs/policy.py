@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError, Robot, load
-from ..solvers import ALPHAS, get_method, limited_direction, step_coefficient
+from ..solvers import ALPHAS, adaptive_damping, get_method, limited_direction, step_coefficient
 from .core import ObsLayout, check_positive, robot_defaults
 
 __all__ = ["JacobianPolicy", "jacobian_step"]
@@ -43,11 +43,11 @@ def jacobian_step(
         method: A method of :data:`jacobian_ik.solvers.METHODS`.
         step_size: The env's joint step bound.
         alpha: ``"a1"``..``"a5"`` or a number (approx1/approx2).
-        damping: lambda of levenberg/lm; None: error-scaled ``|e|^2``.
+        damping: lambda of levenberg/lm; None: error-scaled ``|e|^2 / 2`` (as ``solve()``).
     """
     meth = get_method(method)
     J = robot.jacobian(q)  # (N, m, n)
-    lam = np.maximum(np.sum(e * e, axis=-1), 1e-300) if damping is None else damping
+    lam = adaptive_damping(np.linalg.norm(e, axis=-1)) if damping is None else damping
     mm, ok, d, u, _ = limited_direction(meth, robot, q, J, e, alpha, lam, atol=LIMIT_ATOL)
     xi = step_coefficient(e, d, u, meth.scale(mm, alpha), None, "joint")
     dq = np.where(ok[:, None], xi[:, None] * d, 0.0)
@@ -100,7 +100,7 @@ class JacobianPolicy:
             or an SB3 VecEnv of them.
         method: One of :data:`jacobian_ik.solvers.METHODS`.
         alpha: ``"a1"``..``"a5"`` or a positive number, approx1/approx2 only (default ``"a1"``).
-        damping: lambda of levenberg/lm (default: error-scaled, ``|e|^2``).
+        damping: lambda of levenberg/lm (default: error-scaled, ``|e|^2 / 2``).
     """
 
     def __init__(

@@ -35,7 +35,14 @@ import numpy as np
 from gymnasium import spaces
 
 from ..models import BACKENDS, InvalidInputError, Robot, load
-from ..solvers import ALPHAS, METHODS, get_method, limited_direction, step_coefficient
+from ..solvers import (
+    ALPHAS,
+    METHODS,
+    adaptive_damping,
+    get_method,
+    limited_direction,
+    step_coefficient,
+)
 from ..solvers.complexity import counted_ops, formula17
 from ..solvers.step import check_step
 from .core import (
@@ -268,7 +275,7 @@ class SelectCore:
         self.x = x
         self.e = task_error(x, self.goal, robot.angular_task)
         self.dist = np.sqrt(np.sum(self.e * self.e, axis=-1))
-        lam = np.maximum(self.dist**2, 1e-300)  # levenberg/lm: error-scaled damping
+        lam = adaptive_damping(self.dist)  # levenberg/lm: as solve()
         self.d = np.zeros((n_tasks, self.k, robot.n))
         self.u = np.zeros((n_tasks, self.k, robot.m))
         self.xi = np.zeros((n_tasks, self.k))

@@ -29,6 +29,7 @@ __all__ = [
     "METHODS",
     "Method",
     "SingularMatrixError",
+    "adaptive_damping",
     "alpha_value",
     "check_manipulability",
     "get_method",
@@ -44,6 +45,16 @@ SINGULAR_RTOL = 1e-12
 
 class SingularMatrixError(JacobianIKError, ArithmeticError):
     """B is undefined for this M (singular M, zero diagonal or zero trace)."""
+
+
+def adaptive_damping(distance: ArrayLike) -> np.ndarray:
+    """Error-scaled damping of Levenberg/LM, ``lambda = |e|^2 / 2`` (Sugihara's ``E``).
+
+    Large far from the goal, vanishing near it (so the last steps are Gauss-Newton steps);
+    floored at 1e-300 so that B stays defined at the goal itself.
+    """
+    d = np.asarray(distance, dtype=float)
+    return np.maximum(0.5 * d * d, 1e-300)
 
 
 def check_manipulability(M: ArrayLike, name: str = "M") -> np.ndarray:

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 from ..models import InvalidInputError, Robot
 from . import fast
 from .direction import limited_direction, method_direction
-from .methods import ALPHAS, Method, get_method
+from .methods import ALPHAS, Method, adaptive_damping, get_method
 from .step import check_step, step_coefficient
 
 __all__ = ["DEFAULT_METHOD", "STATUSES", "SolveResult", "solve"]
@@ -408,7 +408,7 @@ def _iterate(
             break
         qa, ja = q[idx], jac[idx]
         e = xf[idx] - x[idx]
-        lam = np.maximum(0.5 * err[idx] ** 2, 1e-300) if adaptive else float(damping)
+        lam = adaptive_damping(err[idx]) if adaptive else float(damping)
         if joint_limits:
             mm, ok, d, u, past_limit = limited_direction(meth, robot, qa, ja, e, alpha, lam)
             status[idx[past_limit]] = "limit"
