@@ -25,10 +25,21 @@ from ..models.compiled import AVAILABLE, kernel_spec, nb
 if nb is not None:
     from ..models.compiled import fkj
 
+__all__ = [
+    "AVAILABLE",
+    "STALL_RTOL",
+    "kernel_options",
+    "kernel_spec",
+    "restart_kernel",
+    "solve_kernel",
+]
+
 #: Status codes of the kernel, in the order of :data:`jacobian_ik.solvers.solve.STATUSES`.
 CONVERGED, MAX_ITER, STALLED, SINGULAR, LIMIT = 0, 1, 2, 3, 4
 
-#: Relative progress that resets the patience counter (``solve.STALL_RTOL``).
+#: Progress that counts for ``patience``: the error must shrink by this fraction (1 %); the numpy
+#: path (``solve.STALL_RTOL``) uses the same constant. (A task creeping along a joint limit
+#: improves by ~1e-4 % per iteration for hundreds of iterations without ever converging.)
 STALL_RTOL = 1e-2
 
 #: Tasks per chunk handed to a thread by the parallel loops.
@@ -158,24 +169,14 @@ if nb is not None:
         return _norm_err(goal, xn, en)
 
     @nb.njit(cache=True)
-    def _solve_one(
-        kind,
-        par,
-        q,
-        goal,
-        lower,
-        upper,
-        limited,
-        tol,
-        max_iter,
-        patience,
-        adaptive,
-        damping,
-        lm,
-        joint_limits,
-        backtrack,
-    ):
-        """Solve one task in place (q); returns (iterations, status, error)."""
+    def _solve_one(kind, par, q, goal, limits, options):
+        """Solve one task in place (q); returns (iterations, status, error).
+
+        ``limits`` is ``(lower, upper, limited)``, ``options`` is ``(tol, max_iter, patience,
+        adaptive, damping, lm, joint_limits, backtrack)`` (see :func:`kernel_options`).
+        """
+        lower, upper, limited = limits
+        tol, max_iter, patience, adaptive, damping, lm, joint_limits, backtrack = options
         n = q.shape[0]
         m = goal.shape[0]
         x = np.empty(m)
@@ -281,132 +282,23 @@ if nb is not None:
         return iterations, status, err
 
     @nb.njit(cache=True)
-    def _solve_serial(
-        kind,
-        par,
-        q,
-        goal,
-        lower,
-        upper,
-        limited,
-        tol,
-        max_iter,
-        patience,
-        adaptive,
-        damping,
-        lm,
-        joint_limits,
-        backtrack,
-        it,
-        st,
-        er,
-    ):
+    def _solve_serial(kind, par, q, goal, limits, options, it, st, er):
         for t in range(q.shape[0]):
-            it[t], st[t], er[t] = _solve_one(
-                kind,
-                par,
-                q[t],
-                goal[t],
-                lower,
-                upper,
-                limited,
-                tol,
-                max_iter,
-                patience,
-                adaptive,
-                damping,
-                lm,
-                joint_limits,
-                backtrack,
-            )
+            it[t], st[t], er[t] = _solve_one(kind, par, q[t], goal[t], limits, options)
 
     @nb.njit(cache=True, parallel=True)
-    def _solve_parallel(
-        kind,
-        par,
-        q,
-        goal,
-        lower,
-        upper,
-        limited,
-        tol,
-        max_iter,
-        patience,
-        adaptive,
-        damping,
-        lm,
-        joint_limits,
-        backtrack,
-        it,
-        st,
-        er,
-    ):
+    def _solve_parallel(kind, par, q, goal, limits, options, it, st, er):
         for t in nb.prange(q.shape[0]):
-            it[t], st[t], er[t] = _solve_one(
-                kind,
-                par,
-                q[t],
-                goal[t],
-                lower,
-                upper,
-                limited,
-                tol,
-                max_iter,
-                patience,
-                adaptive,
-                damping,
-                lm,
-                joint_limits,
-                backtrack,
-            )
-
-
-if nb is not None:
+            it[t], st[t], er[t] = _solve_one(kind, par, q[t], goal[t], limits, options)
 
     @nb.njit(cache=True, parallel=True)
-    def _restarts(
-        kind,
-        par,
-        starts,
-        goal,
-        lower,
-        upper,
-        limited,
-        tol,
-        max_iter,
-        patience,
-        adaptive,
-        damping,
-        lm,
-        joint_limits,
-        backtrack,
-        q_out,
-        it,
-        st,
-        er,
-    ):
+    def _restarts(kind, par, starts, goal, limits, options, q_out, it, st, er):
         for t in nb.prange(starts.shape[0]):
             total = 0
             best = np.inf
             for r in range(starts.shape[1]):
                 qt = starts[t, r].copy()
-                i, s, e = _solve_one(
-                    kind,
-                    par,
-                    qt,
-                    goal[t],
-                    lower,
-                    upper,
-                    limited,
-                    tol,
-                    max_iter,
-                    patience,
-                    adaptive,
-                    damping,
-                    lm,
-                    joint_limits,
-                    backtrack,
-                )
+                i, s, e = _solve_one(kind, par, qt, goal[t], limits, options)
                 total += i
                 if s == CONVERGED or e < best:
                     best = e
@@ -431,60 +323,7 @@ def _chunks(size: int = CHUNK) -> Iterator[None]:
         nb.set_parallel_chunksize(old)
 
 
-def restart_kernel(
-    robot: Robot,
-    starts: np.ndarray,
-    goal: np.ndarray,
-    **options: float | int | bool,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Solve task ``t`` from ``starts[t, 0]``, ``starts[t, 1]``, ... until one converges.
-
-    Args:
-        robot: Kinematics with a compiled kernel.
-        starts: Start configurations ``(N, R, n)``.
-        goal: Goals ``(N, m)``.
-        **options: The keyword options of :func:`solve_kernel`.
-
-    Returns:
-        The kept attempt's ``q``, the iterations of all attempts, its status code and error.
-    """
-    spec = kernel_spec(robot)
-    assert AVAILABLE and spec is not None, "no compiled kernel for this robot"
-    kind, par = spec
-    n_tasks = starts.shape[0]
-    q_out = np.zeros((n_tasks, robot.n))
-    it = np.zeros(n_tasks, dtype=np.int64)
-    st = np.zeros(n_tasks, dtype=np.int64)
-    er = np.zeros(n_tasks)
-    with _chunks():
-        _restarts(
-            kind,
-            par,
-            np.ascontiguousarray(starts, dtype=float),
-            np.ascontiguousarray(goal, dtype=float),
-            robot.lower,
-            robot.upper,
-            robot.limited,
-            float(options["tol"]),
-            int(options["max_iter"]),
-            int(options["patience"]),
-            bool(options["adaptive"]),
-            float(options["damping"]),
-            bool(options["lm"]),
-            bool(options["joint_limits"]),
-            bool(options["backtrack"]),
-            q_out,
-            it,
-            st,
-            er,
-        )
-    return q_out, it, st, er
-
-
-def solve_kernel(
-    robot: Robot,
-    q: np.ndarray,
-    goal: np.ndarray,
+def kernel_options(
     *,
     tol: float,
     max_iter: int,
@@ -494,29 +333,9 @@ def solve_kernel(
     lm: bool,
     joint_limits: bool,
     backtrack: bool,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Run the compiled solver on ``q (N, n)`` (modified in place) and ``goal (N, m)``.
-
-    Returns:
-        ``q``, iterations ``(N,)``, status codes ``(N,)`` and final errors ``(N,)``.
-    """
-    spec = kernel_spec(robot)
-    assert AVAILABLE and spec is not None, "no compiled kernel for this robot"
-    kind, par = spec
-    n_tasks = q.shape[0]
-    q = np.ascontiguousarray(q, dtype=float)
-    goal = np.ascontiguousarray(goal, dtype=float)
-    it = np.empty(n_tasks, dtype=np.int64)
-    st = np.empty(n_tasks, dtype=np.int64)
-    er = np.empty(n_tasks)
-    args = (
-        kind,
-        par,
-        q,
-        goal,
-        robot.lower,
-        robot.upper,
-        robot.limited,
+) -> tuple[float, int, int, bool, float, bool, bool, bool]:
+    """The kernels' option tuple (typed once, so numba compiles one signature)."""
+    return (
         float(tol),
         int(max_iter),
         int(patience),
@@ -525,10 +344,64 @@ def solve_kernel(
         bool(lm),
         bool(joint_limits),
         bool(backtrack),
-        it,
-        st,
-        er,
     )
+
+
+def _spec_and_limits(robot: Robot) -> tuple[int, np.ndarray, tuple[np.ndarray, ...]]:
+    spec = kernel_spec(robot)
+    assert AVAILABLE and spec is not None, "no compiled kernel for this robot"
+    return spec[0], spec[1], (robot.lower, robot.upper, robot.limited)
+
+
+def restart_kernel(
+    robot: Robot, starts: np.ndarray, goal: np.ndarray, options: tuple
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Solve task ``t`` from ``starts[t, 0]``, ``starts[t, 1]``, ... until one converges.
+
+    Args:
+        robot: Kinematics with a compiled kernel.
+        starts: Start configurations ``(N, R, n)``.
+        goal: Goals ``(N, m)``.
+        options: :func:`kernel_options`.
+
+    Returns:
+        The kept attempt's ``q``, the iterations of all attempts, its status code and error.
+    """
+    kind, par, limits = _spec_and_limits(robot)
+    n_tasks = starts.shape[0]
+    q_out = np.zeros((n_tasks, robot.n))
+    it = np.zeros(n_tasks, dtype=np.int64)
+    st = np.zeros(n_tasks, dtype=np.int64)
+    er = np.zeros(n_tasks)
+    starts = np.ascontiguousarray(starts, dtype=float)
+    goal = np.ascontiguousarray(goal, dtype=float)
+    with _chunks():
+        _restarts(kind, par, starts, goal, limits, options, q_out, it, st, er)
+    return q_out, it, st, er
+
+
+def solve_kernel(
+    robot: Robot, q: np.ndarray, goal: np.ndarray, options: tuple
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Run the compiled solver on ``q (N, n)`` (modified in place) and ``goal (N, m)``.
+
+    Args:
+        robot: Kinematics with a compiled kernel.
+        q: Start configurations ``(N, n)``.
+        goal: Goals ``(N, m)``.
+        options: :func:`kernel_options`.
+
+    Returns:
+        ``q``, iterations ``(N,)``, status codes ``(N,)`` and final errors ``(N,)``.
+    """
+    kind, par, limits = _spec_and_limits(robot)
+    n_tasks = q.shape[0]
+    q = np.ascontiguousarray(q, dtype=float)
+    goal = np.ascontiguousarray(goal, dtype=float)
+    it = np.empty(n_tasks, dtype=np.int64)
+    st = np.empty(n_tasks, dtype=np.int64)
+    er = np.empty(n_tasks)
+    args = (kind, par, q, goal, limits, options, it, st, er)
     if n_tasks < PARALLEL_MIN:
         _solve_serial(*args)
     else:

@@ -23,10 +23,8 @@ STATUSES = ("converged", "max_iter", "stalled", "singular", "limit")
 #: Implementations of the iteration: ``auto`` picks the compiled one where it applies.
 ENGINES = ("auto", "numpy", "numba")
 
-#: Progress that counts for ``patience``: the error must shrink by this fraction (1 %).
-#: (A task creeping along a joint limit improves by ~1e-4 % per iteration for hundreds of
-#: iterations without ever converging.)
-STALL_RTOL = 1e-2
+#: Progress that counts for ``patience`` (1 %; one constant for both engines).
+STALL_RTOL = fast.STALL_RTOL
 
 #: Patience of a restart attempt (a random start that stops progressing is cheaper to replace).
 RESTART_PATIENCE = 10
@@ -240,11 +238,8 @@ def solve(
         )
     n_tasks = q.shape[0]
 
-    if compiled:
-        q, it, codes, final_err = fast.solve_kernel(
-            robot,
-            q,
-            xf,
+    def options(patience: int) -> tuple:
+        return fast.kernel_options(
             tol=tol,
             max_iter=max_iter,
             patience=patience,
@@ -254,16 +249,13 @@ def solve(
             joint_limits=joint_limits,
             backtrack=bool(backtrack),
         )
-        iterations, status = it, _CODE_NAMES[codes]
-        fallbacks = np.zeros(n_tasks, dtype=int)
-        traj_q: list[np.ndarray] = []
-        traj_x: list[np.ndarray] = []
-    else:
-        q, iterations, status, fallbacks, traj_q, traj_x = _iterate(
+
+    def iterate(q_start: np.ndarray, goals: np.ndarray, patience: int, record: bool) -> tuple:
+        return _iterate(
             robot,
             meth,
-            q,
-            xf,
+            q_start,
+            goals,
             alpha,
             damping,
             adaptive,
@@ -278,6 +270,15 @@ def solve(
             record,
             full,
         )
+
+    if compiled:
+        q, iterations, codes, final_err = fast.solve_kernel(robot, q, xf, options(patience))
+        status = _CODE_NAMES[codes]
+        fallbacks = np.zeros(n_tasks, dtype=int)
+        traj_q: list[np.ndarray] = []
+        traj_x: list[np.ndarray] = []
+    else:
+        q, iterations, status, fallbacks, traj_q, traj_x = iterate(q, xf, patience, record)
         final_err = np.linalg.norm(xf - robot.fk(q), axis=-1)
 
     bad = np.flatnonzero(status != "converged") if restarts else np.zeros(0, dtype=int)
@@ -289,17 +290,7 @@ def solve(
         starts = robot.random_q(np.random.default_rng(seed), (bad.size, restarts))
         if compiled:
             q_b, it_b, codes_b, err_b = fast.restart_kernel(
-                robot,
-                starts,
-                xf[bad],
-                tol=tol,
-                max_iter=max_iter,
-                patience=patience,
-                adaptive=adaptive,
-                damping=1.0 if adaptive else float(damping),
-                lm=name == "lm",
-                joint_limits=joint_limits,
-                backtrack=bool(backtrack),
+                robot, starts, xf[bad], options(patience)
             )
             better = err_b < final_err[bad]
             keep = bad[better]
@@ -315,24 +306,8 @@ def solve(
                 if todo.size == 0:
                     break
                 rows = bad[todo]
-                q_r, it_r, st_r, fb_r, _, _ = _iterate(
-                    robot,
-                    meth,
-                    starts[todo, r].copy(),
-                    xf[rows],
-                    alpha,
-                    damping,
-                    adaptive,
-                    step,
-                    step_space,
-                    tol,
-                    max_iter,
-                    joint_limits,
-                    bool(backtrack),
-                    patience,
-                    fallback_meth,
-                    False,
-                    full,
+                q_r, it_r, st_r, fb_r, _, _ = iterate(
+                    starts[todo, r].copy(), xf[rows], patience, False
                 )
                 err_r = np.linalg.norm(xf[rows] - robot.fk(q_r), axis=-1)
                 better = (st_r == "converged") | (err_r < final_err[rows])
