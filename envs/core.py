@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any, cast
 
+import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
@@ -26,6 +27,7 @@ __all__ = [
     "REWARD_TYPES",
     "ObsLayout",
     "ReachDefaults",
+    "TrailRendering",
     "sample_goal",
     "task_distance",
     "task_error",
@@ -288,3 +290,44 @@ def check_distance(value: ArrayLike) -> tuple[float, float]:
     if not (np.isfinite(low) and np.isfinite(high) and 0 <= low < high):
         raise InvalidInputError(f"`goal_distance` must satisfy 0 <= low < high, got {value!r}")
     return low, high
+
+
+class TrailRendering:
+    """``render``/``close``/pickling for an env drawn by :class:`.rendering.ReachRenderer`.
+
+    The env provides ``render_mode``, ``width``, ``height``, ``robot``, ``_renderer`` (None until
+    the first frame) and :meth:`_render_state`; the renderer is created lazily (it imports
+    MuJoCo's GL context) and never pickled.
+    """
+
+    render_mode: str | None
+    width: int
+    height: int
+    robot: Robot
+    _renderer: Any
+
+    def _render_state(self) -> tuple[np.ndarray, np.ndarray, Any]:
+        """The configuration ``(n,)``, goal ``(m,)`` and trail to draw."""
+        raise NotImplementedError
+
+    def render(self) -> np.ndarray | None:
+        """An RGB frame ``(height, width, 3)`` uint8 (``"rgb_array"``) or a viewer update."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called with render_mode=None")
+            return None
+        if self._renderer is None:
+            from .rendering import ReachRenderer
+
+            self._renderer = ReachRenderer(self.robot, self.render_mode, self.width, self.height)
+        return self._renderer.render(*self._render_state())
+
+    def close(self) -> None:
+        """Release the renderer or viewer."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state

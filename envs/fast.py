@@ -24,10 +24,12 @@ if nb is not None:
     from ..models.compiled import fk_rows, fkj
 
     @nb.njit(cache=True)
-    def _step_one(
-        kind, par, q, a, step, lower, upper, limited, goal, angular, rev, lim, obs, x, jac
-    ):
-        """Update q in place, write the observation row, return the distance (-1: bad action)."""
+    def _step_one(consts, q, a, step, goal, obs, x, jac):
+        """Update q in place, write the observation row, return the distance (-1: bad action).
+
+        ``consts`` is :attr:`StepKernel.consts`.
+        """
+        kind, par, lower, upper, limited, angular, rev, lim = consts
         n = q.shape[0]
         for j in range(n):
             if not np.isfinite(a[j]):
@@ -71,20 +73,16 @@ if nb is not None:
         return np.sqrt(s)
 
     @nb.njit(cache=True)
-    def _step_single(kind, par, q, a, step, lower, upper, limited, goal, angular, rev, lim, size):
+    def _step_single(consts, q, a, step, goal, size):
         m, n = goal.shape[0], q.shape[0]
         obs = np.empty(size)
         x = np.empty(m)
         jac = np.empty((m, n))
-        dist = _step_one(
-            kind, par, q, a, step, lower, upper, limited, goal, angular, rev, lim, obs, x, jac
-        )
+        dist = _step_one(consts, q, a, step, goal, obs, x, jac)
         return obs.astype(np.float32), x, dist
 
     @nb.njit(cache=True, parallel=True)
-    def _step_batch(
-        kind, par, q, a, moving, step, lower, upper, limited, goal, angular, rev, lim, size
-    ):
+    def _step_batch(consts, q, a, moving, step, goal, size):
         k, n = q.shape
         m = goal.shape[1]
         obs = np.empty((k, size), dtype=np.float32)
@@ -98,23 +96,7 @@ if nb is not None:
             row = np.empty(size)
             jac = np.empty((m, n))
             act = a[i] if moving[i] else np.zeros(n)
-            dist[i] = _step_one(
-                kind,
-                par,
-                q[i],
-                act,
-                step,
-                lower,
-                upper,
-                limited,
-                goal[i],
-                angular,
-                rev,
-                lim,
-                row,
-                xs[i],
-                jac,
-            )
+            dist[i] = _step_one(consts, q[i], act, step, goal[i], row, xs[i], jac)
             for j in range(size):
                 obs[i, j] = row[j]
         return obs, xs, dist, -1
@@ -134,12 +116,17 @@ class StepKernel:
         if spec is None:
             return
         self.kind, self.par = spec
-        self.lower = np.ascontiguousarray(robot.lower)
-        self.upper = np.ascontiguousarray(robot.upper)
-        self.limited = np.ascontiguousarray(robot.limited)
-        self.angular = np.ascontiguousarray(robot.angular_task)
-        self.rev = np.ascontiguousarray(layout.rev, dtype=np.int64)
-        self.lim = np.ascontiguousarray(layout.lim, dtype=np.int64)
+        #: The kernels' constant arguments: kinematics, limits, angular rows, observation slots.
+        self.consts = (
+            self.kind,
+            self.par,
+            np.ascontiguousarray(robot.lower),
+            np.ascontiguousarray(robot.upper),
+            np.ascontiguousarray(robot.limited),
+            np.ascontiguousarray(robot.angular_task),
+            np.ascontiguousarray(layout.rev, dtype=np.int64),
+            np.ascontiguousarray(layout.lim, dtype=np.int64),
+        )
         self.size = int(layout.size)
         self.m = int(robot.m)
 
@@ -153,39 +140,10 @@ class StepKernel:
         self, q: np.ndarray, a: np.ndarray, step: float, goal: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, float]:
         """One env: updates ``q (n,)`` in place; returns obs float32, x and the distance."""
-        return _step_single(
-            self.kind,
-            self.par,
-            q,
-            a,
-            step,
-            self.lower,
-            self.upper,
-            self.limited,
-            goal,
-            self.angular,
-            self.rev,
-            self.lim,
-            self.size,
-        )
+        return _step_single(self.consts, q, a, step, goal, self.size)
 
     def batch(
         self, q: np.ndarray, a: np.ndarray, moving: np.ndarray, step: float, goal: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
         """``k`` envs (rows with ``moving`` False keep q); returns obs, x, dist, bad row or -1."""
-        return _step_batch(
-            self.kind,
-            self.par,
-            q,
-            a,
-            moving,
-            step,
-            self.lower,
-            self.upper,
-            self.limited,
-            goal,
-            self.angular,
-            self.rev,
-            self.lim,
-            self.size,
-        )
+        return _step_batch(self.consts, q, a, moving, step, goal, self.size)

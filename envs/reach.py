@@ -15,6 +15,7 @@ from .core import (
     GOAL_MODES,
     REWARD_TYPES,
     ObsLayout,
+    TrailRendering,
     check_action,
     check_choice,
     check_distance,
@@ -66,7 +67,7 @@ def check_task_options(
     return q0, goal
 
 
-class ReachEnv(gym.Env):
+class ReachEnv(TrailRendering, gym.Env):
     """Reach a task-space goal with one of the paper's manipulators by joint steps.
 
     Each step moves the joints by ``dq = step_size * action`` (limited joints are then clipped
@@ -317,25 +318,5 @@ class ReachEnv(gym.Env):
 
     # -- rendering ----------------------------------------------------------------------------
 
-    def render(self) -> np.ndarray | None:
-        """An RGB frame ``(height, width, 3)`` uint8 (``"rgb_array"``) or a viewer update."""
-        if self.render_mode is None:
-            gym.logger.warn("render() called with render_mode=None")
-            return None
-        if self._renderer is None:
-            from .rendering import ReachRenderer
-
-            self._renderer = ReachRenderer(self.robot, self.render_mode, self.width, self.height)
-        goal = self.x if self.goal is None else self.goal
-        return self._renderer.render(self.q, goal, self.trail)
-
-    def close(self) -> None:
-        """Release the renderer or viewer."""
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        state["_renderer"] = None
-        return state
+    def _render_state(self) -> tuple[np.ndarray, np.ndarray, Any]:
+        return self.q, self.x if self.goal is None else self.goal, self.trail

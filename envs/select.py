@@ -46,6 +46,7 @@ from ..solvers import (
 from ..solvers.complexity import counted_ops, formula17
 from ..solvers.step import check_step
 from .core import (
+    TrailRendering,
     check_choice,
     check_distance,
     check_positive,
@@ -64,7 +65,6 @@ __all__ = [
     "SelectDefaults",
     "SelectLayout",
     "iteration_ops",
-    "sample_task",
 ]
 
 #: The default action set: action 0 is the transpose, action 1 mLM.
@@ -124,18 +124,6 @@ def iteration_ops(method: str, n: int, m: int) -> int:
     else:
         gram, apply_b = 2 * n * m * (m + 1) // 2, 2 * m * m
     return int(adds + muls + gram + apply_b + 4 * n * m + 4 * m)
-
-
-def sample_task(
-    robot: Robot,
-    rng: np.random.Generator,
-    distance: tuple[float, float],
-    spread: float,
-) -> tuple[np.ndarray, np.ndarray]:
-    """A start ``q0`` uniform within the limits and a reachable goal, as in the reach env."""
-    q0 = robot.random_q(rng)
-    goal = sample_goal(robot, rng, q0, robot.fk(q0), distance, spread)
-    return q0, goal
 
 
 class SelectLayout:
@@ -282,7 +270,7 @@ class SelectCore:
         self.M = jac @ np.swapaxes(jac, -1, -2)
         for i, meth in enumerate(self.meths):
             mm, ok, d, u, _ = limited_direction(
-                meth, robot, self.q, jac, self.e, self.alpha, lam, atol=LIMIT_ATOL
+                meth, robot, self.q, jac, self.e, self.alpha, lam, atol=LIMIT_ATOL, M=self.M
             )
             scale = meth.scale(mm, self.alpha) if self.h is None else None
             xi = step_coefficient(self.e, d, u, scale, self.h, self.step_space)
@@ -361,7 +349,7 @@ class SelectCore:
         }
 
 
-class MethodSelectEnv(gym.Env):
+class MethodSelectEnv(TrailRendering, gym.Env):
     """Choose, at every IK iteration, which of the paper's methods to apply.
 
     An episode is one IK task drawn as in the reach env (start uniform within the joint limits,
@@ -531,24 +519,5 @@ class MethodSelectEnv(gym.Env):
         )
         return self.core.observe()[0], reward, bool(info["is_success"]), False, info
 
-    def render(self) -> np.ndarray | None:
-        """An RGB frame ``(height, width, 3)`` uint8 of the arm, the goal and the trail."""
-        if self.render_mode is None:
-            gym.logger.warn("render() called with render_mode=None")
-            return None
-        if self._renderer is None:
-            from .rendering import ReachRenderer
-
-            self._renderer = ReachRenderer(self.robot, self.render_mode, self.width, self.height)
-        return self._renderer.render(self.core.q[0], self.core.goal[0], self.trail)
-
-    def close(self) -> None:
-        """Release the renderer."""
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        state["_renderer"] = None
-        return state
+    def _render_state(self) -> tuple[np.ndarray, np.ndarray, Any]:
+        return self.core.q[0], self.core.goal[0], self.trail

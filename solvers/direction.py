@@ -11,10 +11,18 @@ __all__ = ["limited_direction", "method_direction"]
 
 
 def method_direction(
-    meth: Method, J: np.ndarray, e: np.ndarray, alpha: str | float, damping: float | np.ndarray
+    meth: Method,
+    J: np.ndarray,
+    e: np.ndarray,
+    alpha: str | float,
+    damping: float | np.ndarray,
+    M: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """M ``(k, m, m)``, ok ``(k,)``, ``d = J^T B e`` ``(k, n)`` and ``u = M B e`` ``(k, m)``."""
-    mm = J @ np.swapaxes(J, -1, -2)
+    """M ``(k, m, m)``, ok ``(k,)``, ``d = J^T B e`` ``(k, n)`` and ``u = M B e`` ``(k, m)``.
+
+    ``M = J J^T`` is computed unless given (callers that try several methods on one J pass it).
+    """
+    mm = J @ np.swapaxes(J, -1, -2) if M is None else M.copy()
     b, ok = meth.matrix(mm, alpha=alpha, damping=damping)
     be = np.einsum("kij,kj->ki", b, e)
     return mm, ok, np.einsum("kji,kj->ki", J, be), np.einsum("kij,kj->ki", mm, be)
@@ -29,17 +37,19 @@ def limited_direction(
     alpha: str | float,
     damping: float | np.ndarray,
     atol: float = 1e-12,
+    M: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`method_direction` with an active set for the joint limits.
 
     A limited joint within ``atol`` of a bound that ``d`` pushes further out is locked: its
-    Jacobian column is zeroed and the direction recomputed without it.
+    Jacobian column is zeroed and the direction recomputed without it. ``M = J J^T`` may be
+    passed precomputed.
 
     Returns:
         M, ok, d, u as :func:`method_direction`, and ``(k,)`` True where B was defined before
         locking but not after (the goal lies past a limit).
     """
-    mm, ok, d, u = method_direction(meth, J, e, alpha, damping)
+    mm, ok, d, u = method_direction(meth, J, e, alpha, damping, M)
     blocked = robot.limited & (
         ((q <= robot.lower + atol) & (d < 0)) | ((q >= robot.upper - atol) & (d > 0))
     )

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["main"]
+__all__ = ["build_parser", "format_table", "main"]
 
 
 def _numeric(cell: str) -> bool:
@@ -24,7 +24,8 @@ def _numeric(cell: str) -> bool:
     return True
 
 
-def _format_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+def format_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """Fixed-width text table: numeric cells right-aligned, text left-aligned."""
     widths = [max(len(str(c)) for c in col) for col in zip(header, *rows)]
     line = "  ".join(f"{h:<{w}}" for h, w in zip(header, widths))
     out = [line, "  ".join("-" * w for w in widths)]
@@ -65,7 +66,7 @@ def _cmd_models(args: argparse.Namespace) -> int:
                 _limits_text(robot),
             ]
         )
-    print(_format_table(["robot", "n", "joints", "task", "fk", "joint limits"], rows))
+    print(format_table(["robot", "n", "joints", "task", "fk", "joint limits"], rows))
     print("\nfree = no limit in the paper; sampled in [-180, 180] deg.")
     return 0
 
@@ -100,7 +101,7 @@ def _joint_header(robot, q: np.ndarray) -> str:
 def _cmd_fk(args: argparse.Namespace) -> int:
     robot, q = _robot_and_q(args)
     print(_joint_header(robot, q))
-    print(_format_table(["coord", "value", "unit", ""], _task_value_text(robot, robot.fk(q))))
+    print(format_table(["coord", "value", "unit", ""], _task_value_text(robot, robot.fk(q))))
     return 0
 
 
@@ -110,7 +111,7 @@ def _cmd_jacobian(args: argparse.Namespace) -> int:
     print(_joint_header(robot, q))
     header = ["d/dq"] + [f"q{j + 1} [{'rad' if r else 'm'}]" for j, r in enumerate(robot.revolute)]
     rows = [[name] + [f"{v:+.6f}" for v in jac[i]] for i, name in enumerate(robot.task_names)]
-    print(_format_table(header, rows))
+    print(format_table(header, rows))
     m = jac @ jac.T
     print(
         f"\nmanipulability M = J J^T: det = {np.linalg.det(m):.6g}, tr = {np.trace(m):.6g}, "

@@ -29,11 +29,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gymnasium.utils import seeding
 
 from ..envs import SELECT_DEFAULTS, GatePolicy, MethodSelectEnv, SelectCore
-from ..envs.select import DEFAULT_METHODS, sample_task
+from ..envs.select import DEFAULT_METHODS
 from ..models import InvalidInputError
+from .cli import format_table as text_table
 
 __all__ = [
     "BASELINES",
@@ -73,10 +73,9 @@ def held_out_tasks(env: MethodSelectEnv, episodes: int, seed: int) -> tuple[np.n
     """``q0 (episodes, n)``, goals ``(episodes, m)``: task ``i`` is ``env.reset(seed=seed + i)``."""
     q0, goal = [], []
     for i in range(episodes):
-        rng, _ = seeding.np_random(seed + i)
-        a, b = sample_task(env.robot, rng, env.goal_distance, env.goal_spread)
-        q0.append(a)
-        goal.append(b)
+        env.reset(seed=seed + i)
+        q0.append(env.core.q[0].copy())
+        goal.append(env.core.goal[0].copy())
     return np.array(q0), np.array(goal)
 
 
@@ -98,7 +97,7 @@ def rollout(
             ``"all"`` (every candidate) or ``"safeguard"`` (mLM, plus the transpose when taken).
 
     Returns:
-        ``success``, ``iterations``, ``ops``, ``ascents``, ``steps`` and ``mlm_steps``.
+        ``success``, ``iterations``, ``ops``, ``ascents`` and ``mlm_steps``.
     """
     core = SelectCore(
         env.robot, env.methods, env.core.h, env.core.step_space, env.tolerance, env.core.alpha
@@ -135,14 +134,13 @@ def rollout(
         "iterations": iterations,
         "ops": ops,
         "ascents": ascents,
-        "steps": iterations,
         "mlm_steps": mlm_steps,
     }
 
 
 def _row(name: str, out: dict[str, np.ndarray], network_flops: int = 0) -> SelectorRow:
     it, ok = out["iterations"], out["success"]
-    steps = max(int(out["steps"].sum()), 1)
+    steps = max(int(it.sum()), 1)
     return SelectorRow(
         policy=name,
         success=float(ok.mean()),
@@ -268,11 +266,7 @@ def format_table(rows: list[SelectorRow]) -> str:
         ]
         for r in rows
     ]
-    widths = [max(len(c) for c in col) for col in zip(header, *cells)]
-    lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths))]
-    lines.append("  ".join("-" * w for w in widths))
-    lines += ["  ".join(c.rjust(w) for c, w in zip(row, widths)) for row in cells]
-    return "\n".join(lines)
+    return text_table(header, cells)
 
 
 def _plot(rows: list[SelectorRow], path: str, title: str) -> None:
