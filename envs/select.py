@@ -43,7 +43,7 @@ from ..solvers import (
     limited_direction,
     step_coefficient,
 )
-from ..solvers.complexity import counted_ops, formula17
+from ..solvers.paper.complexity import counted_ops, formula17
 from ..solvers.step import check_step
 from .core import (
     TrailRendering,

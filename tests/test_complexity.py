@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from jacobian_ik.solvers import method_matrix
-from jacobian_ik.solvers.complexity import SCALAR_METHODS, counted_ops, formula17
-from jacobian_ik.solvers.paper_data import TABLE1
+from jacobian_ik.solvers.paper.complexity import SCALAR_METHODS, counted_ops, formula17
+from jacobian_ik.solvers.paper.paper_data import TABLE1
 
 
 def test_formula17_equals_table1_exactly() -> None:

@@ -7,7 +7,7 @@ import pytest
 
 from jacobian_ik.models import load
 from jacobian_ik.solvers import get_method
-from jacobian_ik.solvers.measures import (
+from jacobian_ik.solvers.paper.measures import (
     angle_15,
     angle_stats,
     descent_check,

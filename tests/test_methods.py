@@ -16,7 +16,7 @@ from jacobian_ik.solvers import (
     get_method,
     method_matrix,
 )
-from jacobian_ik.solvers.measures import task_angle
+from jacobian_ik.solvers.paper.measures import task_angle
 
 
 def _random_jacobians(rng, count: int, m: int, n: int) -> np.ndarray:

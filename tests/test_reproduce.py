@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from jacobian_ik.solvers.paper_data import STATS_ROWS, TABLE1, TABLE6, TABLES_234
+from jacobian_ik.solvers.paper.paper_data import STATS_ROWS, TABLE1, TABLE6, TABLES_234
 from jacobian_ik.train.cli import main
 
 #: Acceptance tolerances on every mean and sigma [deg] (Tables 2-4) and iterations [%] (Table 6).

@@ -16,7 +16,7 @@ import jacobian_ik.envs  # noqa: F401  (registers the ids)
 from jacobian_ik.envs import SELECT_DEFAULTS, SELECT_IDS, GatePolicy, MethodSelectEnv
 from jacobian_ik.envs.select import iteration_ops
 from jacobian_ik.models import InvalidInputError, load
-from jacobian_ik.solvers.paper_data import TABLE1
+from jacobian_ik.solvers.paper.paper_data import TABLE1
 from jacobian_ik.train.cli import main
 from jacobian_ik.train.selector import (
     BASELINES,

@@ -157,7 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", dest="json_path", default=None, help="write the numbers here")
     p.add_argument("--seed", type=int, default=0, help="seed of the random configurations")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
-    p.set_defaults(func=_lazy("jacobian_ik.solvers.reproduce", "run"))
+    p.set_defaults(func=_lazy("jacobian_ik.solvers.paper.reproduce", "run"))
 
     p = sub.add_parser("evaluate", help="every scripted Jacobian policy on the same reach tasks")
     p.add_argument("--robot", default="puma", help="planar3, planar4, scara or puma")

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..models import load
+from ...models import load
 from .complexity import counted_ops, formula17
 from .measures import (
     angle_15,
@@ -26,9 +26,9 @@ from .measures import (
     random_nonsingular,
     task_angle,
 )
-from .methods import get_method
+from ..methods import get_method
 from .paper_data import STATS_ROWS, TABLE1, TABLE5, TABLE6, TABLES_234
-from .solve import solve
+from ..solve import solve
 
 __all__ = [
     "LITERAL_READING",

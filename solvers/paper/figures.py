@@ -36,7 +36,7 @@ def write_figures(out: Path, seed: int = 0, paths: dict | None = None) -> list[P
         out: Output directory (created).
         seed: Seed of the random configurations (as for Table 3).
         paths: Task-space trajectories ``{(task, method): (T, m)}`` from
-            :func:`jacobian_ik.solvers.reproduce.table6`; computed when None.
+            :func:`jacobian_ik.solvers.paper.reproduce.table6`; computed when None.
     """
     import matplotlib
 

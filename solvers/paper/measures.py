@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..models import InvalidInputError, Robot
+from ...models import InvalidInputError, Robot
 
 __all__ = [
     "AngleStats",
