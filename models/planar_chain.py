@@ -1,10 +1,17 @@
-"""Forward kinematics and Jacobian of a planar chain of revolute joints (eq 18)."""
+"""Forward kinematics and Jacobian of a planar chain of revolute joints (eq 18).
+
+:class:`PlanarChain` is the analytic kinematics of every planar arm: its link lengths are the
+spec's ``params`` ``l1 .. ln`` and a third task row (``rot``) appends the orientation Theta.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["planar_fk_jacobian"]
+from .robot import Robot
+from .spec import RobotSpec
+
+__all__ = ["PlanarChain", "planar_fk_jacobian"]
 
 
 def planar_fk_jacobian(
@@ -33,3 +40,22 @@ def planar_fk_jacobian(
         rows_x.append(phi[..., -1])
         rows_j.append(np.ones_like(q))
     return np.stack(rows_x, axis=-1), np.stack(rows_j, axis=-2)
+
+
+def chain_lengths(spec: RobotSpec) -> tuple[float, ...]:
+    """The link lengths ``l1 .. ln`` [m] of a planar chain's spec."""
+    return tuple(float(spec.params[f"l{j + 1}"]) for j in range(spec.n))
+
+
+class PlanarChain(Robot):
+    """Analytic kinematics of a planar arm (eq 18): task (x, y) or (x, y, Theta)."""
+
+    backend = "analytic"
+
+    def __init__(self, spec: RobotSpec) -> None:
+        super().__init__(spec)
+        self.lengths = chain_lengths(spec)
+        self._with_angle = spec.m == 3
+
+    def _fk_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return planar_fk_jacobian(q, self.lengths, with_angle=self._with_angle)

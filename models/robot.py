@@ -3,80 +3,14 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
-from importlib import resources
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .errors import InvalidInputError
+from .spec import RobotSpec, TaskRow
 
 __all__ = ["Robot", "RobotSpec", "TaskRow"]
-
-
-@dataclass(frozen=True)
-class TaskRow:
-    """One task coordinate, as the MuJoCo backend reads it off the end-effector site.
-
-    Attributes:
-        name: Coordinate name, e.g. ``"x"`` or ``"theta"``.
-        kind: ``"pos"`` for a Cartesian position [m] or ``"rot"`` for the rotation angle
-            about a world axis [rad].
-        axis: World axis index, 0 = x, 1 = y, 2 = z.
-    """
-
-    name: str
-    kind: str
-    axis: int
-
-
-@dataclass(frozen=True)
-class RobotSpec:
-    """Static description of one of the paper's manipulators.
-
-    Attributes:
-        name: Registry name (``"planar3"``, ``"planar4"``, ``"scara"``, ``"puma"``).
-        title: Human-readable name.
-        equation: The paper's equation number of its forward kinematics.
-        joint_types: ``"revolute"`` or ``"prismatic"`` per joint.
-        lower: Lower joint limits [rad or m]; ``-pi`` where the paper sets none.
-        upper: Upper joint limits [rad or m]; ``+pi`` where the paper sets none.
-        limited: True for joints whose range the paper restricts.
-        task: The task coordinates, in order.
-        home: The ``home`` keyframe configuration.
-        package: Package holding the MJCF files.
-        xml: File name of the robot's MJCF inside ``package``.
-    """
-
-    name: str
-    title: str
-    equation: str
-    joint_types: tuple[str, ...]
-    lower: tuple[float, ...]
-    upper: tuple[float, ...]
-    limited: tuple[bool, ...]
-    task: tuple[TaskRow, ...]
-    home: tuple[float, ...]
-    package: str
-    xml: str
-    site: str = "end_effector"
-    params: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def n(self) -> int:
-        """Number of joints."""
-        return len(self.joint_types)
-
-    @property
-    def m(self) -> int:
-        """Number of task coordinates."""
-        return len(self.task)
-
-    def xml_path(self, scene: bool = False) -> Path:
-        """Path of the robot's MJCF (or of its ``scene.xml`` when ``scene``)."""
-        ref = resources.files(self.package).joinpath("scene.xml" if scene else self.xml)
-        return Path(str(ref))
 
 
 class Robot(ABC):

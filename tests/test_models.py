@@ -215,10 +215,10 @@ def test_unknown_backend_lists_the_backends() -> None:
         load("puma", backend="pybullet")
 
 
-def test_task_option_only_for_scara() -> None:
-    """The task-coordinate option is rejected for robots other than the SCARA, and unknown
-    SCARA tasks list the known ones."""
-    with pytest.raises(InvalidInputError, match="SCARA"):
+def test_task_option_only_for_robots_with_variants() -> None:
+    """The task option is rejected for a robot with one task, and an unknown task of the
+    SCARA lists the known ones."""
+    with pytest.raises(InvalidInputError, match="not an option of 'puma'"):
         load("puma", task="xyphi")
     with pytest.raises(InvalidInputError, match="xzphi, xyphi"):
         load("scara", task="xyz")

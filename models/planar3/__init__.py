@@ -1,5 +1,5 @@
 """3-link planar arm ("3D planar pendulum" of the paper): MJCF and analytic kinematics."""
 
-from .kinematics import SPEC, Planar3
+from .kinematics import SPEC
 
-__all__ = ["SPEC", "Planar3"]
+__all__ = ["SPEC"]

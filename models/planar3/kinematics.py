@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..planar_chain import planar_fk_jacobian
-from ..robot import Robot, RobotSpec, TaskRow
+from ..goal_grids import circle
+from ..planar_chain import PlanarChain
+from ..spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
 
-__all__ = ["SPEC", "Planar3"]
-
-LENGTHS = (1.0, 2.0, 3.0)
+__all__ = ["SPEC"]
 
 SPEC = RobotSpec(
     name="planar3",
@@ -24,16 +23,9 @@ SPEC = RobotSpec(
     package=__name__.rpartition(".")[0],
     xml="planar3.xml",
     params={"l1": 1.0, "l2": 2.0, "l3": 3.0},
+    analytic=PlanarChain,
+    # goals 0.5-4 m away (reach 6 m); measured with `jacobian-ik evaluate`: pinv reaches >= 99 %
+    reach=ReachDefaults(0.05, 1e-2, (0.5, 4.0), np.pi, 200, 6.5),
+    select=SelectDefaults(0.2, 1e-2, 200),
+    goal_grid=circle,
 )
-
-
-class Planar3(Robot):
-    """Analytic kinematics of the 3-link planar arm, l = (1, 2, 3) [m]."""
-
-    backend = "analytic"
-
-    def __init__(self) -> None:
-        super().__init__(SPEC)
-
-    def _fk_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return planar_fk_jacobian(q, LENGTHS, with_angle=False)

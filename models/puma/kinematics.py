@@ -4,27 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..robot import Robot, RobotSpec, TaskRow
+from ..goal_grids import sphere
+from ..robot import Robot
+from ..spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
 
-__all__ = ["SPEC", "Puma"]
+__all__ = ["PARAMS", "SPEC", "Puma"]
 
-A2, D2, D4, D6 = 0.432, 0.0745, 0.432, 0.056  # [m]
+#: DH lengths of eq 20 [m]: a2, d2 (shoulder offset), d4 (forearm), d6 (tool along the last z).
+PARAMS = {"a2": 0.432, "d2": 0.0745, "d4": 0.432, "d6": 0.056}
 
-SPEC = RobotSpec(
-    name="puma",
-    title="PUMA 560, positional (5 joints)",
-    equation="20",
-    joint_types=("revolute",) * 5,
-    lower=tuple(float(v) for v in np.deg2rad([-160.0, -225.0, -45.0, -100.0, -266.0])),
-    upper=tuple(float(v) for v in np.deg2rad([160.0, 45.0, 225.0, 100.0, 266.0])),
-    limited=(True,) * 5,
-    task=(TaskRow("x", "pos", 0), TaskRow("y", "pos", 1), TaskRow("z", "pos", 2)),
-    # Task 3 of section 3.2: (-45, -15, 25, 50, -10) deg
-    home=tuple(float(v) for v in np.deg2rad([-45.0, -15.0, 25.0, 50.0, -10.0])),
-    package=__name__.rpartition(".")[0],
-    xml="puma.xml",
-    params={"a2": A2, "d2": D2, "d4": D4, "d6": D6},
-)
 
 
 class Puma(Robot):
@@ -38,10 +26,12 @@ class Puma(Robot):
 
     backend = "analytic"
 
-    def __init__(self) -> None:
-        super().__init__(SPEC)
+    def __init__(self, spec: RobotSpec) -> None:
+        super().__init__(spec)
+        self._a2, self._d2, self._d4, self._d6 = (float(spec.params[k]) for k in PARAMS)
 
     def _fk_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        A2, D2, D4, D6 = self._a2, self._d2, self._d4, self._d6  # noqa: N806
         q1, q2, q3, q4, q5 = np.moveaxis(q, -1, 0)
         s1, c1 = np.sin(q1), np.cos(q1)
         s2, c2 = np.sin(q2), np.cos(q2)
@@ -63,3 +53,26 @@ class Puma(Robot):
         xs = np.stack([x, y, z], axis=-1)
         jac = np.stack([np.stack(jx, -1), np.stack(jy, -1), np.stack(jz, -1)], axis=-2)
         return xs, jac
+
+
+SPEC = RobotSpec(
+    name="puma",
+    title="PUMA 560, positional (5 joints)",
+    equation="20",
+    joint_types=("revolute",) * 5,
+    lower=tuple(float(v) for v in np.deg2rad([-160.0, -225.0, -45.0, -100.0, -266.0])),
+    upper=tuple(float(v) for v in np.deg2rad([160.0, 45.0, 225.0, 100.0, 266.0])),
+    limited=(True,) * 5,
+    task=(TaskRow("x", "pos", 0), TaskRow("y", "pos", 1), TaskRow("z", "pos", 2)),
+    # Task 3 of section 3.2: (-45, -15, 25, 50, -10) deg
+    home=tuple(float(v) for v in np.deg2rad([-45.0, -15.0, 25.0, 50.0, -10.0])),
+    package=__name__.rpartition(".")[0],
+    xml="puma.xml",
+    params=PARAMS,
+    analytic=Puma,
+    # uniform PUMA goals often need another arm branch than the start's: with the joint limits
+    # a local method then ends at a limit (pinv 88 %); goals within 0.5 rad per joint: 99.5 %
+    reach=ReachDefaults(0.05, 2e-3, (0.05, 0.5), 0.5, 200, 1.2),
+    select=SelectDefaults(0.05, 2e-3, 300),
+    goal_grid=sphere,
+)

@@ -1,5 +1,5 @@
 """SCARA robot: MJCF and analytic kinematics (eq 19)."""
 
-from .kinematics import SPEC, TASKS, Scara, scara_spec
+from .kinematics import SPEC, TASKS, Scara
 
-__all__ = ["SPEC", "TASKS", "Scara", "scara_spec"]
+__all__ = ["SPEC", "TASKS", "Scara"]

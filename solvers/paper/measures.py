@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...models import InvalidInputError, Robot
+from ...models import ROBOTS, InvalidInputError, Robot, spec
 
 __all__ = [
     "AngleStats",
@@ -103,7 +103,7 @@ def angle_stats(angles_deg: np.ndarray, bins: int = 18) -> AngleStats:
 def goal_offsets(
     robot_name: str, radius: float = 0.1, step: float = np.pi / 18, angle_scale: float = 1.0
 ) -> np.ndarray:
-    """Goal offsets ``e = x_f - x_0`` of eqs 22-24, shape ``(G, m)``.
+    """Goal offsets ``e = x_f - x_0`` of eqs 22-24, shape ``(G, m)``: the robot spec's grid.
 
     * planar3 (eq 22): ``R (cos psi, sin psi)``, psi in [-pi, pi) -> 36 goals.
     * scara (eq 23): ``(R cos psi, R sin psi, phi)``, psi, phi in [-pi, pi) -> 1296 goals
@@ -114,22 +114,17 @@ def goal_offsets(
       full-circle angular offset).
 
     ``angle_scale`` multiplies the angular offset phi (SCARA, planar4); eq 23 as printed is 1.
+
+    Raises:
+        InvalidInputError: unknown robot, or a robot without a goal grid.
     """
-    ticks = np.arange(-np.pi, np.pi - 1e-12, step)
-    if robot_name == "planar3":
-        return radius * np.stack([np.cos(ticks), np.sin(ticks)], axis=-1)
-    psi, phi = np.meshgrid(ticks, ticks, indexing="ij")
-    psi, phi = psi.ravel(), phi.ravel()
-    if robot_name in ("scara", "planar4"):
-        return np.stack([radius * np.cos(psi), radius * np.sin(psi), angle_scale * phi], axis=-1)
-    if robot_name == "puma":
-        psi = psi + np.pi  # [0, 2 pi)
-        return radius * np.stack(
-            [np.cos(phi) * np.cos(psi), np.cos(phi) * np.sin(psi), np.sin(phi)], axis=-1
+    grid = spec(robot_name).goal_grid
+    if grid is None:
+        with_grid = [name for name, s in ROBOTS.items() if s.goal_grid is not None]
+        raise InvalidInputError(
+            f"no goal grid for robot {robot_name!r}; known: {', '.join(with_grid)}"
         )
-    raise InvalidInputError(
-        f"no goal grid for robot {robot_name!r}; known: planar3, planar4, scara, puma"
-    )
+    return grid(radius, step, angle_scale)
 
 
 def random_nonsingular(
