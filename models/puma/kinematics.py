@@ -14,7 +14,6 @@ __all__ = ["PARAMS", "SPEC", "Puma"]
 PARAMS = {"a2": 0.432, "d2": 0.0745, "d4": 0.432, "d6": 0.056}
 
 
-
 class Puma(Robot):
     """Analytic positional kinematics of the PUMA (eq 20).
 
