@@ -10,9 +10,9 @@ analytic / MuJoCo kinematics.
 from __future__ import annotations
 
 from .errors import InvalidInputError, JacobianIKError
+from .registry import DEFAULT_ROBOT, ROBOTS, on_register, register, spec, unregister
 from .robot import Robot
-from .spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
-from .registry import DEFAULT_ROBOT, ROBOTS, on_register, register, spec, unregister  # noqa: I001 (after spec)
+from .robot_spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
 
 __all__ = [
     "BACKENDS",

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .robot import Robot
-from .spec import RobotSpec
+from .robot_spec import RobotSpec
 
 __all__ = ["PlanarChain", "planar_fk_jacobian"]
 

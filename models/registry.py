@@ -1,7 +1,7 @@
 """The robot registry: every robot of the package, by name.
 
 A robot is one folder (``models/<name>/``: MJCF, ``scene.xml``, kinematics and its
-:class:`~jacobian_ik.models.spec.RobotSpec`) and one line of :data:`BUILTIN`. Everything else
+:class:`~jacobian_ik.models.robot_spec.RobotSpec`) and one line of :data:`BUILTIN`. Everything else
 derives from here: :data:`ROBOTS`, :func:`~jacobian_ik.models.load`, the env ids
 (``jacobian_ik/Reach-<Name>-v0``, ``jacobian_ik/MethodSelect-<Name>-v0``), the command line's
 robot choices, the compiled kinematics and the tests' robot parameters.
@@ -21,7 +21,7 @@ import importlib
 from collections.abc import Callable
 
 from .errors import InvalidInputError
-from .spec import RobotSpec
+from .robot_spec import RobotSpec
 
 __all__ = ["BUILTIN", "DEFAULT_ROBOT", "ROBOTS", "on_register", "register", "spec", "unregister"]
 

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .errors import InvalidInputError
-from .spec import RobotSpec, TaskRow
+from .robot_spec import RobotSpec, TaskRow
 
 __all__ = ["Robot", "RobotSpec", "TaskRow"]
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..goal_grids import circle_and_angle
 from ..planar_chain import PlanarChain
-from ..spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
+from ..robot_spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
 
 __all__ = ["SPEC"]
 

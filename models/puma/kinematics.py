@@ -6,7 +6,7 @@ import numpy as np
 
 from ..goal_grids import sphere
 from ..robot import Robot
-from ..spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
+from ..robot_spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
 
 __all__ = ["PARAMS", "SPEC", "Puma"]
 
@@ -30,7 +30,7 @@ class Puma(Robot):
         self._a2, self._d2, self._d4, self._d6 = (float(spec.params[k]) for k in PARAMS)
 
     def _fk_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        A2, D2, D4, D6 = self._a2, self._d2, self._d4, self._d6  # noqa: N806
+        A2, D2, D4, D6 = self._a2, self._d2, self._d4, self._d6
         q1, q2, q3, q4, q5 = np.moveaxis(q, -1, 0)
         s1, c1 = np.sin(q1), np.cos(q1)
         s2, c2 = np.sin(q2), np.cos(q2)

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..goal_grids import circle_and_angle
 from ..robot import Robot
-from ..spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
+from ..robot_spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
 
 __all__ = ["PARAMS", "SPEC", "TASKS", "Scara"]
 

@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 
 from ...models import load
+from ..methods import get_method
+from ..solve import solve
 from .complexity import counted_ops, formula17
 from .measures import (
     angle_15,
@@ -26,9 +28,7 @@ from .measures import (
     random_nonsingular,
     task_angle,
 )
-from ..methods import get_method
 from .paper_data import STATS_ROWS, TABLE1, TABLE5, TABLE6, TABLES_234
-from ..solve import solve
 
 __all__ = [
     "LITERAL_READING",
