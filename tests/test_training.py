@@ -1,0 +1,38 @@
+"""Training is deterministic for a seed: train twice, compare (as SB3's test_deterministic)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from jacobian_ik.envs import MethodSelectEnv
+from jacobian_ik.train.selector import load_model
+from jacobian_ik.train.training import TrainConfig, train
+
+
+def _train(tmp_path, name: str, seed: int):
+    config = TrainConfig(robot="planar3", timesteps=256, n_envs=2, seed=seed, eval_freq=128)
+    config.eval_episodes = 2
+    config.algo_kwargs = {"n_steps": 64, "batch_size": 64}
+    return load_model(train(config, tmp_path / name, progress_bar=False))[0]
+
+
+def _actions_and_params(model) -> tuple[np.ndarray, np.ndarray]:
+    env = MethodSelectEnv("planar3")
+    obs = np.stack([env.reset(seed=s)[0] for s in range(32)])
+    actions, _ = model.predict(obs, deterministic=True)
+    params = np.concatenate([p.detach().numpy().ravel() for p in model.policy.parameters()])
+    return np.asarray(actions), params
+
+
+def test_training_twice_with_one_seed_gives_the_same_model(tmp_path) -> None:
+    """Two runs with one seed give identical network weights and identical sampled actions; a
+    different seed gives different weights (so the comparison can fail)."""
+    a_actions, a_params = _actions_and_params(_train(tmp_path, "a", seed=3))
+    b_actions, b_params = _actions_and_params(_train(tmp_path, "b", seed=3))
+    np.testing.assert_array_equal(a_params, b_params)
+    np.testing.assert_array_equal(a_actions, b_actions)
+    _, c_params = _actions_and_params(_train(tmp_path, "c", seed=4))
+    assert not np.array_equal(a_params, c_params)
