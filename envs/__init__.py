@@ -1,26 +1,38 @@
 """Gymnasium reach environments for the paper's manipulators, and scripted Jacobian policies.
 
-Importing this module registers ``jacobian_ik/Reach-Planar3-v0``, ``-Planar4-v0``,
-``-Scara-v0`` and ``-Puma-v0`` (each with ``max_episode_steps`` and a native vector entry point),
-and the method-selector envs ``jacobian_ik/MethodSelect-{Planar3,Planar4,Scara,Puma}-v0``
-(:mod:`jacobian_ik.envs.select`, baselines in :mod:`jacobian_ik.envs.gates`):
+Importing this module registers, for every robot of :data:`jacobian_ik.models.ROBOTS`, a reach
+env ``jacobian_ik/Reach-<Robot>-v0`` (with ``max_episode_steps`` and a native vector entry point)
+and a method-selector env ``jacobian_ik/MethodSelect-<Robot>-v0``
+(:mod:`jacobian_ik.envs.select_env`, baselines in :mod:`jacobian_ik.envs.gates`); ``<Robot>``
+is the robot's name capitalised:
 
 >>> import gymnasium as gym
 >>> import jacobian_ik.envs
 >>> env = gym.make("jacobian_ik/Reach-Puma-v0")
 >>> envs = gym.make_vec("jacobian_ik/Reach-Puma-v0", 8, vectorization_mode="vector_entry_point")
+
+Modules: :mod:`.defaults` (per-robot defaults), :mod:`.sampling` (task error, goals),
+:mod:`.layout` (observation), :mod:`.rewards`, :mod:`.validation`, :mod:`.reach`, :mod:`.vector`,
+:mod:`.fast` (compiled step), :mod:`.trail` and :mod:`.rendering`, :mod:`.policy` and
+:mod:`.wrappers` (scripted policies, ``info["method"]``), :mod:`.select_layout`,
+:mod:`.select_core`, :mod:`.select_env` and :mod:`.gates` (the method selector).
 """
 
 from __future__ import annotations
 
 import gymnasium as gym
 
-from .core import DEFAULTS, ObsLayout, ReachDefaults
+from ..models import ROBOTS
+from .defaults import DEFAULTS, SELECT_DEFAULTS, ReachDefaults, SelectDefaults
 from .gates import GATES, GatePolicy
+from .layout import ObsLayout
 from .policy import JacobianPolicy, jacobian_step
 from .reach import ReachEnv
-from .select import SELECT_DEFAULTS, MethodSelectEnv, SelectCore, SelectLayout
+from .select_core import SelectCore
+from .select_env import MethodSelectEnv
+from .select_layout import SelectLayout
 from .vector import ReachVectorEnv
+from .wrappers import RecordMethod, VectorRecordMethod
 
 __all__ = [
     "DEFAULTS",
@@ -35,29 +47,31 @@ __all__ = [
     "ReachDefaults",
     "ReachEnv",
     "ReachVectorEnv",
+    "RecordMethod",
     "SelectCore",
+    "SelectDefaults",
     "SelectLayout",
+    "VectorRecordMethod",
     "jacobian_step",
 ]
 
-#: Registered ids by robot name.
-ENV_IDS: dict[str, str] = {
-    "planar3": "jacobian_ik/Reach-Planar3-v0",
-    "planar4": "jacobian_ik/Reach-Planar4-v0",
-    "scara": "jacobian_ik/Reach-Scara-v0",
-    "puma": "jacobian_ik/Reach-Puma-v0",
-}
+
+def _env_id(task: str, robot: str) -> str:
+    """The registered id of ``task`` (``"Reach"``, ``"MethodSelect"``) for ``robot``, version 0."""
+    return f"jacobian_ik/{task}-{robot.capitalize()}-v0"
+
+
+#: Registered reach ids by robot name.
+ENV_IDS: dict[str, str] = {name: _env_id("Reach", name) for name in ROBOTS}
 
 #: Registered method-selector ids by robot name.
-SELECT_IDS: dict[str, str] = {
-    name: env_id.replace("Reach-", "MethodSelect-") for name, env_id in ENV_IDS.items()
-}
+SELECT_IDS: dict[str, str] = {name: _env_id("MethodSelect", name) for name in ROBOTS}
 
 for _robot, _id in SELECT_IDS.items():
     if _id not in gym.registry:
         gym.register(
             id=_id,
-            entry_point="jacobian_ik.envs.select:MethodSelectEnv",
+            entry_point="jacobian_ik.envs.select_env:MethodSelectEnv",
             max_episode_steps=SELECT_DEFAULTS[_robot].max_episode_steps,
             kwargs={"robot": _robot},
         )

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..models import InvalidInputError
 from . import ENV_IDS
-from .core import DEFAULTS
+from .defaults import DEFAULTS
 from .policy import JacobianPolicy
 from .vector import ReachVectorEnv
 

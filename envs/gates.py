@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..models import InvalidInputError
-from .select import SelectLayout
+from .select_layout import SelectLayout
 
 __all__ = ["GATES", "GatePolicy"]
 

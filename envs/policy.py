@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError, Robot, load
-from ..solvers import ALPHAS, adaptive_damping, get_method, limited_direction, step_coefficient
-from .core import ObsLayout, check_positive, robot_defaults
+from ..solvers import adaptive_damping, get_method, limited_direction, step_coefficient
+from .defaults import reach_defaults
+from .layout import ObsLayout
+from .validation import check_alpha, check_positive
 
 __all__ = ["JacobianPolicy", "jacobian_step"]
 
@@ -57,26 +60,22 @@ def jacobian_step(
 
 
 def _env_attr(env: Any, name: str) -> Any:
-    """Attribute ``name`` of a reach env, a wrapped one, or the first env of a vector env."""
-    base = getattr(env, "unwrapped", env)
-    if hasattr(base, name):
-        return getattr(base, name)
-    if hasattr(env, "get_attr"):
-        try:  # Stable-Baselines3 VecEnv
-            return env.get_attr(name, indices=[0])[0]
-        except TypeError:  # gymnasium VectorEnv
-            return env.get_attr(name)[0]
+    """Read attribute ``name`` of a reach env (wrapped or not) or of a vector env's first env."""
+    if isinstance(env, gym.Env):  # an env or a wrapper of one
+        try:
+            return env.get_wrapper_attr(name)
+        except AttributeError:
+            pass
+    else:
+        base = getattr(env, "unwrapped", env)  # the native vector env, wrapped or not
+        if hasattr(base, name):
+            return getattr(base, name)
+        if hasattr(env, "get_attr"):
+            try:  # Stable-Baselines3 VecEnv
+                return env.get_attr(name, indices=[0])[0]
+            except TypeError:  # gymnasium VectorEnv of single envs
+                return env.get_attr(name)[0]
     raise InvalidInputError(f"{env!r} is not a jacobian_ik reach environment (no {name!r})")
-
-
-def _report(env: Any, method: str) -> None:
-    base = getattr(env, "unwrapped", env)
-    if hasattr(base, "report_method"):
-        base.report_method(method)
-    elif hasattr(env, "env_method"):  # Stable-Baselines3 VecEnv
-        env.env_method("report_method", method)
-    elif hasattr(env, "call"):  # gymnasium VectorEnv
-        env.call("report_method", method)
 
 
 class JacobianPolicy:
@@ -84,10 +83,11 @@ class JacobianPolicy:
 
     The policy is a function of the observation alone: it reads ``q`` (cos/sin of the revolute
     joints, the raw limited joints) and the task error from the observation
-    (:meth:`jacobian_ik.envs.core.ObsLayout.decode`), so it runs on single envs, Gymnasium
+    (:meth:`jacobian_ik.envs.ObsLayout.decode`), so it runs on single envs, Gymnasium
     vector envs and SB3 VecEnvs, and inside
-    :func:`stable_baselines3.common.evaluation.evaluate_policy`. On construction it reports its
-    method to the env, which puts it into ``info["method"]``.
+    :func:`stable_baselines3.common.evaluation.evaluate_policy`. On construction it only reads
+    the env (robot, backend, step size); it never writes into it. To have ``info["method"]``,
+    wrap the env in :class:`jacobian_ik.envs.RecordMethod` with :attr:`label`.
 
     >>> import gymnasium as gym, jacobian_ik.envs
     >>> env = gym.make("jacobian_ik/Reach-Puma-v0")
@@ -113,19 +113,15 @@ class JacobianPolicy:
         meth = get_method(method)
         if alpha is not None and not meth.uses_alpha:
             raise InvalidInputError(f"`alpha` applies to approx1/approx2 only, not {method!r}")
-        if isinstance(alpha, str) and alpha not in ALPHAS:
-            raise InvalidInputError(f"unknown alpha {alpha!r}; known: {', '.join(ALPHAS)}")
-        if alpha is not None and not isinstance(alpha, str):
-            alpha = check_positive("alpha", alpha)
         self.method = method
-        self.alpha: str | float = "a1" if alpha is None else alpha
+        self.alpha: str | float = "a1" if alpha is None else check_alpha(alpha)
         self.damping = None if damping is None else check_positive("damping", damping)
         name = str(_env_attr(env, "robot_name"))
         self.robot = load(name, backend=str(_env_attr(env, "backend")))
         self.step_size = float(_env_attr(env, "step_size"))
-        self.layout = ObsLayout(self.robot, robot_defaults(name).workspace)
+        self.layout = ObsLayout(self.robot, reach_defaults(name).workspace)
+        #: The method as reported: its name, with alpha for approx1/approx2 (``"approx1(a1)"``).
         self.label = method if not meth.uses_alpha else f"{method}({self.alpha})"
-        _report(env, self.label)
 
     def __repr__(self) -> str:
         return f"JacobianPolicy({self.robot.name!r}, {self.label!r})"

@@ -11,60 +11,25 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike
 
 from ..models import BACKENDS, InvalidInputError, load
-from .core import (
-    GOAL_MODES,
-    REWARD_TYPES,
-    ObsLayout,
-    TrailRendering,
+from . import rewards
+from .defaults import DEFAULT_ROBOT, reach_defaults
+from .fast import StepKernel
+from .layout import ObsLayout
+from .rewards import REWARD_TYPES, step_reward
+from .sampling import GOAL_MODES, sample_goal, task_distance
+from .trail import TRAIL_LENGTH, TrailRendering
+from .validation import (
     check_action,
     check_choice,
     check_distance,
     check_positive,
-    distance_reward,
-    robot_defaults,
-    sample_goal,
-    task_distance,
-    wrap_task,
+    check_task_options,
 )
-from .fast import StepKernel
 
-__all__ = ["ENGINES", "ReachEnv", "check_task_options"]
+__all__ = ["ENGINES", "ReachEnv"]
 
 #: Implementations of the step: ``auto`` uses the compiled one where it applies.
 ENGINES = ("auto", "numpy", "numba")
-
-#: Configurations kept for the rendered end-effector trail.
-TRAIL_LENGTH = 200
-
-
-def check_task_options(
-    env: Any, options: dict[str, Any] | None
-) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """Validated ``q0 (n,)`` and ``goal (m,)`` from reset options (None where absent)."""
-    robot = env.robot
-    options = options or {}
-    q0 = goal = None
-    if options.get("q0") is not None:
-        q0 = robot.check_q(options["q0"], "q0")
-        if q0.shape != (robot.n,) or not robot.within_limits(q0, atol=1e-12):
-            raise InvalidInputError(
-                f"`q0` must have shape ({robot.n},) and lie within the joint limits of "
-                f"{robot.name!r} (lower {np.round(robot.lower, 4).tolist()}, "
-                f"upper {np.round(robot.upper, 4).tolist()}), got {q0.tolist()}"
-            )
-    if options.get("goal") is not None:
-        goal = robot.check_x(options["goal"], "goal")
-        if goal.shape != (robot.m,):
-            raise InvalidInputError(
-                f"`goal` must have shape ({robot.m},) ({', '.join(robot.task_names)}) for "
-                f"{robot.name!r}, got {goal.shape}"
-            )
-        goal = wrap_task(goal, robot.angular_task)
-        if np.any(np.abs(goal) > env.layout.task_high):
-            raise InvalidInputError(
-                f"`goal` must lie within the observation bounds +-{env.layout.task_high.tolist()}"
-            )
-    return q0, goal
 
 
 class ReachEnv(TrailRendering, gym.Env):
@@ -88,41 +53,46 @@ class ReachEnv(TrailRendering, gym.Env):
     |---------|------|----------------------------------------------------|------------------|
     | cos     | n_r  | cos q of the revolute joints                       | [-1, 1]          |
     | sin     | n_r  | sin q of the revolute joints                       | [-1, 1]          |
-    | raw     | n_l  | q of the limited joints (prismatic and the PUMA's) | joint limits     |
+    | raw     | n_l  | q of the limited joints (prismatic or revolute)    | joint limits     |
     | x       | m    | task position k(q), angles wrapped                 | +-workspace, +-pi|
     | goal    | m    | goal x_f, angles wrapped                           | +-workspace, +-pi|
     | error   | m    | x_f - k(q), angles wrapped                         | +-2 workspace, +-pi|
 
-    Sizes: planar3 12, planar4 17, scara 16 (raw = q3), puma 24 (raw = all five joints).
+    Size ``2 n_r + n_l + 3 m`` (:class:`jacobian_ik.envs.ObsLayout`).
     ``goal_conditioned=True`` gives a ``Dict`` with ``observation`` (cos, sin, raw),
     ``achieved_goal`` (x) and ``desired_goal`` (goal), and ``compute_reward``
     (= :meth:`goal_reward`) for HER.
 
     ## Rewards
 
-    ``"dense"``: ``-|e|``; ``"sparse"``: ``-1`` per step until ``|e| <= tolerance``, then 0.
+    ``"dense"``: ``-|e|``; ``"sparse"``: ``-1`` per step until ``|e| <= tolerance``, then 0
+    (:mod:`jacobian_ik.envs.rewards`).
 
     ## Starting state and goals
 
     ``q0`` uniform within the joint limits (``[-pi, pi]`` for free joints). ``goal_mode="random"``:
     ``x_f = k(q_g)`` for ``q_g`` uniform within the limits and within ``goal_spread`` of ``q0``
     per joint, redrawn until its task distance from ``k(q0)`` lies in ``goal_distance`` (so every
-    goal is reachable). Defaults (:data:`jacobian_ik.envs.core.DEFAULTS`): planar3/planar4
-    distance 0.5-4 (arm reach 6 and 9 m), SCARA 0.1-1, PUMA 0.05-0.5 m (reach 0.99 m); spread pi
-    (uniform) except the PUMA's 0.5 rad. ``goal_mode="fixed"``: the
-    goal passed as ``reset(options={"goal": ...})`` (kept for later resets). ``options={"q0": ...}``
-    sets the start in either mode; e.g. the paper's Task 1 is
+    goal is reachable); the per-robot defaults are :data:`jacobian_ik.envs.DEFAULTS`.
+    ``goal_mode="fixed"``: the goal passed as ``reset(options={"goal": ...})`` (kept for later
+    resets). ``options={"q0": ...}`` sets the start in either mode; e.g. the paper's Task 1 is
     ``reset(options={"q0": np.deg2rad([15, -30, 45, 10]), "goal": [-2, -2, np.pi / 2]})``.
 
     ## Info
 
-    ``distance`` (``|e|``), ``is_success``, ``q`` (the unwrapped joint configuration, float64) and
-    ``method`` when a scripted policy reports one (:attr:`method`).
+    ``distance`` (``|e|``), ``is_success`` and ``q`` (the unwrapped joint configuration,
+    float64). To see which scripted method drives the env, wrap it in
+    :class:`jacobian_ik.envs.RecordMethod` (adds ``method``).
+
+    ## Version History
+
+    * v0: Initial version: joint-step actions, the flat (or goal-conditioned Dict) observation
+      above, dense/sparse distance rewards, random reachable goals.
 
     Args:
-        robot: ``"planar3"``, ``"planar4"``, ``"scara"`` or ``"puma"``.
+        robot: A robot name of :data:`jacobian_ik.models.ROBOTS`.
         backend: Kinematics backend, ``"analytic"`` or ``"mujoco"``.
-        step_size: Joint step bound per env step [rad or m] (default per robot, 0.05).
+        step_size: Joint step bound per env step [rad or m] (default per robot).
         tolerance: Success threshold on ``|e|`` [task units] (default per robot).
         goal_mode: ``"random"`` or ``"fixed"``.
         goal_distance: ``(low, high)`` task distance of random goals from the start.
@@ -141,7 +111,7 @@ class ReachEnv(TrailRendering, gym.Env):
 
     def __init__(
         self,
-        robot: str = "puma",
+        robot: str = DEFAULT_ROBOT,
         backend: str = "analytic",
         step_size: float | None = None,
         tolerance: float | None = None,
@@ -155,7 +125,7 @@ class ReachEnv(TrailRendering, gym.Env):
         height: int = 480,
         engine: str = "auto",
     ) -> None:
-        defaults = robot_defaults(robot)
+        defaults = reach_defaults(robot)
         check_choice("backend", backend, BACKENDS)
         self.robot_name = robot
         self.backend = backend
@@ -182,27 +152,29 @@ class ReachEnv(TrailRendering, gym.Env):
 
         self.layout = ObsLayout(self.robot, defaults.workspace)
         self.engine = check_choice("engine", engine, ENGINES)
-        kernel = StepKernel(self.robot, self.layout)
-        use = engine != "numpy" and kernel.ok and not self.goal_conditioned
-        if engine == "numba" and not use:
-            raise InvalidInputError(
-                "engine='numba' needs numba, the analytic backend and goal_conditioned=False"
-            )
         #: The compiled step, or None for the numpy path.
-        self.kernel: StepKernel | None = kernel if use else None
+        self.kernel = self._make_kernel(engine)
         self.observation_space = self.layout.space(self.goal_conditioned)
         self.action_space = spaces.Box(-1.0, 1.0, (self.robot.n,), dtype=np.float32)
         if self.goal_conditioned:
             # only goal-conditioned envs expose compute_reward: SB3 treats its presence as GoalEnv
             self.compute_reward = self.goal_reward
-        #: Method name a scripted policy reports; copied into ``info["method"]`` when set.
-        self.method: str | None = None
 
         self.q = self.robot.home.copy()
         self.x = self.robot.fk(self.q)
         self.goal: np.ndarray | None = None
         self.trail: deque[np.ndarray] = deque(maxlen=TRAIL_LENGTH)
         self._renderer: Any = None
+
+    def _make_kernel(self, engine: str) -> StepKernel | None:
+        """The compiled step where ``engine`` asks for it and it applies, else None."""
+        kernel = StepKernel(self.robot, self.layout)
+        use = engine != "numpy" and kernel.ok and not self.goal_conditioned
+        if engine == "numba" and not use:
+            raise InvalidInputError(
+                "engine='numba' needs numba, the analytic backend and goal_conditioned=False"
+            )
+        return kernel if use else None
 
     # -- gymnasium API ------------------------------------------------------------------------
 
@@ -211,7 +183,7 @@ class ReachEnv(TrailRendering, gym.Env):
     ) -> tuple[Any, dict[str, Any]]:
         """Start an episode; ``options`` may hold ``q0`` (n,) and ``goal`` (m,)."""
         super().reset(seed=seed)
-        q0, goal = check_task_options(self, options)
+        q0, goal = check_task_options(self.robot, self.layout.task_high, options)
         self.q = self.robot.random_q(self.np_random) if q0 is None else q0.copy()
         fk = self.robot.fk if self.kernel is None else self.kernel.fk
         self.x = fk(self.q)
@@ -269,33 +241,27 @@ class ReachEnv(TrailRendering, gym.Env):
             check_action(action, (self.robot.n,))  # non-finite: the same error
         if self.render_mode is not None:
             self.trail.append(self.q.copy())
-        success = dist <= self.tolerance
-        info: dict[str, Any] = {"distance": dist, "is_success": success, "q": self.q.copy()}
-        if self.method is not None:
-            info["method"] = self.method
-        reward = -dist if self.reward_type == "dense" else -float(dist > self.tolerance)
+        info = self._info(dist)
+        reward = step_reward(dist, self.tolerance, self.reward_type)
         if self.render_mode == "human":
             self.render()
-        return obs, reward, success, False, info
+        return obs, reward, info["is_success"], False, info
 
     def _get_obs(self) -> Any:
         assert self.goal is not None
         return self.layout.build(self.q, self.x, self.goal, self.goal_conditioned)
 
+    def _info(self, dist: float) -> dict[str, Any]:
+        return {"distance": dist, "is_success": dist <= self.tolerance, "q": self.q.copy()}
+
     def _get_reward(self, obs: Any) -> tuple[float, dict[str, Any]]:
         assert self.goal is not None
         dist = float(task_distance(self.x, self.goal, self.robot.angular_task))
-        info: dict[str, Any] = {
-            "distance": dist,
-            "is_success": dist <= self.tolerance,
-            "q": self.q.copy(),
-        }
-        if self.method is not None:
-            info["method"] = self.method
+        info = self._info(dist)
         if self.goal_conditioned:
             reward = float(self.goal_reward(obs["achieved_goal"], obs["desired_goal"], info))
         else:
-            reward = float(distance_reward(np.asarray(dist), self.tolerance, self.reward_type))
+            reward = step_reward(dist, self.tolerance, self.reward_type)
         return reward, info
 
     def goal_reward(
@@ -305,16 +271,9 @@ class ReachEnv(TrailRendering, gym.Env):
 
         With ``goal_conditioned=True`` this is also ``compute_reward`` (what SB3's HER calls).
         """
-        dist = task_distance(
-            np.asarray(achieved_goal, dtype=float),
-            np.asarray(desired_goal, dtype=float),
-            self.robot.angular_task,
+        return rewards.goal_reward(
+            achieved_goal, desired_goal, self.robot.angular_task, self.tolerance, self.reward_type
         )
-        return distance_reward(dist, self.tolerance, self.reward_type)
-
-    def report_method(self, method: str | None) -> None:
-        """Record the method a scripted policy uses; it then appears as ``info["method"]``."""
-        self.method = None if method is None else str(method)
 
     # -- rendering ----------------------------------------------------------------------------
 

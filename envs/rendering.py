@@ -25,9 +25,9 @@ class ReachRenderer:
     """Draw a configuration, its goal (the scene's mocap body ``goal``) and the end-effector trail.
 
     The goal marker sits at the goal's positional task coordinates; coordinates the task does not
-    fix (the SCARA's y with task (x, z, phi), the planar arms' z) are taken from the current
-    end-effector site. The trail is drawn as small user-scene spheres at the site positions
-    of the configurations the episode has visited.
+    fix (e.g. z of a planar arm's task (x, y)) are taken from the current end-effector site. The
+    trail is drawn as small user-scene spheres at the site positions of the configurations the
+    episode has visited.
 
     Args:
         robot: The robot whose ``scene.xml`` is loaded.

@@ -12,8 +12,11 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError
-from .core import check_action, distance_reward, sample_goal, task_distance
-from .reach import TRAIL_LENGTH, ReachEnv, check_task_options
+from .reach import ReachEnv
+from .rewards import distance_reward, goal_reward
+from .sampling import sample_goal, task_distance
+from .trail import TRAIL_LENGTH
+from .validation import check_action, check_task_options
 
 __all__ = ["ReachVectorEnv"]
 
@@ -36,6 +39,14 @@ class ReachVectorEnv(VectorEnv):
 
     Reset options: ``q0`` ``(n,)`` or ``(num_envs, n)``, ``goal`` ``(m,)`` or ``(num_envs, m)``,
     and ``reset_mask`` ``(num_envs,)`` bool to reset only some sub-environments.
+
+    ``infos`` hold ``distance``, ``is_success`` and ``q`` per sub-environment (each with its
+    ``_key`` mask); :class:`jacobian_ik.envs.VectorRecordMethod` adds ``method``.
+
+    ## Version History
+
+    * v0: Initial version: the vector entry point of the ``jacobian_ik/Reach-*-v0`` ids, with the
+      observations, rewards and resets of ``ReachEnv`` v0.
     """
 
     metadata: ClassVar[dict[str, Any]] = {  # type: ignore[misc]
@@ -70,7 +81,8 @@ class ReachVectorEnv(VectorEnv):
         self.single_action_space = t.action_space
         self.observation_space = batch_space(t.observation_space, self.num_envs)
         self.action_space = batch_space(t.action_space, self.num_envs)
-        self.method: str | None = None
+        #: The compiled step of the template, or None for the numpy path.
+        self.kernel = t.kernel
 
         n, m, k = self.robot.n, self.robot.m, self.num_envs
         self.q = np.tile(self.robot.home, (k, 1))
@@ -83,15 +95,13 @@ class ReachVectorEnv(VectorEnv):
         self._renderer: Any = None
         assert self.q.shape == (k, n)
 
-    def report_method(self, method: str | None) -> None:
-        """Record the method a scripted policy uses; it then appears as ``infos["method"]``."""
-        self.method = None if method is None else str(method)
-
     def compute_reward(
         self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any
     ) -> np.ndarray:
         """Vectorised reward for goals ``(..., m)`` (as :meth:`ReachEnv.compute_reward`)."""
-        return self.template.goal_reward(achieved_goal, desired_goal, info)
+        return goal_reward(
+            achieved_goal, desired_goal, self.robot.angular_task, self.tolerance, self.reward_type
+        )
 
     # -- helpers ------------------------------------------------------------------------------
 
@@ -107,11 +117,10 @@ class ReachVectorEnv(VectorEnv):
             "q0": self._row(options.get("q0"), i, self.robot.n),
             "goal": self._row(options.get("goal"), i, self.robot.m),
         }
-        q0, goal = check_task_options(self, opts)
+        q0, goal = check_task_options(self.robot, self.layout.task_high, opts)
         rng = self._rngs[i]
         self.q[i] = self.robot.random_q(rng) if q0 is None else q0
-        kernel = self.template.kernel
-        fk = self.robot.fk if kernel is None else kernel.fk
+        fk = self.robot.fk if self.kernel is None else self.kernel.fk
         self.x[i] = fk(self.q[i])
         if goal is not None:
             self.goal[i] = goal
@@ -133,8 +142,6 @@ class ReachVectorEnv(VectorEnv):
             dist = task_distance(self.x, self.goal, self.robot.angular_task)
         success = dist <= self.tolerance
         info: dict[str, Any] = {"distance": dist, "is_success": success, "q": self.q.copy()}
-        if self.method is not None:
-            info["method"] = np.full(self.num_envs, self.method, dtype=object)
         if self.goal_conditioned:
             reward = self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
         else:
@@ -179,7 +186,7 @@ class ReachVectorEnv(VectorEnv):
             raise InvalidInputError("call reset() before step()")
         resetting = self._autoreset.copy()
         moving = ~resetting
-        kernel = self.template.kernel
+        kernel = self.kernel
         obs = dist = None
         if kernel is not None:
             shape = (self.num_envs, self.robot.n)

@@ -12,7 +12,15 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import jacobian_ik.envs
-from jacobian_ik.envs import DEFAULTS, ENV_IDS, JacobianPolicy, ReachVectorEnv
+from jacobian_ik.envs import (
+    DEFAULTS,
+    ENV_IDS,
+    JacobianPolicy,
+    ReachVectorEnv,
+    RecordMethod,
+    VectorRecordMethod,
+)
+from jacobian_ik.models import ROBOTS, load
 from jacobian_ik.solvers import METHODS
 
 gym.register_envs(jacobian_ik.envs)
@@ -127,6 +135,7 @@ def test_pinv_policy_reaches_random_goals(robot: str):
     limit = DEFAULTS[robot].max_episode_steps
     vec = ReachVectorEnv(n, max_episode_steps=limit, robot=robot)
     policy = JacobianPolicy(vec, "pinv")
+    vec = VectorRecordMethod(vec, policy.label)
     obs, _ = vec.reset(seed=2024)
     success = np.zeros(n, dtype=bool)
     ended = np.zeros(n, dtype=bool)
@@ -142,17 +151,78 @@ def test_pinv_policy_reaches_random_goals(robot: str):
 
 @pytest.mark.parametrize("method", list(METHODS))
 def test_every_method_runs_in_evaluate_policy(method: str):
-    """Every method runs unchanged in SB3's evaluate_policy on a DummyVecEnv."""
+    """Every method runs in SB3's evaluate_policy; each return is -sum |goal - k(q)| recomputed."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.evaluation import evaluate_policy
 
-    venv = make_vec_env(ENV_IDS["puma"], n_envs=2, seed=0)
-    policy = JacobianPolicy(venv, method, alpha="a3" if METHODS[method].uses_alpha else None)
-    mean, _ = evaluate_policy(policy, venv, n_eval_episodes=4, warn=False)  # type: ignore[arg-type]
-    assert np.isfinite(mean) and mean <= 0
-    assert venv.get_attr("method", [0])[0].startswith(method)
+    alpha = "a3" if METHODS[method].uses_alpha else None
+    label = JacobianPolicy(gym.make(ENV_IDS["puma"]), method, alpha=alpha).label
+    venv = make_vec_env(
+        ENV_IDS["puma"],
+        n_envs=2,
+        seed=0,
+        wrapper_class=RecordMethod,
+        wrapper_kwargs={"method": label},
+    )
+    policy = JacobianPolicy(venv, method, alpha=alpha)
+    robot, m = load("puma"), 3
+    running = np.zeros(2)
+    returns: list[float] = []
+
+    def check(local: dict, _globals: dict) -> None:
+        i, info = local["i"], local["info"]
+        obs = info["terminal_observation"] if local["done"] else local["new_observations"][i]
+        goal = np.asarray(obs[-2 * m : -m], dtype=float)  # float32 in the observation
+        running[i] -= np.linalg.norm(goal - robot.fk(info["q"]))
+        assert info["method"] == label
+        if local["done"]:
+            returns.append(running[i])
+            running[i] = 0.0
+
+    episode_returns, _ = evaluate_policy(
+        policy,  # type: ignore[arg-type]
+        venv,
+        n_eval_episodes=4,
+        warn=False,
+        callback=check,
+        return_episode_rewards=True,
+    )
+    assert label.startswith(method)
+    np.testing.assert_allclose(sorted(episode_returns), sorted(returns), rtol=0, atol=1e-4)
     obs = venv.reset()
     assert np.all(np.abs(policy.predict(obs)[0]) <= 1)
+
+
+@pytest.mark.parametrize("vector", [False, True])
+def test_policy_does_not_write_into_the_env(vector: bool):
+    """Building the policy and predicting leave the env's state byte for byte unchanged."""
+    if vector:
+        env = gym.make_vec(ENV_IDS["scara"], 3, vectorization_mode="vector_entry_point")
+    else:
+        env = gym.make(ENV_IDS["scara"])
+    obs, _ = env.reset(seed=4)
+    before = pickle.dumps(vars(env.unwrapped))
+    policy = JacobianPolicy(env, "mlm")
+    for _ in range(3):
+        policy.predict(obs)
+    assert pickle.dumps(vars(env.unwrapped)) == before
+    assert not hasattr(env.unwrapped, "method")
+
+
+def test_record_method_adds_only_the_method():
+    """RecordMethod adds info["method"] and leaves observations, rewards and other infos alone."""
+    plain = gym.make(ENV_IDS["planar4"])
+    policy = JacobianPolicy(plain, "approx1")
+    wrapped = RecordMethod(gym.make(ENV_IDS["planar4"]), policy.label)
+    (o1, i1), (o2, i2) = plain.reset(seed=8), wrapped.reset(seed=8)
+    assert i2.pop("method") == "approx1(a1)" and "method" not in i1
+    for _ in range(20):
+        np.testing.assert_array_equal(o1, o2)
+        assert i1.keys() == i2.keys() and i1["distance"] == i2["distance"]
+        action = policy.predict(o1)[0]
+        o1, r1, t1, u1, i1 = plain.step(action)
+        o2, r2, t2, u2, i2 = wrapped.step(action)
+        assert (r1, t1, u1) == (r2, t2, u2) and i2.pop("method") == policy.label
 
 
 def test_paper_tasks_are_expressible():
@@ -226,7 +296,7 @@ def test_bad_input_raises():
         env.reset(options={"q0": np.deg2rad([170, 0, 0, 0, 0])})
     with pytest.raises(ValueError, match="shape"):
         env.reset(options={"goal": [0.5, 0.2]})
-    with pytest.raises(ValueError, match="planar3, planar4, scara, puma"):
+    with pytest.raises(ValueError, match=", ".join(ROBOTS)):
         jacobian_ik.envs.ReachEnv(robot="pumma")
     with pytest.raises(ValueError, match="analytic, mujoco"):
         gym.make(ENV_IDS["puma"], backend="pybullet")
@@ -255,3 +325,18 @@ def test_evaluate_writes_table_and_json(tmp_path, capsys):
 
     rows = json.loads(out.read_text())["rows"]
     assert len(rows) == len(POLICIES) and all(0 <= r["success"] <= 1 for r in rows)
+
+
+@pytest.mark.parametrize("reward_type", ["dense", "sparse"])
+def test_scalar_and_batched_rewards_agree(reward_type: str):
+    """The single env's scalar reward equals the batched rule, bit for bit, around the tolerance."""
+    from jacobian_ik.envs.rewards import distance_reward, step_reward
+
+    tol = 2e-3
+    dist = np.array([0.0, np.nextafter(tol, 0), tol, np.nextafter(tol, 1), 0.3, 7.0])
+    batch = distance_reward(dist, tol, reward_type)
+    scalar = [step_reward(float(d), tol, reward_type) for d in dist]
+    assert all(type(r) is float for r in scalar)
+    np.testing.assert_array_equal(scalar, batch)
+    if reward_type == "sparse":
+        np.testing.assert_array_equal(batch, [0, 0, 0, -1, -1, -1])

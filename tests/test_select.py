@@ -13,9 +13,9 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import jacobian_ik.envs  # noqa: F401  (registers the ids)
-from jacobian_ik.envs import SELECT_DEFAULTS, SELECT_IDS, GatePolicy, MethodSelectEnv
-from jacobian_ik.envs.select import iteration_ops
-from jacobian_ik.models import InvalidInputError, load
+from jacobian_ik.envs import ENV_IDS, SELECT_DEFAULTS, SELECT_IDS, GatePolicy, MethodSelectEnv
+from jacobian_ik.models import InvalidInputError
+from jacobian_ik.solvers.paper.complexity import iteration_ops
 from jacobian_ik.solvers.paper.paper_data import TABLE1
 from jacobian_ik.train.cli import main
 from jacobian_ik.train.selector import (
@@ -30,6 +30,7 @@ from jacobian_ik.train.training import TrainConfig, train
 
 
 def test_checkers_pass(robot_name: str):
+    """Gymnasium's and SB3's checkers pass; the id's episode limit is the robot's default."""
     env = gym.make(SELECT_IDS[robot_name])
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -40,6 +41,7 @@ def test_checkers_pass(robot_name: str):
 
 @pytest.mark.parametrize("methods", [("transpose", "mlm"), ("pinv", "approx2", "levenberg")])
 def test_observations_finite_and_inside_the_space(methods):
+    """Observations stay inside the bounded space and rewards stay finite for any action set."""
     env = MethodSelectEnv("scara", methods=methods)
     rng = np.random.default_rng(0)
     for seed in range(5):
@@ -63,6 +65,7 @@ def _direction(robot, q, e, method):
 
 @pytest.mark.parametrize("method", ["transpose", "mlm"])
 def test_step_rule_moves_the_predicted_task_motion_by_h(method):
+    """One step equals min(h / |u|, xi*) d computed with numpy.linalg; |J dq| = h."""
     env = MethodSelectEnv("planar3", methods=(method,))
     robot, h = env.robot, SELECT_DEFAULTS["planar3"].step
     env.reset(seed=3, options={"q0": [0.3, 0.8, -0.5], "goal": [3.0, 2.0]})
@@ -77,6 +80,7 @@ def test_step_rule_moves_the_predicted_task_motion_by_h(method):
 
 
 def test_full_step_and_joint_step_options():
+    """step="full" drops the bound; step_space="joint" bounds |dq| by h."""
     env = MethodSelectEnv("puma", step="full")
     assert env.core.h is None
     env = MethodSelectEnv("puma", step=0.01, step_space="joint")
@@ -87,6 +91,7 @@ def test_full_step_and_joint_step_options():
 
 
 def test_cost_models():
+    """Costs are 1 per step or iteration_ops relative to the cheapest; the reward uses them."""
     it = MethodSelectEnv("puma")
     fl = MethodSelectEnv("puma", cost="flops", methods=("transpose", "mlm", "pinv"))
     np.testing.assert_array_equal(it.step_costs(), [1.0, 1.0])
@@ -97,14 +102,16 @@ def test_cost_models():
     pinv_b = sum(TABLE1["pinv"][m])
     assert ops[2] - pinv_b > ops[0]
     assert ops[1] - ops[0] == sum(TABLE1["mlm"][m]) + m
-    fl.reset(seed=1)
+    _, info0 = fl.reset(seed=1)
     _, reward, *_, info = fl.step(2)
-    prev_floor = 0.1 * fl.tolerance
+    floor = 0.1 * fl.tolerance
+    progress = np.log(max(info0["distance"], floor) / max(info["distance"], floor))
     assert info["ops"] == ops[2]
-    assert np.isfinite(reward) and prev_floor > 0
+    assert reward == pytest.approx(progress - 0.05 * ops[2] / ops[0], rel=1e-12, abs=1e-15)
 
 
 def test_unreachable_goal_never_succeeds():
+    """A goal beyond the reach is never reported as reached, and nothing becomes non-finite."""
     env = MethodSelectEnv("planar3")
     obs, info = env.reset(seed=0, options={"goal": [6.4, 0.0]})  # reach is 6 m
     for _ in range(300):
@@ -115,6 +122,7 @@ def test_unreachable_goal_never_succeeds():
 
 
 def test_bad_input_raises():
+    """Bad method names, costs, robots, steps and actions raise, naming the parameter."""
     with pytest.raises(InvalidInputError, match="method"):
         MethodSelectEnv("puma", methods=("transpose", "newton"))
     with pytest.raises(InvalidInputError, match="distinct"):
@@ -166,6 +174,7 @@ def _run_gate(robot: str, rule: str, episodes: int = 40):
 
 @pytest.mark.parametrize("robot", ["scara", "puma"])
 def test_safeguard_never_takes_an_uphill_step(robot):
+    """The safeguard takes mLM unless <e, u_mlm> <= 0 and never a predicted-uphill step."""
     _env, steps = _run_gate(robot, "safeguard")
     switched = 0
     for facts, action, info in steps:
@@ -177,6 +186,7 @@ def test_safeguard_never_takes_an_uphill_step(robot):
 
 
 def test_paper_gate_switches_after_a_step_without_progress():
+    """The paper's gate takes one transpose step right after an mLM step that did not help."""
     _, steps = _run_gate("scara", "paper_gate")
     switched = 0
     for (f_prev, a_prev, info_prev), (facts, action, _) in itertools.pairwise(steps):
@@ -190,6 +200,7 @@ def test_paper_gate_switches_after_a_step_without_progress():
 
 
 def test_greedy_takes_the_better_aligned_direction():
+    """Greedy picks the candidate whose predicted motion has the larger cosine with e."""
     _, steps = _run_gate("planar3", "greedy")
     for facts, action, _ in steps:
         cos = facts["cos"]
@@ -198,6 +209,7 @@ def test_greedy_takes_the_better_aligned_direction():
 
 
 def test_transpose_never_points_uphill():
+    """The transpose direction never points uphill (<e, M e> >= 0)."""
     _, steps = _run_gate("puma", "transpose", episodes=20)
     assert not any(info["predicted_ascent"] for _, _, info in steps)
 
@@ -223,6 +235,7 @@ def test_baselines_on_held_out_tasks_match_the_single_env():
 
 
 def test_tiny_training_run_and_round_trip(tmp_path):
+    """A tiny PPO run saves a model and config that load back and predict alike."""
     config = TrainConfig(robot="planar3", timesteps=256, n_envs=2, eval_freq=128, eval_episodes=2)
     config.algo_kwargs = {"n_steps": 64, "batch_size": 64}
     path = train(config, tmp_path, progress_bar=False)
@@ -240,6 +253,7 @@ def test_tiny_training_run_and_round_trip(tmp_path):
 
 
 def test_dqn_trains(tmp_path):
+    """DQN trains on the selector env and loads back as DQN."""
     config = TrainConfig(robot="puma", algo="dqn", timesteps=300, n_envs=1, eval_freq=10_000)
     config.algo_kwargs = {"learning_starts": 100}
     path = train(config, tmp_path, progress_bar=False)
@@ -248,12 +262,14 @@ def test_dqn_trains(tmp_path):
 
 
 def test_shipped_models_exist(robot_name: str):
+    """Every robot ships a model whose config records robot, seed and command."""
     _model, config = load_model(shipped_model(robot_name))
     assert config["robot"] == robot_name
     assert config["seed"] is not None and config["command"].startswith("jacobian-ik train")
 
 
 def test_evaluate_selector_cli_json(tmp_path, capsys):
+    """`jacobian-ik evaluate-selector` writes one finite JSON row per policy and a plot."""
     out = tmp_path / "sel.json"
     plot = tmp_path / "sel.png"
     code = main(
@@ -281,6 +297,7 @@ def test_evaluate_selector_cli_json(tmp_path, capsys):
 
 
 def test_evaluate_selector_rejects_wrong_robot(tmp_path):
+    """A model of another robot or a missing model file exits with code 2."""
     assert (
         main(["evaluate-selector", "--robot", "scara", "--model", str(shipped_model("puma"))]) == 2
     )
@@ -288,10 +305,33 @@ def test_evaluate_selector_rejects_wrong_robot(tmp_path):
 
 
 def test_rgb_array_frame():
+    """An rgb_array frame has the requested shape and is not blank."""
     env = gym.make(SELECT_IDS["planar3"], render_mode="rgb_array", width=64, height=48)
     env.reset(seed=0)
     env.step(1)
     frame = env.render()
     assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8
+    assert frame.std() > 5 and frame.max() > 50
     env.close()
-    assert load("planar3").n == 3
+
+
+def test_registered_ids_are_unchanged():
+    """The ids derived from the robot names are exactly the published ones."""
+    names = {"planar3": "Planar3", "planar4": "Planar4", "scara": "Scara", "puma": "Puma"}
+    assert ENV_IDS == {r: f"jacobian_ik/Reach-{n}-v0" for r, n in names.items()}
+    assert SELECT_IDS == {r: f"jacobian_ik/MethodSelect-{n}-v0" for r, n in names.items()}
+
+
+def test_gym_make_gives_the_selector_env(robot_name: str):
+    """gym.make of each selector id builds MethodSelectEnv for that robot, equal to the class."""
+    env = gym.make(SELECT_IDS[robot_name])
+    assert isinstance(env.unwrapped, MethodSelectEnv)
+    assert env.unwrapped.robot.name == robot_name
+    direct = MethodSelectEnv(robot_name)
+    (o1, i1), (o2, i2) = env.reset(seed=6), direct.reset(seed=6)
+    for action in (1, 0, 1, 1):
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(i1["q"], i2["q"])
+        o1, r1, *_, i1 = env.step(action)
+        o2, r2, *_, i2 = direct.step(action)
+        assert r1 == r2 and i1["method"] == i2["method"] == direct.methods[action]

@@ -6,6 +6,8 @@ tally each addition/subtraction and multiplication/division (a sign flip is free
 scalar implementations are checked against :func:`jacobian_ik.solvers.method_matrix` in the
 tests, so the counts are those of code that computes the right B. As in the paper, M and alpha
 are inputs (computing M = J J^T and alpha is not counted) and symmetry of M is exploited.
+:func:`iteration_ops` adds the work one whole iteration shares (M, B e, J^T B e, the step length):
+the cost model of the method-selector env.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from math import factorial
 
-__all__ = ["SCALAR_METHODS", "Counted", "OpCount", "counted_ops", "formula17"]
+__all__ = ["SCALAR_METHODS", "Counted", "OpCount", "counted_ops", "formula17", "iteration_ops"]
 
 
 def formula17(method: str, m: int) -> tuple[int, int]:
@@ -273,3 +275,29 @@ def counted_ops(method: str, m: int) -> tuple[int, int]:
     M = _symmetric(m, lambda i, j: Counted((m + 1.0) if i == j else 1.0 / (1 + i + j), counter))
     SCALAR_METHODS[method](M, Counted(0.1, counter))
     return counter.adds, counter.muls
+
+
+def iteration_ops(method: str, n: int, m: int) -> int:
+    """Arithmetic operations (additions + multiplications) of one iteration of ``method``.
+
+    Table 1's count of ``B`` from ``M`` (formula 17; :func:`counted_ops` for the methods Table 1
+    omits) plus the work every method shares: ``M = J J^T`` where ``B`` needs
+    it (``m(m+1)/2`` entries of ``n`` multiply-adds; only the diagonal for mLM, only the trace for
+    the transpose), ``B e``, ``d = J^T B e`` and ``u = J d`` (``2 n m`` multiply-adds each
+    product) and the step length ``|u|``, ``<e, u>`` (``4 m``). The forward kinematics and
+    Jacobian are excluded (the same for every method).
+
+    This is the cost model of the method-selector env (``cost="flops"`` of
+    :class:`jacobian_ik.envs.MethodSelectEnv`) and of ``jacobian-ik evaluate-selector``.
+    """
+    try:
+        adds, muls = formula17(method, m)
+    except ValueError:
+        adds, muls = counted_ops(method, m)
+    if method == "transpose":
+        gram, apply_b = 2 * n * m, 0  # tr M = sum of J_ij^2
+    elif method == "mlm":
+        gram, apply_b = 2 * n * m, m  # diag(M), then a diagonal B
+    else:
+        gram, apply_b = 2 * n * m * (m + 1) // 2, 2 * m * m
+    return int(adds + muls + gram + apply_b + 4 * n * m + 4 * m)

@@ -1,0 +1,78 @@
+"""Task-space arithmetic of the envs and goal sampling (batch-first numpy).
+
+Angular task coordinates (an orientation angle of the task, ``robot.angular_task``) are compared
+modulo 2 pi: the task error ``goal - k(q)`` is wrapped into ``[-pi, pi)`` on those rows, and the
+task position and goal are reported wrapped. The joint configuration itself is kept unwrapped.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ..models import Robot
+
+__all__ = ["GOAL_MODES", "sample_goal", "task_distance", "task_error", "wrap_angle", "wrap_task"]
+
+#: How an episode's goal is chosen: drawn by :func:`sample_goal`, or passed as a reset option.
+GOAL_MODES = ("random", "fixed")
+
+
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Angles wrapped into ``[-pi, pi)`` [rad]."""
+    return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
+
+
+def task_error(x: np.ndarray, goal: np.ndarray, angular: np.ndarray) -> np.ndarray:
+    """``goal - x`` ``(..., m)`` with the angular rows wrapped into ``[-pi, pi)``."""
+    e = goal - x
+    return np.where(angular, wrap_angle(e), e)
+
+
+def task_distance(x: np.ndarray, goal: np.ndarray, angular: np.ndarray) -> np.ndarray:
+    """``|goal - x|`` ``(...)`` with the angular rows wrapped (one formula for every batch size)."""
+    e = task_error(x, goal, angular)
+    return np.sqrt(np.sum(e * e, axis=-1))
+
+
+def wrap_task(x: np.ndarray, angular: np.ndarray) -> np.ndarray:
+    """Task positions ``(..., m)`` with the angular rows wrapped into ``[-pi, pi)``."""
+    return np.where(angular, wrap_angle(x), x)
+
+
+def sample_goal(
+    robot: Robot,
+    rng: np.random.Generator,
+    q0: np.ndarray,
+    x0: np.ndarray,
+    distance: tuple[float, float],
+    spread: float,
+    batch: int = 16,
+    max_batches: int = 1000,
+    fk: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> np.ndarray:
+    """A reachable goal ``k(q_g)`` at a task distance in ``distance`` from ``x0 = k(q0)``.
+
+    ``q_g`` is drawn uniformly from the box ``[q0 - spread, q0 + spread]`` intersected with the
+    joint limits (``spread = pi`` makes the free joints uniform on the circle, so the goal is
+    the image of a configuration uniform within the limits). Candidates are drawn ``batch`` at a
+    time from ``rng``; the first whose task distance (angular rows wrapped) lies in
+    ``[low, high]`` is returned, angles wrapped.
+
+    ``fk`` replaces ``robot.fk`` (the compiled kinematics of the env's fast path).
+
+    Raises:
+        RuntimeError: no candidate in ``batch * max_batches`` draws (a range that is too narrow).
+    """
+    low, high = distance
+    lo = np.where(robot.limited, np.maximum(robot.lower, q0 - spread), q0 - spread)
+    hi = np.where(robot.limited, np.minimum(robot.upper, q0 + spread), q0 + spread)
+    for _ in range(max_batches):
+        qg = rng.uniform(lo, hi, size=(batch, robot.n))
+        xg = robot.fk(qg) if fk is None else fk(qg)  # (batch, m)
+        dist = task_distance(x0, xg, robot.angular_task)
+        hit = np.flatnonzero((dist >= low) & (dist <= high))
+        if hit.size:
+            return wrap_task(xg[hit[0]], robot.angular_task)
+    raise RuntimeError(f"no goal at a distance in {distance} found for {robot.name!r}")

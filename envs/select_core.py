@@ -1,0 +1,172 @@
+"""The selector's arithmetic, batch-first: ``N`` IK tasks stepped in lockstep (:class:`SelectCore`).
+
+The single env (:class:`jacobian_ik.envs.MethodSelectEnv`) runs it with one task, the evaluator
+(``jacobian-ik evaluate-selector``) with all held-out tasks at once, so both run exactly the same
+numbers.
+
+Step rule (the same :func:`jacobian_ik.solvers.step_coefficient` as ``solve()``): the chosen
+method's direction ``d = J^T B e`` (joints at a limit locked, as in ``solve()``) is scaled by
+``xi = min(h / |u|, xi*)`` with ``u = M B e`` the predicted task motion and ``xi* = <e, u> / |u|^2``
+the minimiser of the linearised error. So every method moves the end effector (to first order)
+by the same length ``h`` per iteration, never past the linearised goal, and not at all when its
+direction points uphill (``<e, u> <= 0``: ``xi* = 0``). Bounding the *task* motion instead of
+``|dq|`` makes the comparison about the direction alone: with a joint-space bound the transpose
+and mLM move the end effector by very different lengths (their ``|u| / |d|`` differ by up to the
+ratio of the singular values), and on the planar arms, whose Jacobian scale changes by an order of
+magnitude across the workspace, a fixed joint step is either far too short or overshoots.
+``step_space="joint"`` and ``step=None`` (the full step of ``solve()``) are kept as options.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..models import Robot
+from ..solvers import adaptive_damping, get_method, limited_direction, step_coefficient
+from ..solvers.paper.complexity import iteration_ops
+from ..solvers.step import check_step
+from .rewards import log_progress
+from .sampling import task_error
+from .select_layout import SelectLayout
+
+__all__ = ["LIMIT_ATOL", "SelectCore"]
+
+#: A limited joint within this of a limit counts as at the limit.
+LIMIT_ATOL = 1e-9
+
+
+class SelectCore:
+    """Batched state and arithmetic of the selector: ``N`` IK tasks stepped in lockstep.
+
+    Args:
+        robot: Kinematics.
+        methods: The action set (method names of :data:`jacobian_ik.solvers.METHODS`).
+        step: Bound ``h`` of the step rule, or None for the full step of ``solve()``.
+        step_space: ``"task"`` (bound ``|xi u|``) or ``"joint"`` (bound ``|xi d|``).
+        tolerance: Success threshold on ``|e|``.
+        alpha: alpha of approx1/approx2 in the action set.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        methods: Sequence[str],
+        step: float | None,
+        step_space: str,
+        tolerance: float,
+        alpha: str | float = "a1",
+    ) -> None:
+        self.robot = robot
+        self.methods = tuple(methods)
+        self.meths = [get_method(name) for name in self.methods]
+        check_step(step, step_space)
+        self.h, self.step_space = step, step_space
+        self.tolerance = tolerance
+        self.alpha = alpha
+        self.k = len(self.methods)
+        self.layout = SelectLayout(robot, self.k)
+        self.ops = np.array([iteration_ops(name, robot.n, robot.m) for name in self.methods])
+        #: Reference cost of one iteration (the cheapest method in the set).
+        self.ops_ref = float(self.ops.min())
+        self.set_tasks(robot.home[None], robot.fk(robot.home[None]))
+
+    def set_tasks(self, q0: np.ndarray, goal: np.ndarray) -> None:
+        """Start ``N`` tasks: ``q0 (N, n)`` and ``goal (N, m)``."""
+        self.q = np.array(q0, dtype=float).reshape(-1, self.robot.n)
+        self.goal = np.array(goal, dtype=float).reshape(-1, self.robot.m)
+        self.last_action = np.full(self.q.shape[0], -1)
+        self.last_progress = np.zeros(self.q.shape[0])
+        self._evaluate()
+
+    def _evaluate(self) -> None:
+        """Kinematics at ``q`` and every method's candidate step."""
+        robot, n_tasks = self.robot, self.q.shape[0]
+        x, jac = robot.fk_jacobian(self.q)
+        self.x = x
+        self.e = task_error(x, self.goal, robot.angular_task)
+        self.dist = np.sqrt(np.sum(self.e * self.e, axis=-1))
+        lam = adaptive_damping(self.dist)  # levenberg/lm: as solve()
+        self.d = np.zeros((n_tasks, self.k, robot.n))
+        self.u = np.zeros((n_tasks, self.k, robot.m))
+        self.xi = np.zeros((n_tasks, self.k))
+        self.M = jac @ np.swapaxes(jac, -1, -2)
+        for i, meth in enumerate(self.meths):
+            mm, ok, d, u, _ = limited_direction(
+                meth, robot, self.q, jac, self.e, self.alpha, lam, atol=LIMIT_ATOL, M=self.M
+            )
+            scale = meth.scale(mm, self.alpha) if self.h is None else None
+            xi = step_coefficient(self.e, d, u, scale, self.h, self.step_space)
+            self.d[:, i], self.u[:, i] = d, u
+            self.xi[:, i] = np.where(ok, xi, 0.0)
+
+    def predicted_ascent(self) -> np.ndarray:
+        """``(N, k)`` True where method k's direction points uphill: ``<e, u_k> <= 0``."""
+        return np.einsum("nj,nkj->nk", self.e, self.u) <= 0.0
+
+    def observe(self) -> np.ndarray:
+        """Observations ``(N, size)`` float32 (see :class:`SelectLayout`)."""
+        lay, robot = self.layout, self.robot
+        n_tasks = self.q.shape[0]
+        obs = np.zeros((n_tasks, lay.size))
+        dist = np.maximum(self.dist, 1e-300)
+        obs[:, lay.slices["direction"]] = self.e / dist[:, None]
+        obs[:, lay.slices["log_error"]] = np.clip(np.log10(dist / self.tolerance), -2.0, 6.0)[
+            :, None
+        ]
+        tr = np.trace(self.M, axis1=-2, axis2=-1)
+        trs = np.maximum(tr, 1e-300)[:, None]
+        obs[:, lay.slices["diag"]] = np.diagonal(self.M, axis1=-2, axis2=-1) / trs
+        obs[:, lay.slices["offdiag"]] = self.M[:, lay.iu[0], lay.iu[1]] / trs
+        obs[:, lay.slices["log_trace"]] = np.clip(np.log10(np.maximum(tr, 1e-8)), -8.0, 8.0)[
+            :, None
+        ]
+        eu = np.einsum("nj,nkj->nk", self.e, self.u)
+        unorm = np.linalg.norm(self.u, axis=-1)
+        good = unorm > 1e-300
+        obs[:, lay.slices["cosine"]] = np.where(
+            good, eu / np.maximum(unorm * dist[:, None], 1e-300), 0.0
+        )
+        rem = self.e[:, None, :] - self.xi[..., None] * self.u
+        obs[:, lay.slices["remaining"]] = np.linalg.norm(rem, axis=-1) / dist[:, None]
+        obs[:, lay.slices["uphill"]] = eu <= 0.0
+        qr = self.q[:, lay.rev]
+        obs[:, lay.slices["cos"]] = np.cos(qr)
+        obs[:, lay.slices["sin"]] = np.sin(qr)
+        lo, hi = robot.lower[lay.lim], robot.upper[lay.lim]
+        obs[:, lay.slices["limited"]] = 2.0 * (self.q[:, lay.lim] - lo) / (hi - lo) - 1.0
+        onehot = np.zeros((n_tasks, self.k))
+        started = self.last_action >= 0
+        onehot[np.flatnonzero(started), self.last_action[started]] = 1.0
+        obs[:, lay.slices["last_action"]] = onehot
+        obs[:, lay.slices["last_progress"]] = np.clip(self.last_progress, -1.0, 1.0)[:, None]
+        obs[:, lay.slices["no_progress"]] = (started & (self.last_progress <= 0.0))[:, None]
+        return np.clip(obs, lay.space.low, lay.space.high).astype(np.float32)
+
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Apply method ``actions[i]`` to task ``i`` (only where ``active``); returns step facts.
+
+        Returns:
+            ``progress`` (``log(|e_prev| / |e|)`` with both clamped at ``tolerance / 10``),
+            ``ascended`` (the distance grew), ``predicted_ascent`` (``<e, u> <= 0`` for the
+            chosen method before the step) and ``ops`` (:func:`iteration_ops`).
+        """
+        rows = np.arange(self.q.shape[0])
+        a = np.asarray(actions, dtype=int).reshape(-1)
+        uphill = self.predicted_ascent()[rows, a]
+        dq = self.xi[rows, a, None] * self.d[rows, a]
+        if active is not None:
+            dq = np.where(np.asarray(active, dtype=bool)[:, None], dq, 0.0)
+        prev = self.dist
+        self.q = self.robot.clip(self.q + dq)
+        self._evaluate()
+        progress = log_progress(prev, self.dist, self.tolerance)
+        self.last_action = a.copy()
+        self.last_progress = progress
+        return {
+            "progress": progress,
+            "ascended": self.dist > prev,
+            "predicted_ascent": uphill,
+            "ops": self.ops[a],
+        }

@@ -1,0 +1,210 @@
+"""The method-selector environment: at every IK iteration, choose which Jacobian method to apply.
+
+The paper's conclusion (section 3) is that modified Levenberg-Marquardt (mLM, eq 8) is usually
+far better than the Jacobian transpose (eq 7) but occasionally loses convergence, and it advises
+one transpose step whenever that happens. :class:`MethodSelectEnv` turns the choice into an
+episodic decision problem that an agent (``jacobian-ik train``) or a hand-written gate
+(:mod:`jacobian_ik.envs.gates`) can solve. Its arithmetic and step rule are those of
+:class:`jacobian_ik.envs.select_core.SelectCore`.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..models import BACKENDS, load
+from .defaults import DEFAULT_METHODS, DEFAULT_ROBOT, reach_defaults, select_defaults
+from .layout import task_bounds
+from .rewards import COSTS, action_costs, select_reward
+from .sampling import sample_goal
+from .select_core import SelectCore
+from .trail import TRAIL_LENGTH, TrailRendering
+from .validation import (
+    check_alpha,
+    check_choice,
+    check_distance,
+    check_index,
+    check_methods,
+    check_nonnegative,
+    check_positive,
+    check_task_options,
+)
+
+__all__ = ["MethodSelectEnv"]
+
+
+class MethodSelectEnv(TrailRendering, gym.Env):
+    """Choose, at every IK iteration, which of the paper's methods to apply.
+
+    An episode is one IK task drawn as in the reach env (start uniform within the joint limits,
+    a reachable goal at the reach env's distances). Each step applies the chosen method's update
+    ``dq = xi J^T B e`` with the step rule of :mod:`jacobian_ik.envs.select_core` and measures
+    the new error.
+
+    ## Action space
+
+    ``Discrete(k)``: index into ``methods`` (default ``("transpose", "mlm")``: 0 = transpose,
+    1 = mLM).
+
+    ## Observation space
+
+    ``Box(float32)`` of :class:`jacobian_ik.envs.SelectLayout`: ``2 m + m(m-1)/2 + 4 k + 2 n_r +
+    n_l + 4`` entries with ``k`` methods, ``m`` task coordinates, ``n_r`` revolute and ``n_l``
+    limited joints (36 on a 5-joint arm with a 3-D task and the default two methods).
+
+    ## Reward
+
+    ``progress - cost_weight * cost`` (:mod:`jacobian_ik.envs.rewards`): ``progress =
+    log(|e_prev| / |e|)`` (distances clamped at ``tolerance / 10``; a potential-based shaping
+    term whose sum over a successful episode is nearly fixed, so it guides learning without
+    changing which policy is best), ``cost = 1`` per step (``cost="iterations"``) or the step's
+    operation count relative to the cheapest method in the set (``cost="flops"``,
+    :func:`jacobian_ik.solvers.paper.complexity.iteration_ops`).
+
+    ## Episode end
+
+    Terminated when ``|e| <= tolerance``; truncated after ``max_episode_steps`` (TimeLimit of the
+    registered id). ``info``: ``distance``, ``is_success``, ``method`` (the method applied),
+    ``ascended``, ``predicted_ascent``, ``ops`` and ``q``.
+
+    ## Version History
+
+    * v0: Initial version: the paper's methods as a ``Discrete`` action set, the task-space
+      bounded step rule, the :class:`SelectLayout` observation and the progress-minus-cost reward.
+
+    Args:
+        robot: A robot name of :data:`jacobian_ik.models.ROBOTS`.
+        methods: The action set, 1 to 8 distinct method names.
+        backend: ``"analytic"`` or ``"mujoco"``.
+        step: Bound ``h`` (default per robot, :data:`jacobian_ik.envs.SELECT_DEFAULTS`);
+            ``"full"``: the full step of ``solve()``.
+        step_space: ``"task"`` (default) or ``"joint"``.
+        tolerance: Success threshold (default per robot).
+        cost: ``"iterations"`` or ``"flops"``.
+        cost_weight: Weight of the cost in the reward (default 0.05).
+        alpha: alpha of approx1/approx2 in ``methods`` (default ``"a1"``).
+        goal_distance: Task distance range of the goals (default: the reach env's).
+        goal_spread: Goal configurations within this of the start per joint (reach env's).
+        render_mode: None or ``"rgb_array"`` (the reach env's MuJoCo frame with the trail).
+        width: Frame width [px].
+        height: Frame height [px].
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}  # type: ignore[misc]
+
+    def __init__(
+        self,
+        robot: str = DEFAULT_ROBOT,
+        methods: Sequence[str] = DEFAULT_METHODS,
+        backend: str = "analytic",
+        step: float | str | None = None,
+        step_space: str = "task",
+        tolerance: float | None = None,
+        cost: str = "iterations",
+        cost_weight: float = 0.05,
+        alpha: str | float = "a1",
+        goal_distance: tuple[float, float] | None = None,
+        goal_spread: float | None = None,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+    ) -> None:
+        reach, defaults = reach_defaults(robot), select_defaults(robot)
+        check_choice("backend", backend, BACKENDS)
+        methods = check_methods(methods)
+        alpha = check_alpha(alpha)
+        step_value = self._check_step(step, defaults.step)
+        self.robot_name = robot
+        self.backend = backend
+        self.methods = methods
+        self.cost = check_choice("cost", cost, COSTS)
+        self.cost_weight = check_nonnegative("cost_weight", cost_weight)
+        self.tolerance = check_positive(
+            "tolerance", defaults.tolerance if tolerance is None else tolerance
+        )
+        self.goal_distance = check_distance(
+            reach.goal_distance if goal_distance is None else goal_distance
+        )
+        self.goal_spread = check_positive(
+            "goal_spread", reach.goal_spread if goal_spread is None else goal_spread
+        )
+        self.robot = load(robot, backend=backend)
+        #: Bounds of goals passed as reset options (the reach env's observation bounds).
+        self.task_high = task_bounds(self.robot, reach.workspace)
+        self.core = SelectCore(self.robot, methods, step_value, step_space, self.tolerance, alpha)
+        self.layout = self.core.layout
+        self.observation_space = self.layout.space
+        self.action_space = spaces.Discrete(len(methods))
+        self._started = False
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
+        self.render_mode = render_mode
+        self.width, self.height = int(width), int(height)
+        self.trail: deque[np.ndarray] = deque(maxlen=TRAIL_LENGTH)
+        self._renderer: Any = None
+
+    @staticmethod
+    def _check_step(step: float | str | None, default: float) -> float | None:
+        """The bound ``h``: None for ``"full"``, else a positive number (``default`` if None)."""
+        if step == "full":
+            return None
+        return check_positive("step", default if step is None else step)  # type: ignore[arg-type]
+
+    def step_costs(self) -> np.ndarray:
+        """The cost of each action ``(k,)`` before ``cost_weight``."""
+        return action_costs(self.cost, self.core.ops)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode; ``options`` may hold ``q0`` (n,) and ``goal`` (m,)."""
+        super().reset(seed=seed)
+        q0, goal = check_task_options(self.robot, self.task_high, options)
+        if q0 is None:
+            q0 = self.robot.random_q(self.np_random)
+        if goal is None:
+            goal = sample_goal(
+                self.robot,
+                self.np_random,
+                q0,
+                self.robot.fk(q0),
+                self.goal_distance,
+                self.goal_spread,
+            )
+        self.core.set_tasks(q0[None], goal[None])
+        self._started = True
+        self.trail.clear()
+        self.trail.append(self.core.q[0].copy())
+        return self.core.observe()[0], self._info()
+
+    def _info(self) -> dict[str, Any]:
+        dist = float(self.core.dist[0])
+        return {"distance": dist, "is_success": dist <= self.tolerance, "q": self.core.q[0].copy()}
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Apply method ``methods[action]`` for one iteration."""
+        if not self._started:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        a = check_index(action, self.core.k)
+        facts = self.core.step(np.array([a]))
+        if self.render_mode is not None:
+            self.trail.append(self.core.q[0].copy())
+        cost = float(self.step_costs()[a])
+        reward = select_reward(float(facts["progress"][0]), cost, self.cost_weight)
+        info = self._info()
+        info.update(
+            method=self.methods[a],
+            ascended=bool(facts["ascended"][0]),
+            predicted_ascent=bool(facts["predicted_ascent"][0]),
+            ops=int(facts["ops"][0]),
+        )
+        return self.core.observe()[0], reward, bool(info["is_success"]), False, info
+
+    def _render_state(self) -> tuple[np.ndarray, np.ndarray, Any]:
+        return self.core.q[0], self.core.goal[0], self.trail
