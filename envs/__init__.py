@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from ..models import ROBOTS
+from ..models import RobotSpec, on_register
 from .defaults import DEFAULTS, SELECT_DEFAULTS, ReachDefaults, SelectDefaults
 from .gates import GATES, GatePolicy
 from .layout import ObsLayout
@@ -61,27 +61,35 @@ def _env_id(task: str, robot: str) -> str:
     return f"jacobian_ik/{task}-{robot.capitalize()}-v0"
 
 
-#: Registered reach ids by robot name.
-ENV_IDS: dict[str, str] = {name: _env_id("Reach", name) for name in ROBOTS}
+#: Registered reach ids by robot name (every robot of the registry, later ones too).
+ENV_IDS: dict[str, str] = {}
 
 #: Registered method-selector ids by robot name.
-SELECT_IDS: dict[str, str] = {name: _env_id("MethodSelect", name) for name in ROBOTS}
+SELECT_IDS: dict[str, str] = {}
 
-for _robot, _id in SELECT_IDS.items():
-    if _id not in gym.registry:
-        gym.register(
-            id=_id,
-            entry_point="jacobian_ik.envs.select_env:MethodSelectEnv",
-            max_episode_steps=SELECT_DEFAULTS[_robot].max_episode_steps,
-            kwargs={"robot": _robot},
-        )
 
-for _robot, _id in ENV_IDS.items():
-    if _id not in gym.registry:
-        gym.register(
-            id=_id,
-            entry_point="jacobian_ik.envs.reach:ReachEnv",
-            vector_entry_point="jacobian_ik.envs.vector:ReachVectorEnv",
-            max_episode_steps=DEFAULTS[_robot].max_episode_steps,
-            kwargs={"robot": _robot},
-        )
+def _register_ids(robot: RobotSpec) -> None:
+    """Register the reach and selector ids of a robot of the registry (listener)."""
+    name = robot.name
+    if robot.reach is not None:
+        ENV_IDS[name] = _env_id("Reach", name)
+        if ENV_IDS[name] not in gym.registry:
+            gym.register(
+                id=ENV_IDS[name],
+                entry_point="jacobian_ik.envs.reach:ReachEnv",
+                vector_entry_point="jacobian_ik.envs.vector:ReachVectorEnv",
+                max_episode_steps=robot.reach.max_episode_steps,
+                kwargs={"robot": name},
+            )
+    if robot.select is not None:
+        SELECT_IDS[name] = _env_id("MethodSelect", name)
+        if SELECT_IDS[name] not in gym.registry:
+            gym.register(
+                id=SELECT_IDS[name],
+                entry_point="jacobian_ik.envs.select_env:MethodSelectEnv",
+                max_episode_steps=robot.select.max_episode_steps,
+                kwargs={"robot": name},
+            )
+
+
+on_register(_register_ids)

@@ -30,6 +30,10 @@ def planar2():
     finally:
         sys.path.remove(str(FIXTURES))
         ROBOTS.pop("planar2", None)
+        envs = sys.modules.get("jacobian_ik.envs")
+        if envs is not None:
+            envs.ENV_IDS.pop("planar2", None)
+            envs.SELECT_IDS.pop("planar2", None)
         for env_id in [k for k in gym.registry if "Planar2" in k]:
             del gym.registry[env_id]
 
