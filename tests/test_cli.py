@@ -1,43 +1,133 @@
-"""The jacobian-ik command line: models, fk, jacobian."""
+"""The jacobian-ik command line: version, help, models, fk, jacobian."""
 
 from __future__ import annotations
 
+import argparse
+import importlib.metadata
+
+import mujoco
 import numpy as np
 import pytest
 
-from jacobian_ik.models import load
-from jacobian_ik.train.cli import main
+from jacobian_ik.models import ROBOTS, load
+from jacobian_ik.train.cli import build_parser, main
 
 
-def test_models_lists_every_robot(capsys) -> None:
-    """`jacobian-ik models` prints one row per robot with n, task and the PUMA limits."""
+def _subcommands() -> list[str]:
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return list(sub.choices)
+
+
+def _numbers(line: str) -> list[float]:
+    """The numeric cells of one table row (the first cell is a label)."""
+    return [float(c) for c in line.split()[1:]]
+
+
+def _cli_q(robot_name: str, rng: np.random.Generator) -> tuple[list[str], np.ndarray]:
+    """A random q within the limits: as command-line values (deg / m) and in SI units."""
+    robot = load(robot_name)
+    q = np.round(rng.uniform(robot.lower, robot.upper), 3)
+    shown = np.where(robot.revolute, np.round(np.rad2deg(q), 1), q)
+    return [f"{v:g}" for v in shown], np.where(robot.revolute, np.deg2rad(shown), shown)
+
+
+def test_version_is_the_installed_distributions(capsys) -> None:
+    """`jacobian-ik --version` prints importlib.metadata's version of jacobian-ik."""
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.split() == [
+        "jacobian-ik",
+        importlib.metadata.version("jacobian-ik"),
+    ]
+
+
+@pytest.mark.parametrize("command", [None, *_subcommands()])
+def test_every_help_exits_zero(capsys, command: str | None) -> None:
+    """`jacobian-ik [COMMAND] --help` exits 0 and prints a usage line naming the command."""
+    with pytest.raises(SystemExit) as exc:
+        main([*([command] if command else []), "--help"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.startswith(f"usage: jacobian-ik {command or ''}".rstrip())
+
+
+def test_robot_choices_are_the_registry() -> None:
+    """Every robot argument of every subcommand accepts exactly the registered robots."""
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    seen = 0
+    for p in sub.choices.values():
+        for action in p._actions:
+            if action.dest == "robot":
+                assert list(action.choices) == list(ROBOTS)
+                seen += 1
+    assert seen == 5  # fk, jacobian, evaluate, train, evaluate-selector
+
+
+def test_models_lists_every_robot_with_the_mjcf_limits(capsys) -> None:
+    """`jacobian-ik models`: a row per registered robot with n and the joint limits of its MJCF."""
     assert main(["models"]) == 0
-    out = capsys.readouterr().out
-    for name in ("planar3", "planar4", "scara", "puma"):
-        assert name in out
-    assert "(x, z, phi)" in out and "[-225, 45] deg" in out and "[0, 0.8] m" in out
+    lines = capsys.readouterr().out.splitlines()
+    for name, spec in ROBOTS.items():
+        row = next(line for line in lines if line.split()[:1] == [name])
+        model = mujoco.MjModel.from_xml_path(str(spec.xml_path()))
+        assert row.split()[1] == str(model.nq)
+        assert row.count("free") == model.njnt - int(model.jnt_limited.sum())
+        for j in range(model.njnt):
+            lo, hi = model.jnt_range[j]
+            if not model.jnt_limited[j]:
+                continue
+            if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
+                lo, hi = np.rad2deg([lo, hi])
+                assert f"[{lo:g}, {hi:g}] deg" in row
+            else:
+                assert f"[{lo:g}, {hi:g}] m" in row
 
 
-def test_jacobian_puma_prints_the_matrix(capsys) -> None:
-    """`jacobian-ik jacobian puma -45 -15 25 50 -10` prints J(q) with q given in degrees."""
-    assert main(["jacobian", "puma", "-45", "-15", "25", "50", "-10"]) == 0
-    out = capsys.readouterr().out
-    jac = load("puma").jacobian(np.deg2rad([-45, -15, 25, 50, -10]))
-    assert f"{jac[0, 0]:+.6f}" in out and f"{jac[2, 1]:+.6f}" in out
-    assert "det" in out
+@pytest.mark.parametrize("name", list(ROBOTS))
+def test_jacobian_prints_mujocos_jacobian(capsys, name: str, rng) -> None:
+    """`jacobian-ik jacobian ROBOT q...` prints MuJoCo's J(q) (mj_jacSite) and det(J J^T)."""
+    args, q = _cli_q(name, rng)
+    assert main(["jacobian", name, *args]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    jac = load(name, backend="mujoco").jacobian(q)
+    rows = [_numbers(line) for line in lines[3 : 3 + jac.shape[0]]]
+    np.testing.assert_allclose(rows, jac, atol=1.5e-6)
+    det = float(lines[-1].split("det = ")[1].split(",")[0])
+    assert det == pytest.approx(np.linalg.det(jac @ jac.T), rel=1e-4, abs=1e-9)
 
 
 @pytest.mark.parametrize("backend", ["analytic", "mujoco"])
 def test_fk_prints_task_values(capsys, backend: str) -> None:
-    """`jacobian-ik fk planar4 15 -30 45 10` prints x, y and theta = 40 deg."""
+    """`jacobian-ik fk planar4 15 -30 45 10`: theta = 15 - 30 + 45 + 10 = 40 deg; MuJoCo's x, y."""
     assert main(["fk", "planar4", "15", "-30", "45", "10", "--backend", backend]) == 0
     out = capsys.readouterr().out
-    assert "40.000 deg" in out and "7.793" in out
+    x = load("planar4", backend="mujoco").fk(np.deg2rad([15, -30, 45, 10]))
+    assert "40.000 deg" in out
+    assert f"{x[0]:.6f}" in out and f"{x[1]:.6f}" in out
+
+
+def test_fk_task_option_reaches_the_model(capsys) -> None:
+    """`--task xyphi` gives the SCARA's (x, y, phi) coordinates; the default its (x, z, phi)."""
+    assert main(["fk", "scara", "10", "20", "0.3", "40", "--task", "xyphi"]) == 0
+    xy = capsys.readouterr().out
+    assert main(["fk", "scara", "10", "20", "0.3", "40"]) == 0
+    xz = capsys.readouterr().out
+    q = np.array([np.deg2rad(10), np.deg2rad(20), 0.3, np.deg2rad(40)])
+    y = load("scara", backend="mujoco", task="xyphi").fk(q)[1]
+    z = load("scara", backend="mujoco").fk(q)[1]
+    assert f"{y:.6f}" in xy and f"{z:.6f}" in xz and f"{z:.6f}" not in xy
 
 
 def test_fk_bad_input_is_a_clear_error(capsys) -> None:
-    """An unknown robot exits non-zero with the known names; a wrong count names n."""
-    assert main(["fk", "pumma", "1", "2"]) == 2
-    assert "known: planar3" in capsys.readouterr().err
+    """Unknown robot: exit 2 with the known names; a wrong count names n; a bad task: exit 2."""
+    with pytest.raises(SystemExit) as exc:
+        main(["fk", "pumma", "1", "2"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert all(name in err for name in ROBOTS)
     with pytest.raises(SystemExit, match="5 joints"):
         main(["fk", "puma", "1", "2"])
+    assert main(["fk", "scara", "1", "2", "0.1", "3", "--task", "xyz"]) == 2
+    assert "xyz" in capsys.readouterr().err

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -73,3 +74,25 @@ def test_figures_are_written(reproduced) -> None:
     for k in range(1, 5):
         png = figs / f"fig{k}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+
+
+def test_solvers_neither_print_nor_parse_arguments() -> None:
+    """No module of jacobian_ik.solvers imports argparse or calls print (the CLI does both)."""
+    import ast
+    from importlib import resources
+
+    root = Path(str(resources.files("jacobian_ik.solvers")))
+    offenders = []
+    for path in root.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            calls_print = (
+                isinstance(node, ast.Call)
+                and isinstance(node.func, ast.Name)
+                and node.func.id == "print"
+            )
+            if calls_print or "argparse" in names:
+                offenders.append(f"{path.relative_to(root)}:{node.lineno}")
+    assert offenders == []

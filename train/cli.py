@@ -1,149 +1,71 @@
-"""The ``jacobian-ik`` command line.
+"""The ``jacobian-ik`` command line: the parser and :func:`main`.
 
 It lives in ``train/`` because that folder sits at the top of the dependency chain
-(models -> solvers -> envs -> train); each subcommand imports only what it needs, so
-``jacobian-ik models`` works without the ``train`` extra.
+(models -> solvers -> envs -> train). Each subcommand is a module of
+:mod:`jacobian_ik.train.commands`, imported only when it runs, so ``jacobian-ik models`` works
+without the ``train`` extra. Robot choices come from the registry :data:`jacobian_ik.models.ROBOTS`.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
-import numpy as np
+from ..models import BACKENDS, ROBOTS
+from . import __version__
 
-__all__ = ["build_parser", "format_table", "main"]
+__all__ = ["DEFAULT_ROBOT", "build_parser", "main"]
 
+#: Default ``--robot``: the last registered robot (the registry is in the paper's order, whose
+#: last robot is its main example, the five-joint arm of Task 3).
+DEFAULT_ROBOT = list(ROBOTS)[-1]
 
-def _numeric(cell: str) -> bool:
-    try:
-        float(str(cell).split()[0])
-    except (ValueError, IndexError):
-        return False
-    return True
-
-
-def format_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """Fixed-width text table: numeric cells right-aligned, text left-aligned."""
-    widths = [max(len(str(c)) for c in col) for col in zip(header, *rows)]
-    line = "  ".join(f"{h:<{w}}" for h, w in zip(header, widths))
-    out = [line, "  ".join("-" * w for w in widths)]
-    out += [
-        "  ".join(f"{c:>{w}}" if _numeric(c) else f"{c:<{w}}" for c, w in zip(r, widths))
-        for r in rows
-    ]
-    return "\n".join(out)
+_ROBOT_HELP = f"{', '.join(list(ROBOTS)[:-1])} or {list(ROBOTS)[-1]}"
+_BACKEND_HELP = f"kinematics backend: {' or '.join(BACKENDS)} (default {BACKENDS[0]})"
 
 
-def _limits_text(robot) -> str:
-    parts = []
-    for j in range(robot.n):
-        if not robot.limited[j]:
-            parts.append("free")
-        elif robot.revolute[j]:
-            lo, hi = np.rad2deg([robot.lower[j], robot.upper[j]])
-            parts.append(f"[{lo:g}, {hi:g}] deg")
-        else:
-            parts.append(f"[{robot.lower[j]:g}, {robot.upper[j]:g}] m")
-    return "; ".join(parts)
+def _lazy(module: str, attr: str = "run") -> Callable[[argparse.Namespace], int]:
+    """A subcommand handler that imports ``jacobian_ik.train.commands.<module>`` when run."""
 
+    def handler(args: argparse.Namespace) -> int:
+        mod = importlib.import_module(f"{__package__}.commands.{module}")
+        return int(getattr(mod, attr)(args))
 
-def _cmd_models(args: argparse.Namespace) -> int:
-    from ..models import ROBOTS, load
-
-    rows = []
-    for name, spec in ROBOTS.items():
-        robot = load(name)
-        joints = "".join("R" if t == "revolute" else "P" for t in spec.joint_types)
-        rows.append(
-            [
-                name,
-                str(robot.n),
-                joints,
-                f"({', '.join(robot.task_names)})",
-                f"eq {spec.equation}",
-                _limits_text(robot),
-            ]
-        )
-    print(format_table(["robot", "n", "joints", "task", "fk", "joint limits"], rows))
-    print("\nfree = no limit in the paper; sampled in [-180, 180] deg.")
-    return 0
-
-
-def _robot_and_q(args: argparse.Namespace):
-    from ..models import load
-
-    robot = load(
-        args.robot, backend=args.backend, task=args.task if args.robot == "scara" else None
-    )
-    q = np.array(args.q, dtype=float)
-    if q.shape != (robot.n,):
-        raise SystemExit(f"error: {args.robot} has {robot.n} joints, got {q.size} values")
-    q = np.where(robot.revolute, np.deg2rad(q), q)
-    return robot, q
-
-
-def _task_value_text(robot, x: np.ndarray) -> list[list[str]]:
-    rows = []
-    for name, val, ang in zip(robot.task_names, x, robot.angular_task):
-        rows.append(
-            [name, f"{val:.6f}", "rad" if ang else "m", f"{np.rad2deg(val):.3f} deg" if ang else ""]
-        )
-    return rows
-
-
-def _joint_header(robot, q: np.ndarray) -> str:
-    vals = [f"{np.rad2deg(v):g} deg" if r else f"{v:g} m" for v, r in zip(q, robot.revolute)]
-    return f"{robot.name} ({robot.backend}) at q = ({', '.join(vals)})"
-
-
-def _cmd_fk(args: argparse.Namespace) -> int:
-    robot, q = _robot_and_q(args)
-    print(_joint_header(robot, q))
-    print(format_table(["coord", "value", "unit", ""], _task_value_text(robot, robot.fk(q))))
-    return 0
-
-
-def _cmd_jacobian(args: argparse.Namespace) -> int:
-    robot, q = _robot_and_q(args)
-    jac = robot.jacobian(q)
-    print(_joint_header(robot, q))
-    header = ["d/dq"] + [f"q{j + 1} [{'rad' if r else 'm'}]" for j, r in enumerate(robot.revolute)]
-    rows = [[name] + [f"{v:+.6f}" for v in jac[i]] for i, name in enumerate(robot.task_names)]
-    print(format_table(header, rows))
-    m = jac @ jac.T
-    print(
-        f"\nmanipulability M = J J^T: det = {np.linalg.det(m):.6g}, tr = {np.trace(m):.6g}, "
-        f"cond = {np.linalg.cond(m):.4g}"
-    )
-    return 0
+    return handler
 
 
 def _add_robot_q(p: argparse.ArgumentParser) -> None:
-    p.add_argument("robot", help="planar3, planar4, scara or puma")
+    p.add_argument("robot", choices=list(ROBOTS), metavar="robot", help=_ROBOT_HELP)
     p.add_argument(
         "q", nargs="+", type=float, help="joint values: revolute in degrees, prismatic in metres"
     )
-    p.add_argument("--backend", default="analytic", help="analytic (default) or mujoco")
-    p.add_argument("--task", default="xzphi", help="SCARA task coordinates: xzphi or xyphi")
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``jacobian-ik`` (exposed for tests and docs)."""
-    parser = argparse.ArgumentParser(
-        prog="jacobian-ik",
-        description="Jacobian-based IK methods of Duleba & Opalka: models, solvers, envs.",
+    p.add_argument("--backend", default=BACKENDS[0], help=_BACKEND_HELP)
+    p.add_argument(
+        "--task",
+        default=None,
+        help="task coordinates, for a robot with several variants (a wrong name lists them); "
+        "default: the robot's first",
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+
+def _add_robot_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", default=DEFAULT_ROBOT, choices=list(ROBOTS), help=_ROBOT_HELP)
+
+
+def _add_kinematics(sub) -> None:
     p = sub.add_parser("models", help="list the robots")
-    p.set_defaults(func=_cmd_models)
+    p.set_defaults(func=_lazy("models", "run_models"))
     p = sub.add_parser("fk", help="forward kinematics at a configuration")
     _add_robot_q(p)
-    p.set_defaults(func=_cmd_fk)
+    p.set_defaults(func=_lazy("models", "run_fk"))
     p = sub.add_parser("jacobian", help="Jacobian and manipulability at a configuration")
     _add_robot_q(p)
-    p.set_defaults(func=_cmd_jacobian)
+    p.set_defaults(func=_lazy("models", "run_jacobian"))
+
+
+def _add_reproduce(sub) -> None:
     p = sub.add_parser("reproduce", help="regenerate the paper's Tables 1-6 and Figs 1-4")
     p.add_argument(
         "--table",
@@ -157,20 +79,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", dest="json_path", default=None, help="write the numbers here")
     p.add_argument("--seed", type=int, default=0, help="seed of the random configurations")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
-    p.set_defaults(func=_lazy("jacobian_ik.solvers.paper.reproduce", "run"))
+    p.set_defaults(func=_lazy("reproduce"))
 
+
+def _add_evaluate(sub) -> None:
     p = sub.add_parser("evaluate", help="every scripted Jacobian policy on the same reach tasks")
-    p.add_argument("--robot", default="puma", help="planar3, planar4, scara or puma")
+    _add_robot_option(p)
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--backend", default="analytic", help="analytic or mujoco")
+    p.add_argument("--backend", default=BACKENDS[0], help=_BACKEND_HELP)
     p.add_argument("--json", dest="json_path", default=None, help="write the table as JSON")
     p.add_argument("--plot", default=None, help="write a bar plot (PNG) here")
     p.add_argument("--video", default=None, help="record one episode per method into DIR")
-    p.set_defaults(func=_lazy("jacobian_ik.envs.evaluate", "run"))
+    p.set_defaults(func=_lazy("evaluate"))
 
+
+def _add_train(sub) -> None:
     p = sub.add_parser("train", help="train a method selector (SB3) on jacobian_ik/MethodSelect-*")
-    p.add_argument("--robot", default="puma", help="planar3, planar4, scara or puma")
+    _add_robot_option(p)
     p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"))
     p.add_argument("--timesteps", type=int, default=300_000)
     p.add_argument("--seed", type=int, default=0)
@@ -182,30 +108,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--methods", default=None, help="action set, e.g. transpose,mlm (default)")
     p.add_argument("--step", type=float, default=None, help="task-space step bound h")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=_lazy("jacobian_ik.train.training", "run"))
+    p.set_defaults(func=_lazy("train"))
 
+
+def _add_evaluate_selector(sub) -> None:
     p = sub.add_parser(
         "evaluate-selector", help="a trained selector vs every baseline on held-out tasks"
     )
-    p.add_argument("--robot", default="puma", help="planar3, planar4, scara or puma")
+    _add_robot_option(p)
     p.add_argument("--model", default=None, help="model.zip (default: the shipped model)")
     p.add_argument("--episodes", type=int, default=500)
     p.add_argument("--seed", type=int, default=1_000_000, help="first held-out task seed")
     p.add_argument("--json", dest="json_path", default=None, help="write the table as JSON")
     p.add_argument("--plot", default=None, help="write a bar plot (PNG) here")
-    p.set_defaults(func=_lazy("jacobian_ik.train.selector", "run"))
+    p.set_defaults(func=_lazy("selector"))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``jacobian-ik`` (exposed for tests and docs)."""
+    parser = argparse.ArgumentParser(
+        prog="jacobian-ik",
+        description="Jacobian-based IK methods of Duleba & Opalka: models, solvers, envs.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for add in (_add_kinematics, _add_reproduce, _add_evaluate, _add_train, _add_evaluate_selector):
+        add(sub)
     return parser
-
-
-def _lazy(module: str, attr: str):
-    """A subcommand handler that imports its module only when run."""
-
-    def handler(args: argparse.Namespace) -> int:
-        import importlib
-
-        return int(getattr(importlib.import_module(module), attr)(args))
-
-    return handler
 
 
 def main(argv: Sequence[str] | None = None) -> int:

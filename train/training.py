@@ -1,4 +1,4 @@
-"""``jacobian-ik train``: learn, step by step, when to use modified LM and when the transpose.
+"""Training the selector (``jacobian-ik train``): when to use modified LM, when the transpose.
 
 Stable-Baselines3 trains PPO (default) or DQN on ``jacobian_ik/MethodSelect-<Robot>-v0``
 (:class:`jacobian_ik.envs.MethodSelectEnv`) with SB3's own pieces: ``make_vec_env`` (DummyVecEnv;
@@ -14,7 +14,6 @@ the env and repeat the run), ``evaluations.npz``, ``checkpoints/`` and ``tb/``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 import sys
@@ -26,7 +25,7 @@ from typing import Any
 from ..envs import SELECT_IDS
 from ..models import InvalidInputError
 
-__all__ = ["ALGOS", "TrainConfig", "run", "train"]
+__all__ = ["ALGOS", "TrainConfig", "train"]
 
 ALGOS = ("ppo", "dqn")
 
@@ -84,17 +83,8 @@ def _versions() -> dict[str, str]:
     }
 
 
-def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Path:
-    """Train a selector; returns the path of ``model.zip`` in ``out``.
-
-    The validation env uses seeds from ``seed + 10_000``; the held-out tasks of
-    ``evaluate-selector`` start at seed 1 000 000, so validation and test never share tasks.
-    """
-    import torch
-    from stable_baselines3 import DQN, PPO
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
-    from stable_baselines3.common.env_util import make_vec_env
-
+def _check(config: TrainConfig) -> None:
+    """Raise InvalidInputError for an unknown robot or algo or a budget below one."""
     if config.robot not in SELECT_IDS:
         raise InvalidInputError(f"unknown robot {config.robot!r}; known: {', '.join(SELECT_IDS)}")
     if config.algo not in ALGOS:
@@ -103,38 +93,34 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
         raise InvalidInputError(
             f"`timesteps` and `n_envs` must be >= 1, got {config.timesteps}, {config.n_envs}"
         )
-    torch.set_num_threads(1)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    env_id = SELECT_IDS[config.robot]
-    kwargs = dict(config.env_kwargs)
-    env = make_vec_env(env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=kwargs)
-    eval_env = make_vec_env(env_id, n_envs=1, seed=config.seed + 10_000, env_kwargs=kwargs)
+
+
+def _algo_kwargs(config: TrainConfig) -> dict[str, Any]:
+    """The algorithm's defaults updated by ``config.algo_kwargs`` (PPO's batch <= one rollout)."""
     defaults = PPO_KWARGS if config.algo == "ppo" else DQN_KWARGS
     algo_kwargs = {**defaults, **config.algo_kwargs}
     if config.algo == "ppo":
         algo_kwargs["batch_size"] = min(
             algo_kwargs["batch_size"], algo_kwargs["n_steps"] * config.n_envs
         )
-    config.algo_kwargs = algo_kwargs
+    return algo_kwargs
+
+
+def _tensorboard_dir(out: Path) -> str | None:
+    """``out/tb`` when tensorboard is installed, else None (no logging)."""
     try:
         import tensorboard  # noqa: F401
-
-        tb: str | None = str(out / "tb")
     except ImportError:
-        tb = None
-    cls = PPO if config.algo == "ppo" else DQN
-    model = cls(
-        "MlpPolicy",
-        env,
-        seed=config.seed,
-        device="cpu",
-        verbose=0,
-        tensorboard_log=tb,
-        **algo_kwargs,
-    )
+        return None
+    return str(out / "tb")
+
+
+def _callbacks(config: TrainConfig, eval_env: Any, out: Path) -> list[Any]:
+    """Validation every ``eval_freq`` steps (keeps the best model) and checkpoints."""
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+
     freq = max(config.eval_freq // config.n_envs, 1)
-    callbacks = [
+    return [
         EvalCallback(
             eval_env,
             n_eval_episodes=config.eval_episodes,
@@ -146,10 +132,10 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
         ),
         CheckpointCallback(save_freq=max(5 * freq, 1), save_path=str(out / "checkpoints")),
     ]
-    start = time.perf_counter()
-    model.learn(config.timesteps, callback=callbacks, progress_bar=progress_bar)
-    config.seconds = round(time.perf_counter() - start, 1)
-    config.versions = _versions()
+
+
+def _save(model: Any, config: TrainConfig, out: Path) -> Path:
+    """``final_model.zip``, ``model.zip`` (the best validated one) and ``config.json``."""
     model.save(str(out / "final_model.zip"))
     best = out / "best_model.zip"
     if best.is_file():
@@ -157,57 +143,44 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
     else:  # the run was shorter than one evaluation period
         shutil.copy(str(out / "final_model.zip"), str(out / "model.zip"))
     (out / "config.json").write_text(json.dumps(asdict(config), indent=2) + "\n")
-    env.close()
-    eval_env.close()
     return out / "model.zip"
 
 
-def command_line(config: TrainConfig, out: str | Path) -> str:
-    """The ``jacobian-ik train`` command that repeats ``config``, every setting spelled out."""
-    parts = [
-        "jacobian-ik train",
-        f"--robot {config.robot}",
-        f"--algo {config.algo}",
-        f"--timesteps {config.timesteps}",
-        f"--seed {config.seed}",
-        f"--n-envs {config.n_envs}",
-        f"--eval-freq {config.eval_freq}",
-        f"--eval-episodes {config.eval_episodes}",
-    ]
-    kw = config.env_kwargs
-    if "cost" in kw:
-        parts.append(f"--cost {kw['cost']}")
-    if "methods" in kw:
-        parts.append(f"--methods {','.join(kw['methods'])}")
-    if "step" in kw:
-        parts.append(f"--step {kw['step']}")
-    parts.append(f"--out {out}")
-    return " ".join(parts)
+def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Path:
+    """Train a selector; returns the path of ``model.zip`` in ``out``.
 
+    The validation env uses seeds from ``seed + 10_000``; the held-out tasks of
+    ``evaluate-selector`` start at seed 1 000 000, so validation and test never share tasks.
+    """
+    import torch
+    from stable_baselines3 import DQN, PPO
+    from stable_baselines3.common.env_util import make_vec_env
 
-def run(args: argparse.Namespace) -> int:
-    """The ``train`` subcommand. Returns 0."""
-    env_kwargs: dict[str, Any] = {}
-    if args.cost != "iterations":
-        env_kwargs["cost"] = args.cost
-    if args.methods:
-        env_kwargs["methods"] = list(args.methods.split(","))
-    if args.step is not None:
-        env_kwargs["step"] = args.step
-    config = TrainConfig(
-        robot=args.robot,
-        algo=args.algo,
-        timesteps=int(args.timesteps),
-        seed=int(args.seed),
-        n_envs=int(args.n_envs),
-        eval_freq=int(args.eval_freq),
-        eval_episodes=int(args.eval_episodes),
-        env_kwargs=env_kwargs,
+    _check(config)
+    torch.set_num_threads(1)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    env_id = SELECT_IDS[config.robot]
+    kwargs = dict(config.env_kwargs)
+    env = make_vec_env(env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=kwargs)
+    eval_env = make_vec_env(env_id, n_envs=1, seed=config.seed + 10_000, env_kwargs=kwargs)
+    config.algo_kwargs = _algo_kwargs(config)
+    cls = PPO if config.algo == "ppo" else DQN
+    model = cls(
+        "MlpPolicy",
+        env,
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+        tensorboard_log=_tensorboard_dir(out),
+        **config.algo_kwargs,
     )
-    config.command = command_line(config, args.out)
-    path = train(config, args.out, progress_bar=not args.no_progress)
-    print(
-        f"trained {config.algo} on {config.robot} for {config.timesteps} steps in "
-        f"{config.seconds:.0f} s; model: {path}"
-    )
-    return 0
+    callbacks = _callbacks(config, eval_env, out)
+    start = time.perf_counter()
+    model.learn(config.timesteps, callback=callbacks, progress_bar=progress_bar)
+    config.seconds = round(time.perf_counter() - start, 1)
+    config.versions = _versions()
+    path = _save(model, config, out)
+    env.close()
+    eval_env.close()
+    return path

@@ -1,4 +1,4 @@
-"""``jacobian-ik reproduce``: the paper's Tables 1-6 and Figures 1-4, next to its numbers.
+"""The computations behind the paper's Tables 1-6 (``jacobian-ik reproduce`` prints them).
 
 Every unstated choice of the paper is a field of a reading dataclass (:class:`StatsReading`
 for Tables 2-4, :class:`TaskReading` for Table 6); the defaults are the readings that
@@ -7,16 +7,15 @@ reproduce the paper, the alternatives stay available. The README explains each c
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from dataclasses import asdict, dataclass, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ...models import load
+from ..methods import get_method
+from ..solve import solve
 from .complexity import counted_ops, formula17
 from .measures import (
     angle_15,
@@ -26,18 +25,20 @@ from .measures import (
     random_nonsingular,
     task_angle,
 )
-from ..methods import get_method
-from .paper_data import STATS_ROWS, TABLE1, TABLE5, TABLE6, TABLES_234
-from ..solve import solve
+from .paper_data import STATS_ROWS, TABLE1, TABLE5
 
 __all__ = [
     "LITERAL_READING",
     "STATS_READINGS",
+    "TABLE6_METHODS",
+    "TABLE_ROBOT",
     "TASKS",
     "TASK_READINGS",
     "StatsReading",
     "TaskReading",
-    "run",
+    "default_readings",
+    "descent_study",
+    "eq15_angles",
     "stats_table",
     "table1",
     "table5",
@@ -106,7 +107,7 @@ def _setup(table: int, reading: StatsReading, seed: int):
     return robot, q, mm, goal_offsets(name, angle_scale=reading.angle_scale)
 
 
-def _angles(table: int, reading: StatsReading, seed: int) -> dict[str, np.ndarray]:
+def eq15_angles(table: int, reading: StatsReading, seed: int) -> dict[str, np.ndarray]:
     """Eq 15 angles [deg] per row label, shape (configs, goals)."""
     _, _, mm, offsets = _setup(table, reading, seed)
     out = {}
@@ -120,7 +121,7 @@ def stats_table(table: int, seed: int = 0, reading: StatsReading | None = None) 
     """Rows of Table 2, 3 or 4: method label, e_max, e_mean, sigma, pct_over_90 [deg, %]."""
     reading = reading or STATS_READINGS[table]
     rows = []
-    for label, ang in _angles(table, reading, seed).items():
+    for label, ang in eq15_angles(table, reading, seed).items():
         if reading.aggregate == "pooled":
             st = angle_stats(ang).as_dict()
         else:
@@ -155,20 +156,6 @@ def descent_study(table: int, seed: int = 0, configs: int = 200) -> list[dict]:
             }
         )
     return rows
-
-
-def _print_descent(table: int, rows: list[dict]) -> None:
-    print(f"\nDescent check, {TABLE_ROBOT[table]}: % of pairs (actual tiny step; prediction)")
-    print(
-        f"{'method':18s} {'ascends':>8s} {'eq15>90':>8s} {'task>90':>8s} "
-        f"{'eq15 wrong':>10s} {'task wrong':>10s}"
-    )
-    for r in rows:
-        print(
-            f"{r['method']:18s} {r['pct_ascending']:8.2f} {r['pct_eq15_over_90']:8.2f} "
-            f"{r['pct_task_angle_over_90']:8.2f} {r['pct_eq15_wrong']:10.2f} "
-            f"{r['pct_task_angle_wrong']:10.2f}"
-        )
 
 
 # ---------------------------------------------------------------- Table 5
@@ -288,114 +275,9 @@ def table6(readings: dict[int, TaskReading] | None = None) -> tuple[list[dict], 
     return rows, paths
 
 
-# ---------------------------------------------------------------- printing
-def _delta_line(label: str, ours: dict, paper: dict, keys: tuple[str, ...]) -> str:
-    cells = []
-    for k in keys:
-        cells.append(f"{paper[k]:7.1f} {ours[k]:7.1f} {ours[k] - paper[k]:+6.1f}")
-    return f"{label:18s} " + " | ".join(cells)
-
-
-def _print_stats(table: int, rows: list[dict]) -> float:
-    keys = ("e_max", "e_mean", "sigma", "pct_over_90")
-    print(
-        f"\nTable {table}: eq 15 statistics, {TABLE_ROBOT[table]} (each cell: paper, ours, delta)"
-    )
-    print(f"{'method':18s} " + " | ".join(f"{k:^22s}" for k in keys))
-    worst = 0.0
-    for row in rows:
-        paper = TABLES_234[table][row["method"]]
-        print(_delta_line(row["method"], row, paper, keys))
-        worst = max(worst, abs(row["e_mean"] - paper["e_mean"]), abs(row["sigma"] - paper["sigma"]))
-    print(f"max |delta| over means and sigmas: {worst:.2f} deg")
-    return worst
-
-
-def _print_table1(t1: dict) -> None:
-    print("\nTable 1: operations to compute B (formula 17 | paper | counted in our code)")
-    ms = sorted(next(iter(t1["additions"].values())))
-    for kind, idx in (("additions", 0), ("multiplications", 1)):
-        print(f"  {kind}:")
-        print(f"  {'method':12s} " + " ".join(f"{'m=' + str(m):>16s}" for m in ms))
-        for method in TABLE1:
-            cells = []
-            for m in ms:
-                ours = t1[kind][method][m]
-                counted = t1["counted"][method][m][idx]
-                cells.append(f"{ours:>5d}|{TABLE1[method][m][idx]:>5d}|{counted:>4d}")
-            print(f"  {method:12s} " + " ".join(f"{c:>16s}" for c in cells))
-        chol = " ".join(f"{t1['counted']['pinv_cholesky'][m][idx]:>16d}" for m in ms)
-        print(f"  {'pinv (chol)':12s} {chol}   (counted; an O(m^3) Cholesky inverse)")
-
-
-def _print_table5(rows: list[dict]) -> None:
-    print("\nTable 5: seconds for 10 000 B; ratio to pinv (paper ratio in brackets)")
-    for row in rows:
-        print(
-            f"  m={row['m']} {row['method']:10s} one-at-a-time {row['seconds']:7.3f} s "
-            f"(x{row['ratio_to_pinv']:.2f} [x{row['paper_ratio_to_pinv']:.2f}])   "
-            f"batched {row['batched_seconds'] * 1e3:7.2f} ms (x{row['batched_ratio_to_pinv']:.2f})"
-        )
-
-
-def _print_table6(rows: list[dict]) -> float:
-    print("\nTable 6: iterations (paper, ours, delta %) and our seconds")
-    worst = 0.0
-    for row in rows:
-        paper = TABLE6[row["task"]][row["method"]][0]
-        delta = 100.0 * (row["iterations"] - paper) / paper
-        worst = max(worst, abs(delta))
-        print(
-            f"  task {row['task']} {row['method']:10s} {paper:6d} {row['iterations']:6d} "
-            f"{delta:+6.2f} %  {row['seconds']:6.3f} s  {row['status']}"
-        )
-    return worst
-
-
-def run(args: argparse.Namespace) -> int:
-    """The ``reproduce`` subcommand."""
-    t_start = time.perf_counter()
-    tables = set(args.table or range(1, 7))
-    result: dict[str, Any] = {}
-    figures = not getattr(args, "no_figures", False)
-    out = Path(args.out)
-    if 1 in tables:
-        t1 = table1()
-        _print_table1(t1)
-        result["table1"] = {k: t1[k] for k in ("additions", "multiplications")}
-        result["table1_counted"] = {
-            meth: {m: {"additions": v[0], "multiplications": v[1]} for m, v in d.items()}
-            for meth, d in t1["counted"].items()
-        }
-    for t in (2, 3, 4):
-        if t in tables:
-            rows = stats_table(t, seed=args.seed)
-            _print_stats(t, rows)
-            result[f"table{t}"] = rows
-            descent = descent_study(t, seed=args.seed)
-            _print_descent(t, descent)
-            result.setdefault("descent", {})[TABLE_ROBOT[t]] = descent
-    if 5 in tables:
-        rows5 = table5(seed=args.seed)
-        _print_table5(rows5)
-        result["table5"] = rows5
-    paths = None
-    if 6 in tables:
-        rows6, paths = table6()
-        _print_table6(rows6)
-        result["table6"] = rows6
-    if figures:
-        from .figures import write_figures
-
-        written = write_figures(out, seed=args.seed, paths=paths)
-        print(f"\nfigures: {', '.join(str(p) for p in written)}")
-    result["seconds"] = time.perf_counter() - t_start
-    result["readings"] = {
+def default_readings() -> dict[str, dict[int, dict[str, Any]]]:
+    """The default readings of Tables 2-4 and Table 6, as plain dicts (for the JSON record)."""
+    return {
         "tables234": {t: asdict(r) for t, r in STATS_READINGS.items()},
         "table6": {t: asdict(r) for t, r in TASK_READINGS.items()},
     }
-    if args.json_path:
-        Path(args.json_path).write_text(json.dumps(result, indent=2, default=float))
-        print(f"wrote {args.json_path}")
-    print(f"\nreproduce took {result['seconds']:.1f} s")
-    return 0

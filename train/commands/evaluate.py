@@ -1,0 +1,114 @@
+"""``jacobian-ik evaluate``: every scripted Jacobian policy on the same seeded reach tasks."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+from ...envs import DEFAULTS, ENV_IDS, JacobianPolicy
+from ...envs.evaluate import POLICIES, EvalRow, evaluate
+from ...models import InvalidInputError
+from ..tables import format_table
+
+__all__ = ["evaluate_table", "run"]
+
+
+def evaluate_table(rows: list[EvalRow]) -> str:
+    """The rows as the fixed-width table ``evaluate`` prints (every cell right-aligned)."""
+    header = ["policy", "success %", "mean steps", "median steps", "final dist", "us/step"]
+    cells = [
+        [
+            r.policy,
+            f"{100 * r.success:.1f}",
+            f"{r.mean_steps:.1f}",
+            f"{r.median_steps:.0f}",
+            f"{r.final_distance:.2e}",
+            f"{r.us_per_step:.2f}",
+        ]
+        for r in rows
+    ]
+    return format_table(header, cells, align=">" * len(header))
+
+
+def _plot(rows: list[EvalRow], path: str, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [r.policy for r in rows]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    axes[0].bar(labels, [100 * r.success for r in rows], color="tab:blue")
+    axes[0].set_ylabel("success [%]")
+    axes[1].bar(labels, [r.mean_steps for r in rows], color="tab:orange")
+    axes[1].set_ylabel("mean steps (successful episodes)")
+    for ax in axes:
+        ax.tick_params(axis="x", rotation=45)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _videos(robot: str, backend: str, seed: int, directory: str) -> None:
+    try:
+        import moviepy  # noqa: F401
+    except ImportError:
+        print(
+            "videos skipped: gymnasium's RecordVideo needs moviepy "
+            "(pip install moviepy), which is not installed",
+            file=sys.stderr,
+        )
+        return
+    import gymnasium as gym
+    from gymnasium.wrappers import RecordVideo
+
+    for method, alpha in POLICIES:
+        env = gym.make(ENV_IDS[robot], backend=backend, render_mode="rgb_array")
+        label = method if alpha is None else f"{method}-{alpha}"
+        env = RecordVideo(env, directory, name_prefix=f"{robot}-{label}", disable_logger=True)
+        policy = JacobianPolicy(env, method, alpha=alpha)
+        obs, _ = env.reset(seed=seed)
+        done = False
+        while not done:
+            obs, _, term, trunc, _ = env.step(policy.predict(obs)[0])
+            done = term or trunc
+        env.close()
+    print(f"videos written to {directory}")
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``evaluate`` subcommand: table, optional JSON, plot and videos. Returns 0."""
+    if args.robot not in ENV_IDS:
+        raise InvalidInputError(f"unknown robot {args.robot!r}; known: {', '.join(ENV_IDS)}")
+    if int(args.episodes) < 1:
+        raise InvalidInputError(f"`--episodes` must be >= 1, got {args.episodes}")
+    rows = [
+        evaluate(args.robot, m, a, int(args.episodes), int(args.seed), args.backend)
+        for m, a in POLICIES
+    ]
+    d = DEFAULTS[args.robot]
+    title = (
+        f"{args.robot} ({args.backend}): {args.episodes} episodes, seed {args.seed}, "
+        f"step {d.step_size}, tolerance {d.tolerance}, limit {d.max_episode_steps} steps"
+    )
+    print(title)
+    print(evaluate_table(rows))
+    if args.json_path:
+        payload = {
+            "robot": args.robot,
+            "backend": args.backend,
+            "episodes": args.episodes,
+            "seed": args.seed,
+            "defaults": asdict(d),
+            "rows": [asdict(r) for r in rows],
+        }
+        Path(args.json_path).write_text(json.dumps(payload, indent=2))
+    if args.plot:
+        _plot(rows, args.plot, title)
+    if args.video:
+        _videos(args.robot, args.backend, int(args.seed), args.video)
+    return 0

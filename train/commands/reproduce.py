@@ -1,0 +1,186 @@
+"""``jacobian-ik reproduce``: the paper's Tables 1-6 and Figures 1-4, next to its numbers.
+
+The numbers come from :mod:`jacobian_ik.solvers.paper.reproduce`; this module prints them beside
+the paper's (:mod:`jacobian_ik.solvers.paper.paper_data`), writes the JSON record and hands the
+computed angles and trajectories to :func:`jacobian_ik.solvers.paper.figures.write_figures`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from ...solvers.paper import reproduce as paper
+from ...solvers.paper.paper_data import TABLE1, TABLE6, TABLES_234
+from ..tables import format_table
+
+__all__ = ["run"]
+
+#: Tables 2-4: record key -> column title (the paper's value; "ours" and "delta" follow).
+STATS_COLUMNS = {"e_max": "e_max", "e_mean": "e_mean", "sigma": "sigma", "pct_over_90": "% >90"}
+
+
+# ---------------------------------------------------------------- Table 1
+def _table1_cells(t1: dict, kind: str, idx: int, ms: list[int]) -> list[list[str]]:
+    """Per method: ``formula 17|paper|counted`` at each m; then the counted Cholesky pinv."""
+    rows = []
+    for method in TABLE1:
+        cells = [
+            f"{t1[kind][method][m]}|{TABLE1[method][m][idx]}|{t1['counted'][method][m][idx]}"
+            for m in ms
+        ]
+        rows.append([method, *cells])
+    rows.append(["pinv (chol)", *(str(t1["counted"]["pinv_cholesky"][m][idx]) for m in ms)])
+    return rows
+
+
+def _print_table1(t1: dict) -> None:
+    print("\nTable 1: operations to compute B (each cell: formula 17|paper|counted in our code)")
+    ms = sorted(next(iter(t1["additions"].values())))
+    header = ["method", *(f"m={m}" for m in ms)]
+    for idx, kind in enumerate(("additions", "multiplications")):
+        print(f"\n{kind}:")
+        print(format_table(header, _table1_cells(t1, kind, idx, ms), "<" + ">" * len(ms)))
+    print("pinv (chol): counted only; an O(m^3) Cholesky inverse")
+
+
+def _table1_record(t1: dict) -> dict[str, Any]:
+    """Table 1 as the JSON record keeps it: ``table1`` (formula 17) and ``table1_counted``."""
+    return {
+        "table1": {k: t1[k] for k in ("additions", "multiplications")},
+        "table1_counted": {
+            meth: {m: {"additions": v[0], "multiplications": v[1]} for m, v in d.items()}
+            for meth, d in t1["counted"].items()
+        },
+    }
+
+
+# ---------------------------------------------------------------- Tables 2-4
+def _print_stats(table: int, rows: list[dict]) -> float:
+    """Each statistic as paper, ours, delta; returns max |delta| over e_mean and sigma [deg]."""
+    robot = paper.TABLE_ROBOT[table]
+    print(f"\nTable {table}: eq 15 statistics, {robot}: each paper's value [deg, %], ours, delta")
+    header = ["method"] + [c for title in STATS_COLUMNS.values() for c in (title, "ours", "delta")]
+    cells, worst = [], 0.0
+    for row in rows:
+        ref = TABLES_234[table][row["method"]]
+        line = [row["method"]]
+        for k in STATS_COLUMNS:
+            line += [f"{ref[k]:.1f}", f"{row[k]:.1f}", f"{row[k] - ref[k]:+.1f}"]
+        cells.append(line)
+        worst = max(worst, abs(row["e_mean"] - ref["e_mean"]), abs(row["sigma"] - ref["sigma"]))
+    print(format_table(header, cells))
+    print(f"max |delta| over means and sigmas: {worst:.2f} deg")
+    return worst
+
+
+def _print_descent(table: int, rows: list[dict]) -> None:
+    robot = paper.TABLE_ROBOT[table]
+    print(f"\nDescent check, {robot}: % of pairs (actual tiny step; prediction)")
+    header = ["method", "ascends", "eq15>90", "task>90", "eq15 wrong", "task wrong"]
+    keys = (
+        "pct_ascending",
+        "pct_eq15_over_90",
+        "pct_task_angle_over_90",
+        "pct_eq15_wrong",
+        "pct_task_angle_wrong",
+    )
+    print(format_table(header, [[r["method"], *(f"{r[k]:.2f}" for k in keys)] for r in rows]))
+
+
+# ---------------------------------------------------------------- Tables 5 and 6
+def _print_table5(rows: list[dict]) -> None:
+    print("\nTable 5: seconds for 10 000 B, one at a time and batched; ratio to pinv")
+    header = ["m", "method", "seconds", "ratio", "paper ratio", "batched ms", "batched ratio"]
+    cells = [
+        [
+            str(r["m"]),
+            r["method"],
+            f"{r['seconds']:.3f}",
+            f"{r['ratio_to_pinv']:.2f}",
+            f"{r['paper_ratio_to_pinv']:.2f}",
+            f"{r['batched_seconds'] * 1e3:.2f}",
+            f"{r['batched_ratio_to_pinv']:.2f}",
+        ]
+        for r in rows
+    ]
+    print(format_table(header, cells))
+
+
+def _print_table6(rows: list[dict]) -> float:
+    """Iterations as paper, ours, delta %; returns max |delta| [%]."""
+    print("\nTable 6: iterations (paper, ours, delta %) and our seconds")
+    header = ["task", "method", "paper", "ours", "delta %", "seconds", "status"]
+    cells, worst = [], 0.0
+    for r in rows:
+        ref = TABLE6[r["task"]][r["method"]][0]
+        delta = 100.0 * (r["iterations"] - ref) / ref
+        worst = max(worst, abs(delta))
+        cells.append(
+            [
+                str(r["task"]),
+                r["method"],
+                str(ref),
+                str(r["iterations"]),
+                f"{delta:+.2f}",
+                f"{r['seconds']:.3f}",
+                r["status"],
+            ]
+        )
+    print(format_table(header, cells))
+    return worst
+
+
+# ---------------------------------------------------------------- the command
+def _stats_tables(tables: set[int], seed: int, result: dict[str, Any]) -> None:
+    """Tables 2-4 and their descent checks, printed and recorded in ``result``."""
+    for t in (2, 3, 4):
+        if t in tables:
+            rows = paper.stats_table(t, seed=seed)
+            _print_stats(t, rows)
+            result[f"table{t}"] = rows
+            descent = paper.descent_study(t, seed=seed)
+            _print_descent(t, descent)
+            result.setdefault("descent", {})[paper.TABLE_ROBOT[t]] = descent
+
+
+def _figures(out: Path, seed: int, paths: dict | None) -> None:
+    """Figs 1-4 from Table 3's angles and Table 6's trajectories (computed if not yet)."""
+    from ...solvers.paper.figures import write_figures
+
+    angles = paper.eq15_angles(3, paper.STATS_READINGS[3], seed)
+    if paths is None:
+        paths = paper.table6()[1]
+    written = write_figures(out, angles=angles, paths=paths)
+    print(f"\nfigures: {', '.join(str(p) for p in written)}")
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``reproduce`` subcommand: print the tables, write the figures and JSON. Returns 0."""
+    t_start = time.perf_counter()
+    tables = set(args.table or range(1, 7))
+    result: dict[str, Any] = {}
+    if 1 in tables:
+        t1 = paper.table1()
+        _print_table1(t1)
+        result.update(_table1_record(t1))
+    _stats_tables(tables, args.seed, result)
+    if 5 in tables:
+        result["table5"] = paper.table5(seed=args.seed)
+        _print_table5(result["table5"])
+    paths = None
+    if 6 in tables:
+        result["table6"], paths = paper.table6()
+        _print_table6(result["table6"])
+    if not args.no_figures:
+        _figures(Path(args.out), args.seed, paths)
+    result["seconds"] = time.perf_counter() - t_start
+    result["readings"] = paper.default_readings()
+    if args.json_path:
+        Path(args.json_path).write_text(json.dumps(result, indent=2, default=float))
+        print(f"wrote {args.json_path}")
+    print(f"\nreproduce took {result['seconds']:.1f} s")
+    return 0

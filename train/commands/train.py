@@ -1,0 +1,67 @@
+"""``jacobian-ik train``: a method selector trained with Stable-Baselines3."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from ..training import TrainConfig, train
+
+__all__ = ["command_line", "run"]
+
+
+def command_line(config: TrainConfig, out: str | Path) -> str:
+    """The ``jacobian-ik train`` command that repeats ``config``, every setting spelled out."""
+    parts = [
+        "jacobian-ik train",
+        f"--robot {config.robot}",
+        f"--algo {config.algo}",
+        f"--timesteps {config.timesteps}",
+        f"--seed {config.seed}",
+        f"--n-envs {config.n_envs}",
+        f"--eval-freq {config.eval_freq}",
+        f"--eval-episodes {config.eval_episodes}",
+    ]
+    kw = config.env_kwargs
+    if "cost" in kw:
+        parts.append(f"--cost {kw['cost']}")
+    if "methods" in kw:
+        parts.append(f"--methods {','.join(kw['methods'])}")
+    if "step" in kw:
+        parts.append(f"--step {kw['step']}")
+    parts.append(f"--out {out}")
+    return " ".join(parts)
+
+
+def _env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """The selector env options given on the command line (the env's defaults left out)."""
+    env_kwargs: dict[str, Any] = {}
+    if args.cost != "iterations":
+        env_kwargs["cost"] = args.cost
+    if args.methods:
+        env_kwargs["methods"] = list(args.methods.split(","))
+    if args.step is not None:
+        env_kwargs["step"] = args.step
+    return env_kwargs
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``train`` subcommand. Returns 0."""
+    config = TrainConfig(
+        robot=args.robot,
+        algo=args.algo,
+        timesteps=int(args.timesteps),
+        seed=int(args.seed),
+        n_envs=int(args.n_envs),
+        eval_freq=int(args.eval_freq),
+        eval_episodes=int(args.eval_episodes),
+        env_kwargs=_env_kwargs(args),
+    )
+    config.command = command_line(config, args.out)
+    path = train(config, args.out, progress_bar=not args.no_progress)
+    print(
+        f"trained {config.algo} on {config.robot} for {config.timesteps} steps in "
+        f"{config.seconds:.0f} s; model: {path}"
+    )
+    return 0
