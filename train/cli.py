@@ -13,14 +13,10 @@ import importlib
 import sys
 from collections.abc import Callable, Sequence
 
-from ..models import BACKENDS, ROBOTS
+from ..models import BACKENDS, DEFAULT_ROBOT, ROBOTS
 from . import __version__
 
 __all__ = ["DEFAULT_ROBOT", "build_parser", "main"]
-
-#: Default ``--robot``: the last registered robot (the registry is in the paper's order, whose
-#: last robot is its main example, the five-joint arm of Task 3).
-DEFAULT_ROBOT = list(ROBOTS)[-1]
 
 _ROBOT_HELP = f"{', '.join(list(ROBOTS)[:-1])} or {list(ROBOTS)[-1]}"
 _BACKEND_HELP = f"kinematics backend: {' or '.join(BACKENDS)} (default {BACKENDS[0]})"
