@@ -10,9 +10,17 @@ import pytest
 from jacobian_ik.solvers.paper.paper_data import STATS_ROWS, TABLE1, TABLE6, TABLES_234
 from jacobian_ik.train.cli import main
 
-#: Acceptance tolerances on every mean and sigma [deg] (Tables 2-4) and iterations [%] (Table 6).
-STATS_TOL = {2: 1.5, 3: 2.0, 4: 2.0}
-ITER_TOL = {1: 1.0, 2: 1.0, 3: 2.0}
+#: Tolerances as tight as achieved (seed 0; every computation is deterministic). Means and sigmas
+#: [deg]: worst 0.97. e_max [deg] is the extreme of a sample, per table: worst 7.02 (Table 2,
+#: modified L-M), 0.40, 1.06. % > 90 [points]: worst 1.81 outside the two misprinted cells.
+STATS_TOL = 1.0
+EMAX_TOL = {2: 7.5, 3: 0.5, 4: 1.1}
+PCT_TOL = 2.0
+#: The paper's misprinted % > 90 cells (README, "Typos"): a misplaced decimal point, so ours is
+#: checked against ten times the printed value.
+MISPRINTED = {(2, "2nd approx. a2"), (4, "1st approx. a2")}
+#: Iterations [%] of Table 6: Tasks 1-2 exactly, Task 3 within 0.5 % (worst -0.45 %).
+ITER_TOL = {1: 0.0, 2: 0.0, 3: 0.5}
 
 
 @pytest.fixture(scope="module")
@@ -34,17 +42,23 @@ def test_table1_equals_the_paper(reproduced) -> None:
 
 @pytest.mark.parametrize("table", [2, 3, 4])
 def test_tables_2_to_4_match_the_paper(reproduced, table: int) -> None:
-    """Every row's mean and sigma is within the tolerance of the paper; labels are the paper's."""
+    """Every row's mean and sigma is within 1 deg of the paper, e_max and % > 90 within their
+    tolerances (the two misprinted cells at ten times the printed value); labels are the paper's."""
     data, _ = reproduced
     rows = {r["method"]: r for r in data[f"table{table}"]}
     assert list(rows) == [label for label, _, _ in STATS_ROWS]
     for label, paper in TABLES_234[table].items():
+        ours = rows[label]
         for key in ("e_mean", "sigma"):
-            assert abs(rows[label][key] - paper[key]) <= STATS_TOL[table], (label, key)
+            assert abs(ours[key] - paper[key]) <= STATS_TOL, (label, key)
+        assert abs(ours["e_max"] - paper["e_max"]) <= EMAX_TOL[table], (label, "e_max")
+        printed = paper["pct_over_90"] * (10 if (table, label) in MISPRINTED else 1)
+        assert abs(ours["pct_over_90"] - printed) <= PCT_TOL, (label, "pct_over_90")
 
 
 def test_table5_reports_ratios(reproduced) -> None:
-    """Table 5 has seconds and ratio to pinv for every method and m = 3..6, pinv's ratio 1."""
+    """Table 5 has positive seconds for every method and m = 3..6, and each ratio to pinv is the
+    quotient of the reported seconds."""
     data, _ = reproduced
     rows = data["table5"]
     assert {(r["method"], r["m"]) for r in rows} == {
@@ -52,14 +66,18 @@ def test_table5_reports_ratios(reproduced) -> None:
         for meth in ("pinv", "transpose", "mlm", "approx1", "approx2")
         for m in (3, 4, 5, 6)
     }
+    pinv = {r["m"]: r for r in rows if r["method"] == "pinv"}
     for r in rows:
-        assert r["seconds"] > 0 and r["ratio_to_pinv"] > 0
-        if r["method"] == "pinv":
-            assert r["ratio_to_pinv"] == 1.0
+        assert r["seconds"] > 0 and r["batched_seconds"] > 0
+        assert r["ratio_to_pinv"] == pytest.approx(r["seconds"] / pinv[r["m"]]["seconds"])
+        assert r["batched_ratio_to_pinv"] == pytest.approx(
+            r["batched_seconds"] / pinv[r["m"]]["batched_seconds"]
+        )
 
 
 def test_table6_iterations_match_the_paper(reproduced) -> None:
-    """Table 6 iterations within 1 % (Tasks 1-2) and 2 % (Task 3) of the paper, all converged."""
+    """Table 6 iterations equal the paper's on Tasks 1-2 and are within 0.5 % on Task 3, all
+    converged."""
     data, _ = reproduced
     assert len(data["table6"]) == 15
     for row in data["table6"]:
