@@ -50,24 +50,41 @@ def test_every_method_converges_with_a_bounded_task_step(method: str, rng) -> No
     assert np.all(np.isfinite(res.q))
 
 
-@pytest.mark.parametrize(
-    ("robot_name", "goal"),
-    [
-        ("planar3", [10.0, 0.0]),
-        ("planar4", [0.0, 12.0, 0.0]),
-        ("scara", [0.2, 2.0, 0.0]),
-        ("puma", [1.5, 0.0, 0.0]),
-    ],
-)
+def _puma_reach() -> float:
+    """An upper bound on the PUMA's |k(q)| [m], tight at the stretched arm (typed from eq 20).
+
+    ``(A, z)`` is ``a2 (c2, -s2) + d4 (s23, c23)`` plus the tool's in-plane part of length
+    ``sqrt(d6^2 - t^2)``, and ``p = d2 + t`` with ``t = d6 s4 s5``; so ``|k|^2 <= (a2 + d4 +
+    sqrt(d6^2 - t^2))^2 + (d2 + t)^2``, maximised over ``t`` on a fine grid.
+    """
+    a2, d2, d4, d6 = 0.432, 0.0745, 0.432, 0.056
+    t = np.linspace(-d6, d6, 2_000_001)
+    return float(np.sqrt(np.max((a2 + d4 + np.sqrt(d6**2 - t**2)) ** 2 + (d2 + t) ** 2)))
+
+
+#: Goals 1 mm past the workspace boundary (reach typed independently: planar l = 1+2+3 and
+#: 1+2+3+3; the SCARA's quill tops out at d1 + 0.8 = 1.6 m and reaches 0.8 m radially).
+PAST = 1e-3
+UNREACHABLE = [
+    ("planar3", [6.0 + PAST, 0.0]),
+    ("planar4", [0.0, 9.0 + PAST, 0.0]),
+    ("scara", [0.2, 1.6 + PAST, 0.0]),
+    ("scara", [0.8 + PAST, 1.0, 0.0]),
+    ("puma", [_puma_reach() + PAST, 0.0, 0.0]),
+]
+
+
+@pytest.mark.parametrize(("robot_name", "goal"), UNREACHABLE)
 @pytest.mark.parametrize("method", [None, "pinv", "mlm", "transpose"])
 def test_unreachable_goal_is_reported_as_failure(robot_name, goal, method) -> None:
-    """A goal outside the workspace never ends 'converged', and nothing is NaN."""
+    """A goal just (1 mm) past the workspace boundary never ends 'converged', its error is at
+    least its distance to the workspace, and nothing is NaN."""
     robot = load(robot_name)
     res = solve(
         robot, robot.home, goal, method, step=None if method is None else 0.05, max_iter=3000
     )
     assert str(res.status) != "converged"
-    assert np.isfinite(res.error) and res.error > 1e-3
+    assert np.isfinite(res.error) and res.error >= PAST * (1 - 1e-6)
     assert np.all(np.isfinite(res.q))
 
 
