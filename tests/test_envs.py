@@ -312,6 +312,7 @@ def test_bad_input_raises():
         vec.step(np.zeros((3, 5), dtype=np.float32))
 
 
+@pytest.mark.slow
 def test_evaluate_writes_table_and_json(tmp_path, capsys):
     """`jacobian-ik evaluate` prints every policy and writes a JSON with one row per policy."""
     from jacobian_ik.envs.evaluate import POLICIES

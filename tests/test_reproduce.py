@@ -10,6 +10,9 @@ import pytest
 from jacobian_ik.solvers.paper.paper_data import STATS_ROWS, TABLE1, TABLE6, TABLES_234
 from jacobian_ik.train.cli import main
 
+#: The whole module is slow (a full reproduction / three trainings); `-m "not slow"` skips it.
+pytestmark = pytest.mark.slow
+
 #: Tolerances as tight as achieved (seed 0; every computation is deterministic). Means and sigmas
 #: [deg]: worst 0.97. e_max [deg] is the extreme of a sample, per table: worst 7.02 (Table 2,
 #: modified L-M), 0.40, 1.06. % > 90 [points]: worst 1.81 outside the two misprinted cells.

@@ -234,6 +234,7 @@ def test_baselines_on_held_out_tasks_match_the_single_env():
     assert pinv.success == 1.0 and pinv.mean_iterations < rows[0].mean_iterations
 
 
+@pytest.mark.slow
 def test_tiny_training_run_and_round_trip(tmp_path):
     """A tiny PPO run saves a model and config that load back and predict alike."""
     config = TrainConfig(robot="planar3", timesteps=256, n_envs=2, eval_freq=128, eval_episodes=2)
@@ -252,6 +253,7 @@ def test_tiny_training_run_and_round_trip(tmp_path):
     assert int(a1) == int(a2) and env.action_space.contains(int(a1))
 
 
+@pytest.mark.slow
 def test_dqn_trains(tmp_path):
     """DQN trains on the selector env and loads back as DQN."""
     config = TrainConfig(robot="puma", algo="dqn", timesteps=300, n_envs=1, eval_freq=10_000)
@@ -268,6 +270,7 @@ def test_shipped_models_exist(robot_name: str):
     assert config["seed"] is not None and config["command"].startswith("jacobian-ik train")
 
 
+@pytest.mark.slow
 def test_evaluate_selector_cli_json(tmp_path, capsys):
     """`jacobian-ik evaluate-selector` writes one finite JSON row per policy and a plot."""
     out = tmp_path / "sel.json"
