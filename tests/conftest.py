@@ -1,4 +1,9 @@
-"""Shared fixtures: headless rendering, the robot names, a seeded generator."""
+"""Shared fixtures: headless rendering, the robot names, a seeded generator, hypothesis profiles.
+
+Hypothesis profiles (``python -m pytest --hypothesis-profile=long``): ``fast`` (the default, for
+CI: a few dozen cases per property) and ``long`` (10 000 cases per property and robot, the fuzz
+campaign whose numbers the README reports).
+"""
 
 from __future__ import annotations
 
@@ -8,8 +13,17 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
 
-ROBOT_NAMES = ("planar3", "planar4", "scara", "puma")
+from jacobian_ik.models import ROBOTS
+
+#: The registered robots (the registry is the one list; the fixture robot joins only its tests).
+ROBOT_NAMES = tuple(ROBOTS)
+
+_COMMON = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow]}
+settings.register_profile("fast", max_examples=30, **_COMMON)
+settings.register_profile("long", max_examples=10_000, **_COMMON)
+settings.load_profile("fast")
 
 
 @pytest.fixture
