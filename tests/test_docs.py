@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import contextlib
 import doctest
 import importlib
-import io
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -30,10 +30,12 @@ def test_readme_python_examples_run_and_print_their_claims(index: int) -> None:
     """Each ```python block of the README runs, and every ``print(...)  # text`` line prints a
     line that starts with the claimed words (numbers compared to the precision shown)."""
     block = _readme_blocks()[index]
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        exec(compile(block, f"README block {index}", "exec"), {"__name__": "__readme__"})
-    printed = out.getvalue().splitlines()
+    # a fresh interpreter in the repository's root per block: examples may register robots
+    done = subprocess.run(
+        [sys.executable, "-c", block], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    printed = done.stdout.splitlines()
     claims = _claims(block)
     assert len(printed) >= len(claims)
     for claim, line in zip(claims, printed):
