@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from .errors import InvalidInputError, JacobianIKError
 from .registry import DEFAULT_ROBOT, ROBOTS, on_register, register, spec, unregister
+from .checks import MAX_ABS, real_array
 from .robot import Robot
 from .robot_spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
 
@@ -20,6 +21,7 @@ __all__ = [
     "ROBOTS",
     "InvalidInputError",
     "JacobianIKError",
+    "MAX_ABS",
     "ReachDefaults",
     "Robot",
     "RobotSpec",
@@ -27,6 +29,7 @@ __all__ = [
     "TaskRow",
     "load",
     "on_register",
+    "real_array",
     "register",
     "spec",
     "unregister",

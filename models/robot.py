@@ -7,10 +7,11 @@ from abc import ABC, abstractmethod
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .checks import MAX_ABS, real_array
 from .errors import InvalidInputError
 from .robot_spec import RobotSpec, TaskRow
 
-__all__ = ["Robot", "RobotSpec", "TaskRow"]
+__all__ = ["MAX_ABS", "Robot", "RobotSpec", "TaskRow"]
 
 
 class Robot(ABC):
@@ -47,27 +48,28 @@ class Robot(ABC):
         return f"{type(self).__name__}({self.name!r}, n={self.n}, m={self.m})"
 
     def check_q(self, q: ArrayLike, name: str = "q") -> np.ndarray:
-        """Return ``q`` as a float array of shape ``(..., n)``, or raise InvalidInputError."""
-        arr = np.asarray(q, dtype=float)
+        """``q`` as a float array of shape ``(..., n)``: real, finite, within ``+-MAX_ABS``.
+
+        Raises:
+            InvalidInputError: wrong shape, NaN/inf, or beyond :data:`~.checks.MAX_ABS`.
+            TypeError: complex, boolean or non-numeric entries.
+        """
+        arr = np.asarray(q)
         if arr.ndim == 0 or arr.shape[-1] != self.n:
             raise InvalidInputError(
                 f"`{name}` must have shape (..., {self.n}) for {self.name!r}, got {arr.shape}"
             )
-        if not np.isfinite(arr).all():
-            raise InvalidInputError(f"`{name}` must be finite, got {arr!r}")
-        return arr
+        return real_array(arr, name)
 
     def check_x(self, x: ArrayLike, name: str = "goal") -> np.ndarray:
-        """Return ``x`` as a float array of shape ``(..., m)``, or raise InvalidInputError."""
-        arr = np.asarray(x, dtype=float)
+        """``x`` as a float array of shape ``(..., m)``, checked as :meth:`check_q`."""
+        arr = np.asarray(x)
         if arr.ndim == 0 or arr.shape[-1] != self.m:
             raise InvalidInputError(
                 f"`{name}` must have shape (..., {self.m}) for {self.name!r} "
                 f"(task {', '.join(self.task_names)}), got {arr.shape}"
             )
-        if not np.isfinite(arr).all():
-            raise InvalidInputError(f"`{name}` must be finite, got {arr!r}")
-        return arr
+        return real_array(arr, name)
 
     def within_limits(self, q: ArrayLike, atol: float = 0.0) -> np.ndarray:
         """True where every limited joint of ``q`` lies in ``[lower, upper]`` (shape ``(...)``)."""

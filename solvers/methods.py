@@ -22,7 +22,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..models import InvalidInputError, JacobianIKError
+from ..models import InvalidInputError, JacobianIKError, real_array
 
 __all__ = [
     "ALPHAS",
@@ -58,13 +58,16 @@ def adaptive_damping(distance: ArrayLike) -> np.ndarray:
 
 
 def check_manipulability(M: ArrayLike, name: str = "M") -> np.ndarray:
-    """Return ``M`` as a float array of shape ``(..., m, m)``, or raise InvalidInputError."""
-    arr = np.asarray(M, dtype=float)
+    """``M`` as a float array of shape ``(..., m, m)``, real, finite, within ``+-MAX_ABS``.
+
+    Raises:
+        InvalidInputError: wrong shape, NaN/inf or an entry beyond ``MAX_ABS``.
+        TypeError: complex, boolean or non-numeric entries.
+    """
+    arr = np.asarray(M)
     if arr.ndim < 2 or arr.shape[-1] != arr.shape[-2]:
         raise InvalidInputError(f"`{name}` must have shape (..., m, m), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"`{name}` must be finite")
-    return arr
+    return real_array(arr, name)
 
 
 def _eye_like(M: np.ndarray) -> np.ndarray:
