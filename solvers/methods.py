@@ -42,6 +42,10 @@ ALPHAS = ("a1", "a2", "a3", "a4", "a5")
 #: det(M) below this fraction of (tr M / m)^m counts as singular (scale-free test).
 SINGULAR_RTOL = 1e-12
 
+#: An M whose trace is below this is singular for every method: the inverse of its entries (or of
+#: its trace, for alpha) would overflow. (M = J J^T [m^2]: no configuration comes near.)
+TINY_TRACE = 1e-200
+
 
 class SingularMatrixError(JacobianIKError, ArithmeticError):
     """B is undefined for this M (singular M, zero diagonal or zero trace)."""
@@ -85,8 +89,10 @@ def _diag(M: np.ndarray) -> np.ndarray:
 def _nonsingular(M: np.ndarray) -> np.ndarray:
     """(...) True where M (symmetric, PSD) is safely invertible."""
     m = M.shape[-1]
-    scale = (_trace(M) / m) ** m
-    return (scale > 0) & (np.linalg.det(M) > SINGULAR_RTOL * scale)
+    tr = _trace(M)
+    with np.errstate(all="ignore"):  # subnormal entries underflow inside det; masked below
+        scale = (tr / m) ** m
+        return (tr > TINY_TRACE) & (scale > 0) & (np.linalg.det(M) > SINGULAR_RTOL * scale)
 
 
 def _safe_inv(M: np.ndarray, ok: np.ndarray) -> np.ndarray:
@@ -118,7 +124,7 @@ def alpha_value(alpha: str | float, M: np.ndarray) -> tuple[np.ndarray, np.ndarr
         else:
             denom = _trace(M)
             num = {"a1": 2.0, "a2": 2.0 * m, "a3": m + 1.0, "a4": (m + 1.0) / 2.0}[alpha]
-        ok = denom > 0
+        ok = denom > TINY_TRACE
         return np.where(ok, num / np.where(ok, denom, 1.0), 0.0), ok
     value = float(alpha)
     if not np.isfinite(value) or value <= 0:
@@ -195,8 +201,11 @@ class Adjoint(Method):
 
     def scale(self, M, alpha="a1"):
         # adj(M) / det(M) = M^-1: the natural step of the adjoint is the pinv step
-        det = np.linalg.det(M)
-        return np.where(det > 0, 1.0 / np.where(det > 0, det, 1.0), 0.0)
+        with np.errstate(all="ignore"):  # subnormal entries underflow inside det; masked below
+            det = np.linalg.det(M)
+            ok = (det > 0) & (_trace(M) > TINY_TRACE)
+            inv = 1.0 / np.where(ok, det, 1.0)
+        return np.where(ok & np.isfinite(inv), inv, 0.0)
 
 
 def _check_damping(damping: float | np.ndarray) -> np.ndarray:
@@ -214,8 +223,9 @@ def _damped_inverse(
     A = diag(M) it is singular only where M has a zero row."""
     lam = _check_damping(damping)
     a = M + lam[..., None, None] * A
-    ok = np.linalg.det(a) > 0
-    b = _safe_inv(a, ok)
+    with np.errstate(all="ignore"):  # subnormal entries underflow inside det; masked below
+        ok = (_trace(a) > TINY_TRACE) & (np.linalg.det(a) > 0)
+        b = _safe_inv(a, ok)
     ok &= np.all(np.isfinite(b), axis=(-2, -1))
     return np.where(ok[..., None, None], b, 0.0), ok
 
@@ -260,7 +270,7 @@ class Transpose(Method):
     def scale(self, M, alpha="a1"):
         # 1 / lambda_max would be exact for the dominant direction; tr M is its cheap bound
         tr = _trace(M)
-        return np.where(tr > 0, 1.0 / np.where(tr > 0, tr, 1.0), 0.0)
+        return np.where(tr > TINY_TRACE, 1.0 / np.where(tr > TINY_TRACE, tr, 1.0), 0.0)
 
 
 @dataclass(frozen=True)
@@ -273,7 +283,8 @@ class ModifiedLM(Method):
 
     def matrix(self, M, alpha="a1", damping=1e-3):
         d = _diag(M)
-        ok = np.all(d > SINGULAR_RTOL * np.maximum(_trace(M)[..., None], 1e-300), axis=-1)
+        tr = _trace(M)[..., None]
+        ok = np.all((d > SINGULAR_RTOL * tr) & (tr > TINY_TRACE), axis=-1)
         inv = np.where(ok[..., None], 1.0 / np.where(ok[..., None], d, 1.0), 0.0)
         return inv[..., None, :] * _eye_like(M), ok
 

@@ -93,3 +93,15 @@ def test_method_matrix_is_finite_or_refuses(method: str, m: int, data) -> None:
     except SingularMatrixError:
         return
     assert b.shape == (m, m) and np.isfinite(b).all()
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_method_matrix_refuses_subnormal_manipulability(method: str) -> None:
+    """Regression (long profile): an M of subnormal entries gave numpy warnings and overflowing
+    inverses; it is singular for every method now (or B = I for the transpose)."""
+    M = np.array([[4.1e-311, 4.1e-311], [4.1e-311, 1e-4]])
+    try:
+        b = method_matrix(method, M, alpha="a1")
+    except SingularMatrixError:
+        return
+    assert np.isfinite(b).all()
