@@ -21,7 +21,19 @@ from ..models.compiled import AVAILABLE, kernel_spec, nb
 __all__ = ["AVAILABLE", "StepKernel"]
 
 if nb is not None:
-    from ..models.compiled import fk_rows, fkj
+    from numba import types
+
+    from ..models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows
+
+    def _ro(dtype: types.Type) -> types.Array:  # read-only accepts writable arrays too
+        return types.Array(dtype, 1, "C", readonly=True)
+
+    _F, _B, _I = types.float64, types.boolean, types.int64
+    #: Numba type of :attr:`StepKernel.consts` (explicit signatures keep the cache valid; flat,
+    #: as a parallel loop cannot take a nested tuple).
+    _CONSTS = types.Tuple(
+        (*FKJ_ADDRESS, _F[::1], _ro(_F), _ro(_F), _ro(_B), _ro(_B), _ro(_I), _ro(_I))
+    )
 
     @nb.njit(cache=True)
     def _step_one(consts, q, a, step, goal, obs, x, jac):
@@ -29,7 +41,7 @@ if nb is not None:
 
         ``consts`` is :attr:`StepKernel.consts`.
         """
-        kind, par, lower, upper, limited, angular, rev, lim = consts
+        fk_c, fk_jit, par, lower, upper, limited, angular, rev, lim = consts
         n = q.shape[0]
         for j in range(n):
             if not np.isfinite(a[j]):
@@ -39,7 +51,7 @@ if nb is not None:
             if limited[j]:
                 v = min(max(v, lower[j]), upper[j])
             q[j] = v
-        fkj(kind, par, q, x, jac)
+        as_fkj((fk_c, fk_jit))(par, q, x, jac)
         return _observe(q, x, goal, angular, rev, lim, obs)
 
     @nb.njit(cache=True)
@@ -72,7 +84,7 @@ if nb is not None:
             s += e * e
         return np.sqrt(s)
 
-    @nb.njit(cache=True)
+    @nb.njit((_CONSTS, _F[::1], _F[:], _F, _F[:], _I), cache=True)
     def _step_single(consts, q, a, step, goal, size):
         m, n = goal.shape[0], q.shape[0]
         obs = np.empty(size)
@@ -81,7 +93,7 @@ if nb is not None:
         dist = _step_one(consts, q, a, step, goal, obs, x, jac)
         return obs.astype(np.float32), x, dist
 
-    @nb.njit(cache=True, parallel=True)
+    @nb.njit((_CONSTS, _F[:, ::1], _F[:, :], _B[:], _F, _F[:, :], _I), cache=True, parallel=True)
     def _step_batch(consts, q, a, moving, step, goal, size):
         k, n = q.shape
         m = goal.shape[1]
@@ -115,10 +127,12 @@ class StepKernel:
         self.ok = spec is not None
         if spec is None:
             return
-        self.kind, self.par = spec
-        #: The kernels' constant arguments: kinematics, limits, angular rows, observation slots.
+        self.fkj, self.par = spec
+        #: The kernels' constant arguments: kinematics (the two addresses of the robot's
+        #: compiled ``fkj``, see :mod:`jacobian_ik.models.compiled`, and its parameters),
+        #: limits, angular rows, observation slots.
         self.consts = (
-            self.kind,
+            *address(self.fkj),
             self.par,
             np.ascontiguousarray(robot.lower),
             np.ascontiguousarray(robot.upper),
@@ -134,7 +148,7 @@ class StepKernel:
         """Compiled ``k(q)`` for ``q (..., n)`` (the reset path's kinematics)."""
         q = np.asarray(q, dtype=float)
         flat = np.ascontiguousarray(q.reshape(-1, q.shape[-1]))
-        return fk_rows(self.kind, self.par, flat, self.m).reshape(*q.shape[:-1], self.m)
+        return fk_rows(address(self.fkj), self.par, flat, self.m).reshape(*q.shape[:-1], self.m)
 
     def single(
         self, q: np.ndarray, a: np.ndarray, step: float, goal: np.ndarray

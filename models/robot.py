@@ -47,6 +47,8 @@ class RobotSpec:
         home: The ``home`` keyframe configuration.
         package: Package holding the MJCF files.
         xml: File name of the robot's MJCF inside ``package``.
+        compiled: Dotted name of the module whose ``kernel(robot)`` gives the compiled (numba)
+            kinematics, or None where there are none (see :mod:`jacobian_ik.models.compiled`).
     """
 
     name: str
@@ -62,6 +64,7 @@ class RobotSpec:
     xml: str
     site: str = "end_effector"
     params: dict[str, float] = field(default_factory=dict)
+    compiled: str | None = None
 
     @property
     def n(self) -> int:

@@ -23,7 +23,7 @@ from .methods import (
     get_method,
     method_matrix,
 )
-from .solve import DEFAULT_METHOD, STATUSES, SolveResult, solve
+from .solve import DEFAULT_METHOD, STATUSES, SolveOptions, SolveResult, solve
 from .step import STEP_SPACES, step_coefficient
 
 __all__ = [
@@ -34,6 +34,7 @@ __all__ = [
     "STEP_SPACES",
     "Method",
     "SingularMatrixError",
+    "SolveOptions",
     "SolveResult",
     "adaptive_damping",
     "alpha_value",

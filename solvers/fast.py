@@ -1,64 +1,107 @@
-"""Compiled (numba) kernels of :func:`jacobian_ik.solvers.solve`'s damped least-squares path.
+"""Compiled (numba) kernel of :func:`jacobian_ik.solvers.solve`'s damped least-squares path.
 
-The numpy implementation in :mod:`.solve` is the reference: this module repeats its algorithm
-line for line (Levenberg or Levenberg-Marquardt with error-scaled or fixed damping, the full step
-``xi = min(1, xi*)``, backtracking, joint-limit clipping with the active set, patience, the same
-statuses) for the analytic kinematics of the four robots, one task per loop iteration. The tests
-compare both paths task by task. Differences are rounding only (a 2x2/3x3 Gauss-Jordan inverse
-here, LAPACK there).
+The numpy loop in :mod:`.loop` is the reference: this module repeats its algorithm line for line
+(Levenberg or Levenberg-Marquardt with error-scaled or fixed damping, the full step
+``xi = min(scale, xi*)``, backtracking, joint-limit clipping with the active set, patience, the
+same statuses) for a robot's compiled kinematics (:mod:`jacobian_ik.models.compiled`), one task
+per loop iteration. The rules (tolerances, halvings, guards) arrive in the option tuple built by
+:meth:`SolveOptions.kernel_tuple`, the status codes are :mod:`.rules`'. The tests compare both
+engines task by task over the option grid; differences are rounding only (a 2x2/3x3 adjugate
+inverse here, LAPACK there).
 
 ``solve()`` uses this path automatically (``engine="auto"``) when numba is installed, the robot
-uses the analytic backend and the options are the default kind (``levenberg``/``lm``, full
-step, no fallback, no recording); ``engine="numpy"`` forces the reference.
+has compiled kinematics and the options are ones the kernel supports (:func:`unsupported`);
+the restart policy (starts, which attempt is kept) is :mod:`.restarts`', for both engines.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..models import Robot
 from ..models.compiled import AVAILABLE, kernel_spec, nb
+from .restarts import keeps_compiled
+from .rules import CONVERGED, LIMIT, MAX_ITER, SINGULAR, STALLED
 
-if nb is not None:
-    from ..models.compiled import fkj
+if TYPE_CHECKING:
+    from .options import SolveOptions
 
 __all__ = [
     "AVAILABLE",
-    "STALL_RTOL",
-    "kernel_options",
+    "KERNEL_METHODS",
     "kernel_spec",
     "restart_kernel",
     "solve_kernel",
+    "unsupported",
 ]
 
-#: Status codes of the kernel, in the order of :data:`jacobian_ik.solvers.solve.STATUSES`.
-CONVERGED, MAX_ITER, STALLED, SINGULAR, LIMIT = 0, 1, 2, 3, 4
+#: Methods the kernel runs (both have the constant full-step scale 1 of :meth:`Method.scale`).
+KERNEL_METHODS = ("levenberg", "lm")
 
-#: Progress that counts for ``patience``: the error must shrink by this fraction (1 %); the numpy
-#: path (``solve.STALL_RTOL``) uses the same constant. (A task creeping along a joint limit
-#: improves by ~1e-4 % per iteration for hundreds of iterations without ever converging.)
-STALL_RTOL = 1e-2
-
-#: Tasks per chunk handed to a thread by the parallel loops.
+#: Tasks per chunk handed to a thread by the parallel loop.
 CHUNK = 4
 
 #: Tasks below this count run serially (thread start-up costs more than it saves).
 PARALLEL_MIN = 64
 
 
+def unsupported(opts: SolveOptions) -> list[str]:
+    """The options given in ``opts`` that the kernel does not support (empty if none)."""
+    found = []
+    if opts.method not in KERNEL_METHODS:
+        found.append(f"method={opts.method!r}")
+    if opts.step is not None:
+        found.append(f"step={opts.step!r}")
+    if opts.fallback is not None:
+        found.append(f"fallback={opts.fallback!r}")
+    if opts.record:
+        found.append("record=True")
+    return found
+
+
 if nb is not None:
+    from numba import types
 
-    @nb.njit(cache=True)
-    def _direction(J, e, lam, lm, cols, M, A, B, be, d, u):
-        """d = J^T B e, u = M B e with B = (M + lam A)^-1 over the columns ``cols``; ok flag.
+    from ..models.compiled import FKJ_ADDRESS, as_fkj
 
-        ``M``, ``A``, ``B`` (m, m), ``be`` (m,) are work buffers (no allocation per call). The
-        inverse is the adjugate formula for m = 2, 3 and Gauss-Jordan otherwise; ``ok`` is
-        ``det > 0`` and a finite ``B e``, as the numpy path's mask.
-        """
+    _F = types.float64
+    _RO_VECTOR = types.Array(_F, 1, "C", readonly=True)
+
+    #: Numba type of the joint limits ``(lower, upper, limited)``.
+    LIMITS = types.Tuple(
+        (_RO_VECTOR, _RO_VECTOR, types.Array(types.boolean, 1, "C", readonly=True))
+    )
+
+    #: Numba type of :meth:`SolveOptions.kernel_tuple`; its last five items are
+    #: ``rules.KERNEL_RULES`` ``(lock_atol, at_limit_atol, halvings, tiny, stall_rtol)``. (Flat:
+    #: a parallel loop cannot take a nested tuple.)
+    OPTIONS = types.Tuple(
+        (
+            *(_F, types.int64, types.int64, types.boolean, _F),
+            *(types.boolean, types.boolean, types.boolean, _F),
+            *(_F, _F, types.int64, _F, _F),
+        )
+    )
+
+    _DRIVER = (
+        FKJ_ADDRESS,
+        _F[::1],
+        _F[:, ::1],
+        _F[:, ::1],
+        LIMITS,
+        OPTIONS,
+        types.int64[::1],
+        types.int64[::1],
+        _F[::1],
+    )
+
+    @nb.njit(cache=True, inline="always")
+    def _gram(J, cols, M):
+        """M = J J^T over the columns ``cols``."""
         m, n = J.shape
         for i in range(m):
             for k in range(i, m):
@@ -68,68 +111,105 @@ if nb is not None:
                         s += J[i, j] * J[k, j]
                 M[i, k] = s
                 M[k, i] = s
+
+    @nb.njit(cache=True, inline="always")
+    def _inverse3(A, B):
+        """B = A^-1 (symmetric 3x3, adjugate); False unless det > 0."""
+        a0, a1, a2 = A[0, 0], A[0, 1], A[0, 2]
+        a4, a5, a8 = A[1, 1], A[1, 2], A[2, 2]
+        c0 = a4 * a8 - a5 * a5
+        c1 = a2 * a5 - a1 * a8
+        c2 = a1 * a5 - a2 * a4
+        det = a0 * c0 + a1 * c1 + a2 * c2
+        if not det > 0.0:
+            return False
+        inv = 1.0 / det
+        B[0, 0] = c0 * inv
+        B[0, 1] = B[1, 0] = c1 * inv
+        B[0, 2] = B[2, 0] = c2 * inv
+        B[1, 1] = (a0 * a8 - a2 * a2) * inv
+        B[1, 2] = B[2, 1] = (a1 * a2 - a0 * a5) * inv
+        B[2, 2] = (a0 * a4 - a1 * a1) * inv
+        return True
+
+    @nb.njit(cache=True, inline="always")
+    def _inverse2(A, B):
+        """B = A^-1 (2x2, adjugate); False unless det > 0."""
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        if not det > 0.0:
+            return False
+        inv = 1.0 / det
+        B[0, 0] = A[1, 1] * inv
+        B[1, 1] = A[0, 0] * inv
+        B[0, 1] = -A[0, 1] * inv
+        B[1, 0] = -A[1, 0] * inv
+        return True
+
+    @nb.njit(cache=True, inline="always")
+    def _pivot(A, B, c):
+        """Swap the row with the largest ``|A[r, c]|`` (r >= c) into row c; returns
+        (pivot magnitude, -1 if rows were swapped else 1)."""
+        m = A.shape[0]
+        piv = c
+        big = abs(A[c, c])
+        for r in range(c + 1, m):
+            if abs(A[r, c]) > big:
+                big = abs(A[r, c])
+                piv = r
+        if piv == c or big == 0.0:
+            return big, 1.0
+        for k in range(m):
+            A[c, k], A[piv, k] = A[piv, k], A[c, k]
+            B[c, k], B[piv, k] = B[piv, k], B[c, k]
+        return big, -1.0
+
+    @nb.njit(cache=True, inline="always")
+    def _gauss_jordan(A, B):
+        """B = A^-1 by Gauss-Jordan with partial pivoting (A destroyed); False unless det > 0."""
+        m = A.shape[0]
+        for i in range(m):
+            for k in range(m):
+                B[i, k] = 1.0 if i == k else 0.0
+        det = 1.0
+        for c in range(m):
+            big, sign = _pivot(A, B, c)
+            if big == 0.0:
+                return False
+            pv = A[c, c]
+            det *= sign * pv
+            for k in range(m):
+                A[c, k] /= pv
+                B[c, k] /= pv
+            for r in range(m):
+                f = A[r, c]
+                if r != c and f != 0.0:
+                    for k in range(m):
+                        A[r, k] -= f * A[c, k]
+                        B[r, k] -= f * B[c, k]
+        return det > 0.0
+
+    @nb.njit(cache=True, inline="always")
+    def _direction(J, e, lam, lm, cols, M, A, B, be, d, u):
+        """d = J^T B e, u = M B e with B = (M + lam A)^-1 over the columns ``cols``; ok flag.
+
+        ``M``, ``A``, ``B`` (m, m), ``be`` (m,) are work buffers (no allocation per call; arrays,
+        not a tuple of them, which would cost reference counting per call). A is I (Levenberg)
+        or diag(M) (``lm``). ``ok`` is ``det > 0`` and a finite ``B e``, as the numpy mask.
+        """
+        m, n = J.shape
+        _gram(J, cols, M)
         for i in range(m):
             for k in range(m):
                 A[i, k] = M[i, k]
             A[i, i] += lam * (M[i, i] if lm else 1.0)
         if m == 3:
-            a0, a1, a2 = A[0, 0], A[0, 1], A[0, 2]
-            a4, a5, a8 = A[1, 1], A[1, 2], A[2, 2]
-            c0 = a4 * a8 - a5 * a5
-            c1 = a2 * a5 - a1 * a8
-            c2 = a1 * a5 - a2 * a4
-            det = a0 * c0 + a1 * c1 + a2 * c2
-            if not det > 0.0:
-                return False
-            inv = 1.0 / det
-            B[0, 0] = c0 * inv
-            B[0, 1] = B[1, 0] = c1 * inv
-            B[0, 2] = B[2, 0] = c2 * inv
-            B[1, 1] = (a0 * a8 - a2 * a2) * inv
-            B[1, 2] = B[2, 1] = (a1 * a2 - a0 * a5) * inv
-            B[2, 2] = (a0 * a4 - a1 * a1) * inv
+            ok = _inverse3(A, B)
         elif m == 2:
-            det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
-            if not det > 0.0:
-                return False
-            inv = 1.0 / det
-            B[0, 0] = A[1, 1] * inv
-            B[1, 1] = A[0, 0] * inv
-            B[0, 1] = -A[0, 1] * inv
-            B[1, 0] = -A[1, 0] * inv
-        else:  # Gauss-Jordan with partial pivoting on A (destroyed)
-            for i in range(m):
-                for k in range(m):
-                    B[i, k] = 1.0 if i == k else 0.0
-            det = 1.0
-            for c in range(m):
-                piv = c
-                big = abs(A[c, c])
-                for r in range(c + 1, m):
-                    if abs(A[r, c]) > big:
-                        big = abs(A[r, c])
-                        piv = r
-                if big == 0.0:
-                    return False
-                if piv != c:
-                    det = -det
-                    for k in range(m):
-                        A[c, k], A[piv, k] = A[piv, k], A[c, k]
-                        B[c, k], B[piv, k] = B[piv, k], B[c, k]
-                pv = A[c, c]
-                det *= pv
-                for k in range(m):
-                    A[c, k] /= pv
-                    B[c, k] /= pv
-                for r in range(m):
-                    if r != c:
-                        f = A[r, c]
-                        if f != 0.0:
-                            for k in range(m):
-                                A[r, k] -= f * A[c, k]
-                                B[r, k] -= f * B[c, k]
-            if not det > 0.0:
-                return False
+            ok = _inverse2(A, B)
+        else:
+            ok = _gauss_jordan(A, B)
+        if not ok:
+            return False
         for i in range(m):
             s = 0.0
             for k in range(m):
@@ -150,7 +230,20 @@ if nb is not None:
             u[i] = s
         return True
 
-    @nb.njit(cache=True)
+    @nb.njit(cache=True, inline="always")
+    def _lock(q, d, lower, upper, limited, atol, cols):
+        """Active set: unset ``cols[j]`` for each limited joint within ``atol`` of a bound that
+        d pushes further out; True if any was."""
+        blocked = False
+        for j in range(q.shape[0]):
+            if limited[j] and (
+                (q[j] <= lower[j] + atol and d[j] < 0.0) or (q[j] >= upper[j] - atol and d[j] > 0.0)
+            ):
+                cols[j] = False
+                blocked = True
+        return blocked
+
+    @nb.njit(cache=True, inline="always")
     def _norm_err(goal, x, e):
         s = 0.0
         for i in range(x.shape[0]):
@@ -158,161 +251,136 @@ if nb is not None:
             s += e[i] * e[i]
         return np.sqrt(s)
 
-    @nb.njit(cache=True)
-    def _trial(kind, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en):
+    @nb.njit(cache=True, inline="always")
+    def _trial(fkj, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en):
+        """The point ``q + xi d`` (clipped) into ``qn``, its k, J, e; returns its error."""
         for j in range(q.shape[0]):
             v = q[j] + xi * d[j]
             if joint_limits and limited[j]:
                 v = min(max(v, lower[j]), upper[j])
             qn[j] = v
-        fkj(kind, par, qn, xn, Jn)
+        fkj(par, qn, xn, Jn)
         return _norm_err(goal, xn, en)
 
+    @nb.njit(cache=True, inline="always")
+    def _full_step(e, u, scale, tiny):
+        """``xi = min(scale, xi*)`` with ``xi* = <e, u> / |u|^2`` (0 where the method ascends)."""
+        eu = 0.0
+        uu = 0.0
+        for i in range(e.shape[0]):
+            eu += e[i] * u[i]
+            uu += u[i] * u[i]
+        return min(scale, eu / uu) if (eu > 0.0 and uu > tiny) else 0.0
+
+    @nb.njit(cache=True, inline="always")
+    def _accept(q, x, e, J, qn, xn, en, Jn):
+        """Copy the trial point into the current one."""
+        m, n = J.shape
+        for j in range(n):
+            q[j] = qn[j]
+        for i in range(m):
+            x[i] = xn[i]
+            e[i] = en[i]
+            for j in range(n):
+                J[i, j] = Jn[i, j]
+
+    @nb.njit(cache=True, inline="always")
+    def _stuck_status(q, lower, upper, limited, atol):
+        """LIMIT if a limited joint lies within ``atol`` of a bound, else STALLED."""
+        for j in range(q.shape[0]):
+            if limited[j] and (q[j] <= lower[j] + atol or q[j] >= upper[j] - atol):
+                return LIMIT
+        return STALLED
+
     @nb.njit(cache=True)
-    def _solve_one(kind, par, q, goal, limits, options):
+    def _solve_one(fkj, par, q, goal, limits, options):
         """Solve one task in place (q); returns (iterations, status, error).
 
-        ``limits`` is ``(lower, upper, limited)``, ``options`` is ``(tol, max_iter, patience,
-        adaptive, damping, lm, joint_limits, backtrack)`` (see :func:`kernel_options`).
+        ``limits`` is :data:`LIMITS`, ``options`` :data:`OPTIONS`.
         """
         lower, upper, limited = limits
-        tol, max_iter, patience, adaptive, damping, lm, joint_limits, backtrack = options
-        n = q.shape[0]
-        m = goal.shape[0]
-        x = np.empty(m)
-        J = np.empty((m, n))
-        e = np.empty(m)
-        xn = np.empty(m)
-        Jn = np.empty((m, n))
-        en = np.empty(m)
-        qn = np.empty(n)
-        Mw = np.empty((m, m))
-        A = np.empty((m, m))
-        B = np.empty((m, m))
-        be = np.empty(m)
-        d = np.empty(n)
-        u = np.empty(m)
+        tol, max_iter, patience, adaptive, damping, lm, joint_limits, backtrack = options[:8]
+        scale, lock_atol, at_limit_atol, halvings, tiny, stall_rtol = options[8:]
+        n, m = q.shape[0], goal.shape[0]
+        x, J, e = np.empty(m), np.empty((m, n)), np.empty(m)
+        qn, xn, Jn, en = np.empty(n), np.empty(m), np.empty((m, n)), np.empty(m)
+        M, A, B = np.empty((m, m)), np.empty((m, m)), np.empty((m, m))
+        be, d, u = np.empty(m), np.empty(n), np.empty(m)
         cols = np.ones(n, dtype=np.bool_)
-        fkj(kind, par, q, x, J)
+        fkj(par, q, x, J)
         err = _norm_err(goal, x, e)
         if err <= tol:
             return 0, CONVERGED, err
-        iterations = 0
-        best = err
-        since = 0
-        status = MAX_ITER
+        iterations, best, since, status = 0, err, 0, MAX_ITER
         for _ in range(max_iter):
-            lam = max(0.5 * err * err, 1e-300) if adaptive else damping
-            for j in range(n):
-                cols[j] = True
-            ok = _direction(J, e, lam, lm, cols, Mw, A, B, be, d, u)
-            if joint_limits:
-                blocked = False
-                for j in range(n):
-                    if limited[j] and (
-                        (q[j] <= lower[j] + 1e-12 and d[j] < 0.0)
-                        or (q[j] >= upper[j] - 1e-12 and d[j] > 0.0)
-                    ):
-                        cols[j] = False
-                        blocked = True
-                if blocked:
-                    ok_b = _direction(J, e, lam, lm, cols, Mw, A, B, be, d, u)
-                    if ok and not ok_b:
-                        status = LIMIT
-                    ok = ok_b
+            lam = max(0.5 * err * err, tiny) if adaptive else damping
+            cols[:] = True
+            ok = _direction(J, e, lam, lm, cols, M, A, B, be, d, u)
+            if joint_limits and _lock(q, d, lower, upper, limited, lock_atol, cols):
+                ok_b = _direction(J, e, lam, lm, cols, M, A, B, be, d, u)
+                if ok and not ok_b:  # B defined before locking but not after: past a limit
+                    status = LIMIT
+                ok = ok_b
             if not ok:
-                if status != LIMIT:
-                    status = SINGULAR
-                return iterations, status, err
-            eu = 0.0
-            uu = 0.0
-            for i in range(m):
-                eu += e[i] * u[i]
-                uu += u[i] * u[i]
-            xi = min(1.0, eu / uu) if (eu > 0.0 and uu > 1e-300) else 0.0
+                return iterations, (LIMIT if status == LIMIT else SINGULAR), err
+            xi = _full_step(e, u, scale, tiny)
             err_new = _trial(
-                kind, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en
+                fkj, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en
             )
-            if backtrack:
-                for _h in range(10):
-                    if not (err_new > err and xi > 0.0):
-                        break
-                    xi *= 0.5
-                    err_new = _trial(
-                        kind,
-                        par,
-                        q,
-                        d,
-                        xi,
-                        lower,
-                        upper,
-                        limited,
-                        joint_limits,
-                        qn,
-                        xn,
-                        Jn,
-                        goal,
-                        en,
-                    )
-                if err_new > err:
-                    xi = 0.0
-            moving = xi > 0.0
-            if moving:
-                for j in range(n):
-                    q[j] = qn[j]
-                for i in range(m):
-                    x[i] = xn[i]
-                    e[i] = en[i]
-                    for j in range(n):
-                        J[i, j] = Jn[i, j]
+            for _h in range(halvings if backtrack else 0):
+                if not (err_new > err and xi > 0.0):
+                    break
+                xi *= 0.5
+                err_new = _trial(
+                    fkj, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en
+                )
+            if backtrack and err_new > err:
+                xi = 0.0
+            if xi > 0.0:
+                _accept(q, x, e, J, qn, xn, en, Jn)
                 err = err_new
                 iterations += 1
-            improved = err < best * (1.0 - STALL_RTOL)
-            if improved:
-                best = err
+            improved = err < best * (1.0 - stall_rtol)
+            best = err if improved else best
             since = 0 if improved else since + 1
             if err <= tol:
                 return iterations, CONVERGED, err
-            if not moving or since >= patience:
-                at_limit = False
-                for j in range(n):
-                    if limited[j] and (q[j] <= lower[j] + 1e-9 or q[j] >= upper[j] - 1e-9):
-                        at_limit = True
-                return iterations, (LIMIT if at_limit else STALLED), err
+            if xi <= 0.0 or since >= patience:
+                return iterations, _stuck_status(q, lower, upper, limited, at_limit_atol), err
         return iterations, status, err
 
-    @nb.njit(cache=True)
-    def _solve_serial(kind, par, q, goal, limits, options, it, st, er):
+    @nb.njit(_DRIVER, cache=True)
+    def _solve_serial(fk_address, par, q, goal, limits, options, it, st, er):
+        fkj = as_fkj(fk_address)
         for t in range(q.shape[0]):
-            it[t], st[t], er[t] = _solve_one(kind, par, q[t], goal[t], limits, options)
+            it[t], st[t], er[t] = _solve_one(fkj, par, q[t], goal[t], limits, options)
 
-    @nb.njit(cache=True, parallel=True)
-    def _solve_parallel(kind, par, q, goal, limits, options, it, st, er):
+    @nb.njit(_DRIVER, cache=True, parallel=True)
+    def _solve_parallel(fk_address, par, q, goal, limits, options, it, st, er):
+        fkj = as_fkj(fk_address)
         for t in nb.prange(q.shape[0]):
-            it[t], st[t], er[t] = _solve_one(kind, par, q[t], goal[t], limits, options)
+            it[t], st[t], er[t] = _solve_one(fkj, par, q[t], goal[t], limits, options)
 
-    @nb.njit(cache=True, parallel=True)
-    def _restarts(kind, par, starts, goal, limits, options, q_out, it, st, er):
+    @nb.njit((_F[:, :, ::1], *_DRIVER), cache=True, parallel=True)
+    def _restarts(starts, fk_address, par, q, goal, limits, options, it, st, er):
+        """Task t from ``starts[t, 0]``, ``starts[t, 1]``, ... until one converges; ``q``,
+        ``it``, ``st``, ``er`` hold the kept attempt (in: the first one's) and :func:`keeps`
+        chooses (:mod:`.restarts`)."""
+        fkj = as_fkj(fk_address)
         for t in nb.prange(starts.shape[0]):
-            total = 0
-            best = np.inf
             for r in range(starts.shape[1]):
                 qt = starts[t, r].copy()
-                i, s, e = _solve_one(kind, par, qt, goal[t], limits, options)
-                total += i
-                if s == CONVERGED or e < best:
-                    best = e
-                    q_out[t] = qt
-                    st[t] = s
-                    er[t] = e
+                i, s, e = _solve_one(fkj, par, qt, goal[t], limits, options)
+                it[t] += i
+                if keeps_compiled(s, e, er[t]):
+                    q[t], st[t], er[t] = qt, s, e
                 if s == CONVERGED:
                     break
-            it[t] = total
 
 
 @contextmanager
 def _chunks(size: int = CHUNK) -> Iterator[None]:
-    """Hand out the tasks of the parallel loops in chunks of ``size``: task lengths differ by
+    """Hand out the tasks of the parallel loop in chunks of ``size``: task lengths differ by
     10-50x (a converging task takes ~10 iterations, a failing one 30-100), and numba's static
     split of a prange would leave one thread idle while the other finishes the slow half."""
     old = nb.get_parallel_chunksize()
@@ -323,61 +391,19 @@ def _chunks(size: int = CHUNK) -> Iterator[None]:
         nb.set_parallel_chunksize(old)
 
 
-def kernel_options(
-    *,
-    tol: float,
-    max_iter: int,
-    patience: int,
-    adaptive: bool,
-    damping: float,
-    lm: bool,
-    joint_limits: bool,
-    backtrack: bool,
-) -> tuple[float, int, int, bool, float, bool, bool, bool]:
-    """The kernels' option tuple (typed once, so numba compiles one signature)."""
-    return (
-        float(tol),
-        int(max_iter),
-        int(patience),
-        bool(adaptive),
-        float(damping),
-        bool(lm),
-        bool(joint_limits),
-        bool(backtrack),
-    )
+def _kernel_args(
+    robot: Robot, q: np.ndarray, goal: np.ndarray, options: tuple
+) -> tuple[tuple, np.ndarray]:
+    """The driver arguments ``(fk, par, q, goal, limits, options)`` (contiguous copies)."""
+    from ..models.compiled import address
 
-
-def _spec_and_limits(robot: Robot) -> tuple[int, np.ndarray, tuple[np.ndarray, ...]]:
     spec = kernel_spec(robot)
     assert AVAILABLE and spec is not None, "no compiled kernel for this robot"
-    return spec[0], spec[1], (robot.lower, robot.upper, robot.limited)
-
-
-def restart_kernel(
-    robot: Robot, starts: np.ndarray, goal: np.ndarray, options: tuple
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Solve task ``t`` from ``starts[t, 0]``, ``starts[t, 1]``, ... until one converges.
-
-    Args:
-        robot: Kinematics with a compiled kernel.
-        starts: Start configurations ``(N, R, n)``.
-        goal: Goals ``(N, m)``.
-        options: :func:`kernel_options`.
-
-    Returns:
-        The kept attempt's ``q``, the iterations of all attempts, its status code and error.
-    """
-    kind, par, limits = _spec_and_limits(robot)
-    n_tasks = starts.shape[0]
-    q_out = np.zeros((n_tasks, robot.n))
-    it = np.zeros(n_tasks, dtype=np.int64)
-    st = np.zeros(n_tasks, dtype=np.int64)
-    er = np.zeros(n_tasks)
-    starts = np.ascontiguousarray(starts, dtype=float)
+    fkj, par = spec
+    q = np.ascontiguousarray(q, dtype=float)
     goal = np.ascontiguousarray(goal, dtype=float)
-    with _chunks():
-        _restarts(kind, par, starts, goal, limits, options, q_out, it, st, er)
-    return q_out, it, st, er
+    limits = (robot.lower, robot.upper, robot.limited)
+    return (address(fkj), par, q, goal, limits, options), q
 
 
 def solve_kernel(
@@ -389,22 +415,45 @@ def solve_kernel(
         robot: Kinematics with a compiled kernel.
         q: Start configurations ``(N, n)``.
         goal: Goals ``(N, m)``.
-        options: :func:`kernel_options`.
+        options: :meth:`SolveOptions.kernel_tuple`.
 
     Returns:
         ``q``, iterations ``(N,)``, status codes ``(N,)`` and final errors ``(N,)``.
     """
-    kind, par, limits = _spec_and_limits(robot)
+    args, q = _kernel_args(robot, q, goal, options)
     n_tasks = q.shape[0]
-    q = np.ascontiguousarray(q, dtype=float)
-    goal = np.ascontiguousarray(goal, dtype=float)
-    it = np.empty(n_tasks, dtype=np.int64)
-    st = np.empty(n_tasks, dtype=np.int64)
-    er = np.empty(n_tasks)
-    args = (kind, par, q, goal, limits, options, it, st, er)
+    out = (np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks))
     if n_tasks < PARALLEL_MIN:
-        _solve_serial(*args)
+        _solve_serial(*args, *out)
     else:
         with _chunks():
-            _solve_parallel(*args)
+            _solve_parallel(*args, *out)
+    return (q, *out)
+
+
+def restart_kernel(
+    robot: Robot,
+    starts: np.ndarray,
+    goal: np.ndarray,
+    options: tuple,
+    kept: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Run task ``t``'s attempts from ``starts[t, 0]``, ``starts[t, 1]``, ... until one
+    converges, keeping the attempt :func:`jacobian_ik.solvers.restarts.keeps` chooses.
+
+    Args:
+        robot: Kinematics with a compiled kernel.
+        starts: Start configurations ``(N, R, n)``.
+        goal: Goals ``(N, m)``.
+        options: :meth:`SolveOptions.kernel_tuple`.
+        kept: The attempt kept so far ``(q (N, n), iterations, status codes, errors)``.
+
+    Returns:
+        The kept attempt's ``q``, iterations of all attempts, status codes and errors.
+    """
+    args, q = _kernel_args(robot, kept[0], goal, options)
+    it, st = (np.array(a, dtype=np.int64) for a in kept[1:3])
+    er = np.array(kept[3], dtype=float)
+    with _chunks():
+        _restarts(np.ascontiguousarray(starts, dtype=float), *args, it, st, er)
     return q, it, st, er

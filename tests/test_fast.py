@@ -1,15 +1,44 @@
-"""The compiled solver path against the numpy reference, and restarts."""
+"""The compiled solver path against the numpy reference, restarts, and the compiled kinematics."""
 
 from __future__ import annotations
+
+import itertools
+import os
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
 
-from jacobian_ik.models import InvalidInputError, load
-from jacobian_ik.solvers import fast, solve
-from jacobian_ik.solvers.solve import RESTART_PATIENCE
+from jacobian_ik.models import ROBOTS, InvalidInputError, load
+from jacobian_ik.models.compiled import kernel_spec
+from jacobian_ik.solvers import SolveOptions, fast, rules, solve
+from jacobian_ik.solvers.rules import RESTART_PATIENCE
 
 pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba is a dependency; not importable")
+
+ROBOT_NAMES = list(ROBOTS)
+
+#: Every option the kernel supports, crossed; patience and max_iter cycle over the sets.
+KERNEL_GRID = [
+    dict(
+        method=method,
+        backtrack=backtrack,
+        joint_limits=limits,
+        damping=damping,
+        restarts=restarts,
+        seed=1,
+        patience=(3, 10, 30)[i % 3],
+        max_iter=(None, 5)[(i // 3) % 2],
+    )
+    for i, (method, backtrack, limits, damping, restarts) in enumerate(
+        itertools.product(("levenberg", "lm"), (True, False), (True, False), (None, 0.05), (0, 3))
+    )
+]
+
+#: Largest share of a robot's grid tasks whose iteration counts may differ between engines.
+ITERATION_MISMATCH_SHARE = 0.01
 
 
 def _tasks(robot, count: int, seed: int = 0):
@@ -17,47 +46,99 @@ def _tasks(robot, count: int, seed: int = 0):
     return robot.random_q(rng, count), robot.fk(robot.random_q(rng, count))
 
 
-@pytest.mark.parametrize("method", ["levenberg", "lm"])
-def test_kernel_matches_the_numpy_reference(robot_name: str, method: str):
-    robot = load(robot_name)
-    q0, goal = _tasks(robot, 300)
-    ref = solve(robot, q0, goal, method, tol=1e-6, engine="numpy")
-    out = solve(robot, q0, goal, method, tol=1e-6, engine="numba")
-    np.testing.assert_array_equal(out.status, ref.status)
-    # rounding (LAPACK vs a Gauss-Jordan inverse) may shift a stalled task's last iterations
-    assert np.mean(out.iterations == ref.iterations) >= 0.8
-    ok = ref.converged
-    np.testing.assert_allclose(out.q[ok], ref.q[ok], atol=1e-6)
-    # the kernel's reported error is the true distance at its q (independent FK)
-    np.testing.assert_allclose(
-        out.error, np.linalg.norm(goal - robot.fk(out.q), axis=-1), atol=1e-12
-    )
-    assert np.all(out.error[out.converged] <= 1e-6)
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_engines_agree_over_the_kernel_option_grid(name: str):
+    """Over every option the kernel supports (levenberg/lm, backtracking, limits, fixed and
+    adaptive damping, patience 3/10/30, a max_iter exit, restarts), both engines give the same
+    status on every task; iterations are equal on every task where patience <= 3 or max_iter
+    ends the run, and differ on at most 1 % of the grid's tasks otherwise.
+
+    Why not exact everywhere: the kernel inverts with the adjugate, numpy with LAPACK; the
+    rounding-level difference decides, for a task that creeps (stalled or at a limit), at which
+    iteration the 1 % progress rule last resets. Measured over four seeds: 0-0.5 % of tasks
+    differ (planar4 with lm most), never in status; 0.6 % at worst over a 576-set grid."""
+    robot = load(name)
+    q0, goal = _tasks(robot, 100, seed=3)
+    mismatched = total = 0
+    for opts in KERNEL_GRID:
+        ref = solve(robot, q0, goal, tol=1e-6, engine="numpy", **opts)
+        out = solve(robot, q0, goal, tol=1e-6, engine="numba", **opts)
+        np.testing.assert_array_equal(out.status, ref.status, err_msg=str(opts))
+        same = out.iterations == ref.iterations
+        if opts["patience"] <= 3 or opts["max_iter"] == 5:
+            assert np.all(same), opts
+        mismatched += int(np.sum(~same))
+        total += same.size
+        # full steps without backtracking are chaotic enough that a redundant arm's null-space
+        # motion drifts by ~1e-5 even at equal iterations: compare q where steps are monotone
+        ok = ref.converged & same & opts["backtrack"]
+        np.testing.assert_allclose(out.q[ok], ref.q[ok], atol=1e-6, err_msg=str(opts))
+        assert np.all(out.error[out.converged] <= 1e-6)
+    assert mismatched <= ITERATION_MISMATCH_SHARE * total, (mismatched, total)
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_kernel_error_is_the_true_distance_within_limits(name: str):
+    """The kernel's reported error is the distance at its q (independent numpy FK), and its q
+    respects the joint limits."""
+    robot = load(name)
+    q0, goal = _tasks(robot, 200)
+    out = solve(robot, q0, goal, "lm", tol=1e-6, engine="numba")
+    dist = np.linalg.norm(goal - robot.fk(out.q), axis=-1)
+    np.testing.assert_allclose(out.error, dist, atol=1e-12)
     assert np.all(robot.within_limits(out.q, atol=1e-12))
 
 
 def test_fixed_damping_and_single_task():
+    """A single task gives scalar-shaped results and the same status on both engines."""
     robot = load("puma")
     q0, goal = _tasks(robot, 50, seed=3)
-    ref = solve(robot, q0, goal, "levenberg", damping=0.01, tol=1e-6, engine="numpy")
-    out = solve(robot, q0, goal, "levenberg", damping=0.01, tol=1e-6, engine="numba")
-    np.testing.assert_array_equal(out.status, ref.status)
-    one = solve(robot, q0[0], goal[0], tol=1e-6)
+    one = solve(robot, q0[0], goal[0], tol=1e-6, damping=0.01)
     assert one.q.shape == (5,) and one.status.shape == ()
-    assert one.status == solve(robot, q0[0], goal[0], tol=1e-6, engine="numpy").status
+    assert one.status == solve(robot, q0[0], goal[0], tol=1e-6, damping=0.01, engine="numpy").status
 
 
-def test_engine_numba_refuses_what_it_cannot_do():
+@pytest.mark.parametrize(
+    ("options", "named"),
+    [
+        (dict(method="mlm"), ["method='mlm'"]),
+        (dict(step=0.01), ["step=0.01"]),
+        (dict(fallback="transpose"), ["fallback='transpose'"]),
+        (dict(record=True), ["record=True"]),
+        (
+            dict(method="pinv", step=0.05, record=True),
+            ["method='pinv'", "step=0.05", "record=True"],
+        ),
+    ],
+)
+def test_unsupported_options_fall_back_or_raise_naming_them(options, named):
+    """With engine="numba" an option the kernel lacks raises, naming exactly the options given;
+    with engine="auto" the same call runs the numpy reference (bit-identical result)."""
     robot = load("puma")
-    with pytest.raises(InvalidInputError, match="engine"):
-        solve(robot, robot.home, robot.fk(robot.home), "mlm", engine="numba")
-    with pytest.raises(InvalidInputError, match="engine"):
+    q0, goal = _tasks(robot, 20, seed=5)
+    kwargs = dict(max_iter=300, **options)
+    with pytest.raises(InvalidInputError, match="engine") as info:
+        solve(robot, q0, goal, engine="numba", **kwargs)
+    given = str(info.value).split(" (the kernel")[0].split("cannot run ")[1]
+    assert given.split("; ") == named
+    auto = solve(robot, q0, goal, engine="auto", **kwargs)
+    ref = solve(robot, q0, goal, engine="numpy", **kwargs)
+    np.testing.assert_array_equal(auto.q, ref.q)
+    np.testing.assert_array_equal(auto.iterations, ref.iterations)
+
+
+def test_engine_numba_refuses_robots_without_compiled_kinematics():
+    """The MuJoCo backend has no compiled kinematics; an unknown engine is refused."""
+    robot = load("puma")
+    with pytest.raises(InvalidInputError, match="mujoco"):
         solve(load("puma", backend="mujoco"), robot.home, robot.fk(robot.home), engine="numba")
     with pytest.raises(InvalidInputError, match="engine"):
         solve(robot, robot.home, robot.fk(robot.home), engine="cuda")
 
 
 def test_restarts_reach_the_goals_the_local_method_misses():
+    """Restarts lift PUMA success to >= 99 %, keep the first attempt's converged tasks, count
+    all attempts, and are reproducible from the seed."""
     robot = load("puma")
     q0, goal = _tasks(robot, 300, seed=1)
     plain = solve(robot, q0, goal, tol=1e-6)
@@ -78,23 +159,71 @@ def test_restarts_reach_the_goals_the_local_method_misses():
         solve(robot, q0, goal, restarts=2, record=True)
 
 
-def test_compiled_kinematics_match_the_numpy_models(robot_name: str, rng):
-    from jacobian_ik.models.compiled import fkj, kernel_spec
-
-    for task in ("xzphi", "xyphi") if robot_name == "scara" else (None,):
-        robot = load(robot_name, task=task)
-        kind, par = kernel_spec(robot)
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_compiled_kinematics_match_the_numpy_models(name: str, rng):
+    """Each robot's compiled fkj equals its numpy kinematics (SCARA: both tasks), and the
+    MuJoCo backend has none."""
+    for task in ("xzphi", "xyphi") if name == "scara" else (None,):
+        robot = load(name, task=task)
+        fkj, par = kernel_spec(robot)
         q = rng.uniform(robot.lower, robot.upper, size=(200, robot.n))
         x_ref, j_ref = robot.fk_jacobian(q)
         x, jac = np.empty(robot.m), np.empty((robot.m, robot.n))
         for i in range(q.shape[0]):
-            fkj(kind, par, q[i], x, jac)
+            fkj(par, q[i], x, jac)
             np.testing.assert_allclose(x, x_ref[i], atol=1e-12)
             np.testing.assert_allclose(jac, j_ref[i], atol=1e-12)
-    assert kernel_spec(load(robot_name, backend="mujoco")) is None
+    assert kernel_spec(load(name, backend="mujoco")) is None
+
+
+def test_kernel_tuple_carries_the_rules_and_the_method_scale():
+    """The kernel's option tuple ends with the rules of ``rules.py`` and holds the method's
+    full-step scale (1 for levenberg/lm), so the kernel retypes no constant."""
+    opts = SolveOptions.create("lm", damping=0.2)
+    tup = opts.kernel_tuple(opts.patience, True)
+    assert tup[-len(rules.KERNEL_RULES) :] == rules.KERNEL_RULES
+    assert tup[8] == 1.0 and tup[4] == 0.2 and tup[5] is True
+    assert rules.STATUSES[rules.LIMIT] == "limit" and rules.CONVERGED == 0
+
+
+def test_compiled_entry_points_are_cache_hits_in_a_new_process():
+    """After a first process compiled them, a second process loads the solver drivers and the
+    env step kernels from numba's cache (no compilation)."""
+    script = textwrap.dedent(
+        """
+        import numpy as np
+        import gymnasium as gym
+        import jacobian_ik.envs
+        from jacobian_ik.envs import ENV_IDS
+        from jacobian_ik.envs import fast as env_fast
+        from jacobian_ik.models import load
+        from jacobian_ik.solvers import fast, solve
+        gym.register_envs(jacobian_ik.envs)
+        robot = load("puma")
+        q = robot.random_q(np.random.default_rng(0), 100)
+        solve(robot, q[:10], robot.fk(q[:10][::-1]))
+        solve(robot, q, robot.fk(q[::-1]))
+        env = gym.make(ENV_IDS["puma"], engine="numba")
+        env.reset(seed=0)
+        env.step(np.zeros(robot.n, dtype=np.float32))
+        for f in (fast._solve_serial, fast._solve_parallel, env_fast._step_single):
+            print(f.__name__, sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))
+        """
+    )
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    run = [sys.executable, "-c", script]
+    subprocess.run(run, check=True, capture_output=True, env=env)  # compiles if needed
+    out = subprocess.run(run, check=True, capture_output=True, text=True, env=env).stdout
+    lines = out.strip().splitlines()
+    assert len(lines) == 3, out
+    for line in lines:
+        _, hits, misses = line.split()
+        assert int(hits) >= 1 and int(misses) == 0, line
 
 
 def test_compiled_env_step_equals_the_numpy_step(robot_name: str):
+    """The compiled env step gives the numpy step's observations, rewards and q bit for bit,
+    single and vectorised, and raises the same errors."""
     import gymnasium as gym
 
     import jacobian_ik.envs
@@ -141,10 +270,11 @@ def test_compiled_env_step_equals_the_numpy_step(robot_name: str):
 
 
 def test_restarts_numpy_and_compiled_try_the_same_starts():
+    """With restarts both engines draw the same starts and keep the same attempt."""
     robot = load("puma")
     q0, goal = _tasks(robot, 120, seed=2)
     ref = solve(robot, q0, goal, tol=1e-6, restarts=5, seed=4, engine="numpy")
     out = solve(robot, q0, goal, tol=1e-6, restarts=5, seed=4, engine="numba")
     np.testing.assert_array_equal(out.status, ref.status)
     np.testing.assert_allclose(out.q[ref.converged], ref.q[ref.converged], atol=1e-6)
-    assert np.mean(out.iterations == ref.iterations) >= 0.8
+    np.testing.assert_array_equal(out.iterations, ref.iterations)

@@ -159,3 +159,55 @@ def test_bad_input_errors() -> None:
         solve(robot, np.full(5, 3.0), g)
     with pytest.raises(ValueError, match="tol"):
         solve(robot, q, g, tol=0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        (dict(max_iter=-1), "max_iter"),
+        (dict(max_iter=2.5), "max_iter"),
+        (dict(patience=-3), "patience"),
+        (dict(restarts=1.5), "restarts"),
+        (dict(restarts=True), "restarts"),
+        (dict(damping="large"), "damping"),
+        (dict(damping=-1.0), "damping"),
+        (dict(method="approx1", alpha=-2.0), "alpha"),
+        (dict(fallback="newton"), "newton"),
+        (dict(engine="cuda"), "engine"),
+        (dict(tol=float("nan")), "tol"),
+    ],
+)
+def test_solve_options_name_the_bad_parameter(kwargs, name) -> None:
+    """SolveOptions.create (used by solve) rejects a bad value with an error naming it."""
+    from jacobian_ik.solvers import SolveOptions
+
+    with pytest.raises(ValueError, match=name):
+        SolveOptions.create(**kwargs)
+    robot = load("puma")
+    with pytest.raises(ValueError, match=name):
+        solve(robot, robot.home, robot.fk(robot.home), **kwargs)
+
+
+def test_solve_options_resolve_the_step_dependent_defaults() -> None:
+    """Full steps default to 500 iterations, patience 30 and backtracking; bounded steps to
+    200 000, 20 000 and none; restarts cap the patience at RESTART_PATIENCE."""
+    from jacobian_ik.solvers import SolveOptions
+    from jacobian_ik.solvers.rules import RESTART_PATIENCE
+
+    full, bounded = SolveOptions.create(), SolveOptions.create(step=0.01)
+    assert (full.max_iter, full.patience, full.backtrack) == (500, 30, True)
+    assert (bounded.max_iter, bounded.patience, bounded.backtrack) == (200_000, 20_000, False)
+    assert SolveOptions.create(restarts=2).patience == RESTART_PATIENCE
+    assert SolveOptions.create(restarts=2, patience=50).restart_patience == RESTART_PATIENCE
+    assert full.adaptive and not SolveOptions.create(damping=0.1).adaptive
+
+
+def test_numpy_helpers_use_the_solver_rules() -> None:
+    """The guards typed in methods.py, step.py and direction.py equal those of rules.py."""
+    import inspect
+
+    from jacobian_ik.solvers import adaptive_damping, limited_direction, rules, step
+
+    assert float(adaptive_damping(0.0)) == rules.TINY
+    assert step._TINY == rules.TINY
+    assert inspect.signature(limited_direction).parameters["atol"].default == rules.LOCK_ATOL

@@ -23,6 +23,7 @@ SPEC = RobotSpec(
     home=(0.3, 0.6, 0.9),
     package=__name__.rpartition(".")[0],
     xml="planar3.xml",
+    compiled=f"{__name__.rpartition('.')[0]}.compiled",
     params={"l1": 1.0, "l2": 2.0, "l3": 3.0},
 )
 

@@ -24,6 +24,7 @@ SPEC = RobotSpec(
     home=tuple(float(v) for v in np.deg2rad([15.0, -30.0, 45.0, 10.0])),
     package=__name__.rpartition(".")[0],
     xml="planar4.xml",
+    compiled=f"{__name__.rpartition('.')[0]}.compiled",
     params={"l1": 1.0, "l2": 2.0, "l3": 3.0, "l4": 3.0},
 )
 

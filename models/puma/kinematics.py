@@ -23,6 +23,7 @@ SPEC = RobotSpec(
     home=tuple(float(v) for v in np.deg2rad([-45.0, -15.0, 25.0, 50.0, -10.0])),
     package=__name__.rpartition(".")[0],
     xml="puma.xml",
+    compiled=f"{__name__.rpartition('.')[0]}.compiled",
     params={"a2": A2, "d2": D2, "d4": D4, "d6": D6},
 )
 

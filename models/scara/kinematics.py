@@ -32,6 +32,7 @@ SPEC = RobotSpec(
     home=(0.3, 0.9, 0.4, 0.0),
     package=__name__.rpartition(".")[0],
     xml="scara.xml",
+    compiled=f"{__name__.rpartition('.')[0]}.compiled",
     params={"d1": D1, "a1": A1, "a2": A2},
 )
 

@@ -1,0 +1,46 @@
+"""Compiled (numba) eq 18 for a planar chain of revolute joints, the scalar twin of
+:func:`jacobian_ik.models.planar_chain.planar_fk_jacobian` (kept apart so that importing the
+numpy models does not import numba). Shared by every planar arm's ``compiled.py``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .compiled import FKJ_SIG, nb
+
+__all__ = ["planar_angle_fkj", "planar_fkj"]
+
+
+@nb.njit(cache=True, fastmath=False)
+def _chain(par, q, x, J):
+    """Rows x, y of eq 18 into ``x[:2]``, ``J[:2]``; returns ``Theta = q_1 + ... + q_n``."""
+    n = q.shape[0]
+    phi = 0.0
+    for j in range(n):
+        phi += q[j]
+        J[0, j] = par[j] * np.cos(phi)  # temporarily l_j cos(phi_j)
+        J[1, j] = par[j] * np.sin(phi)
+    tc = 0.0
+    ts = 0.0
+    for j in range(n - 1, -1, -1):
+        tc += J[0, j]
+        ts += J[1, j]
+        J[0, j] = -ts
+        J[1, j] = tc
+    x[0] = J[1, 0]
+    x[1] = -J[0, 0]
+    return phi
+
+
+@nb.njit(FKJ_SIG, cache=True, fastmath=False)
+def planar_fkj(par, q, x, J):
+    """Task (x, y) of eq 18; ``par`` holds the link lengths l_1..l_n [m]."""
+    _chain(par, q, x, J)
+
+
+@nb.njit(FKJ_SIG, cache=True, fastmath=False)
+def planar_angle_fkj(par, q, x, J):
+    """Task (x, y, Theta) of eq 18; ``par`` holds the link lengths l_1..l_n [m]."""
+    x[2] = _chain(par, q, x, J)
+    for j in range(q.shape[0]):
+        J[2, j] = 1.0

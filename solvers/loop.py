@@ -1,0 +1,273 @@
+"""The numpy reference loop of :func:`jacobian_ik.solvers.solve`: all tasks in lockstep.
+
+Each iteration: ``e = x_f - k(q)``, the method's direction ``d = J^T B e`` with the joints at a
+limit locked, ``xi`` from the step rule (optionally a fallback method where the method would
+not descend), the update (clipped into the limits), backtracking, then the status rules of
+:mod:`.rules`. The compiled kernel (:mod:`.fast`) repeats this for the options it supports.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from ..models import Robot
+from . import rules
+from .direction import limited_direction, method_direction
+from .methods import Method, adaptive_damping
+from .options import SolveOptions
+from .step import step_coefficient
+
+__all__ = ["Attempt", "iterate"]
+
+
+class Attempt(NamedTuple):
+    """Outcome of one attempt over ``N`` tasks (either engine).
+
+    Attributes:
+        q: Final configurations ``(N, n)``.
+        iterations: Updates applied ``(N,)``.
+        status: Status codes of :data:`rules.STATUSES` ``(N,)``.
+        error: Final distances ``(N,)``.
+        fallbacks: Fallback steps ``(N,)``.
+        trajectory: With ``record``, the configurations after each iteration.
+        task_trajectory: With ``record``, the task positions after each iteration.
+    """
+
+    q: np.ndarray
+    iterations: np.ndarray
+    status: np.ndarray
+    error: np.ndarray
+    fallbacks: np.ndarray
+    trajectory: list[np.ndarray] | None = None
+    task_trajectory: list[np.ndarray] | None = None
+
+
+@dataclass
+class _State:
+    """The loop's per-task arrays (updated in place)."""
+
+    q: np.ndarray
+    x: np.ndarray
+    jac: np.ndarray
+    err: np.ndarray
+    active: np.ndarray
+    status: np.ndarray
+    best: np.ndarray
+    since_best: np.ndarray
+    iterations: np.ndarray
+    fallbacks: np.ndarray
+    traj_q: list[np.ndarray] = field(default_factory=list)
+    traj_x: list[np.ndarray] = field(default_factory=list)
+
+
+def _start(robot: Robot, q: np.ndarray, xf: np.ndarray, tol: float, record: bool) -> _State:
+    n_tasks = q.shape[0]
+    x, jac = robot.fk_jacobian(q)
+    err = np.linalg.norm(xf - x, axis=-1)
+    active = err > tol
+    status = np.full(n_tasks, rules.MAX_ITER, dtype=np.int64)
+    status[~active] = rules.CONVERGED
+    st = _State(
+        q=q,
+        x=x,
+        jac=jac,
+        err=err,
+        active=active,
+        status=status,
+        best=err.copy(),
+        since_best=np.zeros(n_tasks, dtype=int),
+        iterations=np.zeros(n_tasks, dtype=int),
+        fallbacks=np.zeros(n_tasks, dtype=int),
+    )
+    if record:
+        st.traj_q.append(q.copy())
+        st.traj_x.append(x.copy())
+    return st
+
+
+def iterate(
+    robot: Robot,
+    opts: SolveOptions,
+    q: np.ndarray,
+    xf: np.ndarray,
+    patience: int,
+    joint_limits: bool,
+) -> Attempt:
+    """Run the loop on ``q (N, n)`` (modified in place) towards ``xf (N, m)``.
+
+    Args:
+        robot: The kinematics.
+        opts: The solve's options.
+        q: Start configurations.
+        xf: Goals.
+        patience: This attempt's patience.
+        joint_limits: Clip and lock the limited joints (the robot has some and the options ask).
+    """
+    st = _start(robot, q, xf, opts.tol, opts.record)
+    meth, fallback = opts.meth, opts.fallback_meth
+    for _ in range(opts.max_iter):
+        idx = np.flatnonzero(st.active)
+        if idx.size == 0:
+            break
+        _iteration(robot, opts, meth, fallback, st, idx, xf, patience, joint_limits)
+        if opts.record:
+            st.traj_q.append(st.q.copy())
+            st.traj_x.append(st.x.copy())
+    error = np.linalg.norm(xf - robot.fk(st.q), axis=-1)
+    traj = (st.traj_q, st.traj_x) if opts.record else (None, None)
+    return Attempt(st.q, st.iterations, st.status, error, st.fallbacks, *traj)
+
+
+def _iteration(
+    robot: Robot,
+    opts: SolveOptions,
+    meth: Method,
+    fallback: Method | None,
+    st: _State,
+    idx: np.ndarray,
+    xf: np.ndarray,
+    patience: int,
+    joint_limits: bool,
+) -> None:
+    """One update of the active tasks ``idx``."""
+    qa, ja = st.q[idx], st.jac[idx]
+    e = xf[idx] - st.x[idx]
+    lam = adaptive_damping(st.err[idx]) if opts.adaptive else float(opts.damping)
+    direction = _direction(robot, meth, opts.alpha, qa, ja, e, lam, joint_limits)
+    mm, ok, d, u, past_limit = direction
+    st.status[idx[past_limit]] = rules.LIMIT
+    if not np.all(ok):
+        bad = idx[~ok]
+        st.status[bad] = np.where(st.status[bad] == rules.LIMIT, rules.LIMIT, rules.SINGULAR)
+        st.active[bad] = False
+    scale = meth.scale(mm, opts.alpha) if opts.full else None  # only the full step uses it
+    xi = step_coefficient(e, d, u, scale, opts.step, opts.step_space)
+    xi = np.where(ok, xi, 0.0)
+    if fallback is not None:
+        _fallback(robot, opts, fallback, st, idx, qa, ja, e, ok, d, xi, joint_limits)
+    q_new, x_new, j_new, err_new = _update(robot, qa, d, xi, xf[idx], joint_limits)
+    if opts.backtrack:
+        xi = _backtrack(robot, st, idx, xf, d, xi, (q_new, x_new, j_new, err_new), joint_limits)
+    moving = ok & (xi > 0)
+    st.q[idx], st.x[idx], st.jac[idx], st.err[idx] = q_new, x_new, j_new, err_new
+    st.iterations[idx[moving]] += 1
+    _settle(robot, opts.tol, patience, st, idx, ok, moving)
+
+
+def _direction(
+    robot: Robot,
+    meth: Method,
+    alpha: str | float,
+    q: np.ndarray,
+    J: np.ndarray,
+    e: np.ndarray,
+    lam: float | np.ndarray,
+    joint_limits: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """M, ok, d, u and past_limit (all False without joint limits)."""
+    if joint_limits:
+        return limited_direction(meth, robot, q, J, e, alpha, lam, atol=rules.LOCK_ATOL)
+    mm, ok, d, u = method_direction(meth, J, e, alpha, lam)
+    return mm, ok, d, u, np.zeros(ok.shape, dtype=bool)
+
+
+def _fallback(
+    robot: Robot,
+    opts: SolveOptions,
+    fallback: Method,
+    st: _State,
+    idx: np.ndarray,
+    qa: np.ndarray,
+    ja: np.ndarray,
+    e: np.ndarray,
+    ok: np.ndarray,
+    d: np.ndarray,
+    xi: np.ndarray,
+    joint_limits: bool,
+) -> None:
+    """The paper's advice (section 3): where the method would not descend, take one step of a
+    method that always does (the transpose); updates ``d`` and ``xi`` in place."""
+    rows = np.flatnonzero(ok & (xi <= 0))
+    if rows.size == 0:
+        return
+    mf, okf, df, uf, _ = _direction(
+        robot, fallback, "a1", qa[rows], ja[rows], e[rows], 1.0, joint_limits
+    )
+    scale = fallback.scale(mf, "a1") if opts.full else None
+    xi_f = step_coefficient(e[rows], df, uf, scale, opts.step, opts.step_space)
+    d[rows], xi[rows] = df, np.where(okf, xi_f, 0.0)
+    st.fallbacks[idx[rows]] += 1
+
+
+def _update(
+    robot: Robot, qa: np.ndarray, d: np.ndarray, xi: np.ndarray, xf: np.ndarray, limits: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``q + xi d`` (clipped into the limits), its k(q), J(q) and distance to ``xf``."""
+    q_new = qa + xi[:, None] * d
+    if limits:
+        q_new = robot.clip(q_new)
+    x_new, j_new = robot.fk_jacobian(q_new)
+    return q_new, x_new, j_new, np.linalg.norm(xf - x_new, axis=-1)
+
+
+def _backtrack(
+    robot: Robot,
+    st: _State,
+    idx: np.ndarray,
+    xf: np.ndarray,
+    d: np.ndarray,
+    xi: np.ndarray,
+    new: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    joint_limits: bool,
+) -> np.ndarray:
+    """Halve ``xi`` while the error grows (at most HALVINGS times), else keep the old point.
+
+    Updates the trial point ``new = (q, x, J, err)`` in place and returns the final ``xi``.
+    """
+    q_new, x_new, j_new, err_new = new
+    qa, err = st.q[idx], st.err[idx]
+    for _halving in range(rules.HALVINGS):
+        worse = (err_new > err) & (xi > 0)
+        if not np.any(worse):
+            break
+        xi = np.where(worse, 0.5 * xi, xi)
+        w = np.flatnonzero(worse)
+        q_new[w], x_new[w], j_new[w], err_new[w] = _update(
+            robot, qa[w], d[w], xi[w], xf[idx[w]], joint_limits
+        )
+    worse = err_new > err
+    xi = np.where(worse, 0.0, xi)
+    q_new[worse], x_new[worse], j_new[worse] = qa[worse], st.x[idx[worse]], st.jac[idx[worse]]
+    err_new[worse] = err[worse]
+    return xi
+
+
+def _settle(
+    robot: Robot,
+    tol: float,
+    patience: int,
+    st: _State,
+    idx: np.ndarray,
+    ok: np.ndarray,
+    moving: np.ndarray,
+) -> None:
+    """Patience bookkeeping and the final statuses of the tasks that finished this iteration."""
+    err = st.err[idx]
+    improved = err < st.best[idx] * (1.0 - rules.STALL_RTOL)
+    st.best[idx] = np.where(improved, err, st.best[idx])
+    st.since_best[idx] = np.where(improved, 0, st.since_best[idx] + 1)
+    done = err <= tol
+    st.status[idx[done & ok]] = rules.CONVERGED
+    stuck = ok & ~done & (~moving | (st.since_best[idx] >= patience))
+    if np.any(stuck):
+        s = idx[stuck]
+        near = rules.AT_LIMIT_ATOL
+        at_limit = np.any(
+            robot.limited & ((st.q[s] <= robot.lower + near) | (st.q[s] >= robot.upper - near)),
+            axis=-1,
+        )
+        st.status[s] = np.where(at_limit, rules.LIMIT, rules.STALLED)
+    st.active[idx[(done | stuck) & ok]] = False

@@ -1,0 +1,220 @@
+"""The options of one :func:`jacobian_ik.solvers.solve` call, validated once for both engines."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache
+from typing import Any
+
+import numpy as np
+
+from ..models import InvalidInputError
+from . import rules
+from .methods import ALPHAS, Method, get_method
+from .step import check_step
+
+__all__ = ["DEFAULT_METHOD", "ENGINES", "SolveOptions"]
+
+#: The method ``solve`` uses when none is given.
+DEFAULT_METHOD = "levenberg"
+
+#: Implementations of the iteration: ``auto`` picks the compiled one where it applies.
+ENGINES = ("auto", "numpy", "numba")
+
+#: Defaults that depend on the step rule: (full step, bounded step).
+DEFAULT_MAX_ITER = (500, 200_000)
+DEFAULT_PATIENCE = (30, 20_000)
+
+
+def _positive(name: str, value: Any) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not np.isfinite(number) or number <= 0:
+        raise InvalidInputError(f"`{name}` must be a positive number, got {value!r}")
+    return number
+
+
+def _count(name: str, value: Any, least: int) -> int:
+    try:
+        number = int(value)
+        ok = number == value and not isinstance(value, bool) and number >= least
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise InvalidInputError(f"`{name}` must be an integer >= {least}, got {value!r}")
+    return number
+
+
+@cache
+def _constant_scale(method: str) -> float:
+    """The full-step scale of a method whose scale does not depend on M (levenberg, lm: 1)."""
+    meth = get_method(method)
+    assert type(meth).scale is Method.scale, f"{method!r}'s scale depends on M"
+    return float(meth.scale(np.eye(1)))
+
+
+def _patience(patience: int | None, bounded: int, restarts: int) -> int:
+    if patience is not None:
+        return _count("patience", patience, 0)
+    if restarts:  # a start that stops progressing is cheaper to replace than to wait on
+        return min(DEFAULT_PATIENCE[bounded], rules.RESTART_PATIENCE)
+    return DEFAULT_PATIENCE[bounded]
+
+
+def _alpha(meth: Method, alpha: str | float | None) -> str | float:
+    if alpha is None:
+        return "a1"
+    if not meth.uses_alpha:
+        raise InvalidInputError(f"`alpha` applies to approx1/approx2 only, not {meth.name!r}")
+    if isinstance(alpha, str):
+        if alpha not in ALPHAS:
+            raise InvalidInputError(f"unknown alpha {alpha!r}; known: {', '.join(ALPHAS)}")
+        return alpha
+    return _positive("alpha", alpha)
+
+
+def _damping(damping: float | str | None) -> float | str:
+    if damping is None:
+        return "adaptive"
+    if isinstance(damping, str):
+        if damping == "adaptive":
+            return damping
+        raise InvalidInputError(
+            f"`damping` must be a positive number or 'adaptive', got {damping!r}"
+        )
+    return _positive("damping", damping)
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    """Every setting of a solve, with the defaults resolved (build it with :meth:`create`).
+
+    Attributes are :func:`jacobian_ik.solvers.solve`'s keyword arguments; see there. ``damping``
+    is a number or ``"adaptive"``; ``patience`` is the first attempt's (restart attempts use
+    :attr:`restart_patience`).
+    """
+
+    method: str
+    alpha: str | float
+    damping: float | str
+    step: float | None
+    step_space: str
+    tol: float
+    max_iter: int
+    joint_limits: bool
+    backtrack: bool
+    patience: int
+    fallback: str | None
+    record: bool
+    restarts: int
+    seed: int | None
+    engine: str
+
+    @classmethod
+    def create(
+        cls,
+        method: str | None = None,
+        *,
+        alpha: str | float | None = None,
+        damping: float | str | None = None,
+        step: float | None = None,
+        step_space: str = "task",
+        tol: float = 1e-6,
+        max_iter: int | None = None,
+        joint_limits: bool = True,
+        backtrack: bool | None = None,
+        patience: int | None = None,
+        fallback: str | None = None,
+        record: bool = False,
+        restarts: int = 0,
+        seed: int | None = None,
+        engine: str = "auto",
+    ) -> SolveOptions:
+        """Validate ``solve``'s keyword arguments and resolve their defaults.
+
+        Raises:
+            InvalidInputError: naming the parameter that is wrong.
+        """
+        name = DEFAULT_METHOD if method is None else method
+        meth = get_method(name)
+        alpha = _alpha(meth, alpha)
+        damping = _damping(damping)
+        check_step(step, step_space)
+        if fallback is not None:
+            get_method(fallback)
+        tol = _positive("tol", tol)
+        bounded = int(step is not None)
+        max_iter = _count(
+            "max_iter", DEFAULT_MAX_ITER[bounded] if max_iter is None else max_iter, 0
+        )
+        if engine not in ENGINES:
+            raise InvalidInputError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
+        restarts = _count("restarts", restarts, 0)
+        if record and restarts:
+            raise InvalidInputError("`record` keeps one trajectory per task; use restarts=0")
+        return cls(
+            method=name,
+            alpha=alpha,
+            damping=damping,
+            step=None if step is None else float(step),
+            step_space=step_space,
+            tol=tol,
+            max_iter=max_iter,
+            joint_limits=bool(joint_limits),
+            backtrack=not bounded if backtrack is None else bool(backtrack),
+            patience=_patience(patience, bounded, restarts),
+            fallback=fallback,
+            record=bool(record),
+            restarts=restarts,
+            seed=seed,
+            engine=engine,
+        )
+
+    @property
+    def meth(self) -> Method:
+        """The method object."""
+        return get_method(self.method)
+
+    @property
+    def fallback_meth(self) -> Method | None:
+        """The fallback method object, or None."""
+        return None if self.fallback is None else get_method(self.fallback)
+
+    @property
+    def adaptive(self) -> bool:
+        """True for the error-scaled damping ``|e|^2 / 2``."""
+        return isinstance(self.damping, str)
+
+    @property
+    def full(self) -> bool:
+        """True for the full step (no step bound)."""
+        return self.step is None
+
+    @property
+    def restart_patience(self) -> int:
+        """Patience of the restart attempts."""
+        return min(self.patience, rules.RESTART_PATIENCE)
+
+    def kernel_tuple(self, patience: int, joint_limits: bool) -> tuple:
+        """The compiled kernel's typed option tuple (see :data:`jacobian_ik.solvers.fast.OPTIONS`).
+
+        ``(tol, max_iter, patience, adaptive, damping, lm, joint_limits, backtrack, scale,
+        *rules.KERNEL_RULES)``. ``scale`` is the method's full-step scale: the kernel runs
+        Levenberg and LM only, whose :meth:`Method.scale` is the constant 1 (their ``B``
+        itself approximates ``M^-1``), read from the method rather than retyped.
+        """
+        return (
+            self.tol,
+            self.max_iter,
+            int(patience),
+            self.adaptive,
+            1.0 if self.adaptive else float(self.damping),
+            self.method == "lm",
+            bool(joint_limits),
+            self.backtrack,
+            _constant_scale(self.method),
+            *rules.KERNEL_RULES,
+        )

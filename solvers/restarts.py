@@ -1,0 +1,84 @@
+"""Restarts, written once for both engines: the draw of the starts and the keep-the-best rule.
+
+A task that did not converge is re-solved from its own list of random starts within the limits
+(:func:`draw_starts`, all drawn at once from the seed, so both engines try the same starts),
+attempt after attempt until one converges; :func:`keeps` decides which attempt is kept. The
+numpy engine runs the attempts round by round over all failed tasks (:func:`rounds`); the
+compiled engine runs each task's attempts inside one parallel kernel
+(:func:`jacobian_ik.solvers.fast.restart_kernel`) with the same :func:`keeps` compiled.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..models import Robot
+from ..models.compiled import nb
+from . import rules
+from .loop import Attempt
+from .options import SolveOptions
+
+__all__ = ["AttemptFn", "RestartFn", "draw_starts", "keeps", "rounds", "with_restarts"]
+
+#: One attempt of an engine: ``(q_start (N, n), goals (N, m), patience) -> Attempt``.
+AttemptFn = Callable[[np.ndarray, np.ndarray, int], Attempt]
+
+#: An engine's restart loop: ``(starts (K, R, n), goals (K, m), patience, best, rows)``; it
+#: updates the rows ``rows`` of the kept attempt ``best`` in place.
+RestartFn = Callable[[np.ndarray, np.ndarray, int, Attempt, np.ndarray], None]
+
+
+def keeps(status: Any, error: Any, best_error: Any) -> Any:
+    """The restart rule: an attempt replaces the kept one where it converged or ended closer
+    (scalars in the kernel, arrays in numpy)."""
+    return (status == rules.CONVERGED) | (error < best_error)
+
+
+if nb is not None:
+    keeps_compiled = nb.njit(cache=True)(keeps)
+
+
+def draw_starts(robot: Robot, count: int, restarts: int, seed: int | None) -> np.ndarray:
+    """Start configurations ``(count, restarts, n)`` drawn uniformly within the limits."""
+    return robot.random_q(np.random.default_rng(seed), (count, restarts))
+
+
+def with_restarts(
+    run: RestartFn, robot: Robot, opts: SolveOptions, goals: np.ndarray, first: Attempt
+) -> Attempt:
+    """Re-solve each task of ``first`` that did not converge from up to ``opts.restarts``
+    starts (:func:`draw_starts` from ``opts.seed``) with :attr:`SolveOptions.restart_patience`,
+    until one converges, keeping the attempt :func:`keeps` chooses. Updates and returns
+    ``first``; ``iterations`` and ``fallbacks`` count all attempts."""
+    bad = np.flatnonzero(first.status != rules.CONVERGED)
+    if opts.restarts and len(bad):
+        starts = draw_starts(robot, len(bad), opts.restarts, opts.seed)
+        run(starts, goals[bad], opts.restart_patience, first, bad)
+    return first
+
+
+def rounds(
+    attempt: AttemptFn,
+    starts: np.ndarray,
+    goals: np.ndarray,
+    patience: int,
+    best: Attempt,
+    rows: np.ndarray,
+) -> None:
+    """The restart loop for a batch engine: attempt ``r`` for every task still unconverged."""
+    todo = np.arange(len(rows))
+    for r in range(starts.shape[1]):
+        if todo.size == 0:
+            break
+        trial = attempt(starts[todo, r].copy(), goals[todo], patience)
+        sub = rows[todo]
+        better = keeps(trial.status, trial.error, best.error[sub])
+        keep = sub[better]
+        best.q[keep], best.status[keep] = trial.q[better], trial.status[better]
+        best.error[keep] = trial.error[better]
+        best.iterations[sub] += trial.iterations
+        best.fallbacks[sub] += trial.fallbacks
+        todo = todo[trial.status != rules.CONVERGED]

@@ -1,0 +1,60 @@
+"""The solver's fixed rules, typed once for both engines (the numpy loop and the numba kernel).
+
+The numpy loop (:mod:`.loop`) reads these names; the kernel (:mod:`.fast`) receives the numeric
+ones at run time in its option tuple (:data:`KERNEL_RULES`), so a cached compiled kernel can never
+hold stale values (numba's cache does not track module globals), and the status codes as
+compile-time constants (their order is :data:`STATUSES`; the equivalence test compares both
+engines' statuses).
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "AT_LIMIT_ATOL",
+    "CONVERGED",
+    "HALVINGS",
+    "KERNEL_RULES",
+    "LIMIT",
+    "LOCK_ATOL",
+    "MAX_ITER",
+    "RESTART_PATIENCE",
+    "SINGULAR",
+    "STALLED",
+    "STALL_RTOL",
+    "STATUSES",
+    "TINY",
+]
+
+#: Final statuses of a task; a status's code is its index here.
+STATUSES = ("converged", "max_iter", "stalled", "singular", "limit")
+
+CONVERGED = STATUSES.index("converged")
+MAX_ITER = STATUSES.index("max_iter")
+STALLED = STATUSES.index("stalled")
+SINGULAR = STATUSES.index("singular")
+LIMIT = STATUSES.index("limit")
+
+#: A limited joint this close to a bound that the direction pushes further out is locked
+#: (active set); ``q0`` may lie this far outside its range [rad or m].
+LOCK_ATOL = 1e-12
+
+#: A stuck task with a limited joint this close to a bound ends ``limit``, else ``stalled``.
+AT_LIMIT_ATOL = 1e-9
+
+#: Backtracking halves ``xi`` at most this many times while the actual error grows.
+HALVINGS = 10
+
+#: Guard of the divisions: the floor of the adaptive damping ``|e|^2 / 2`` and the least
+#: ``|u|^2`` for which ``xi* = <e, u> / |u|^2`` is formed (as :mod:`.methods` and :mod:`.step`).
+TINY = 1e-300
+
+#: Progress that counts for ``patience``: the error must shrink by this fraction (1 %). (A task
+#: creeping along a joint limit improves by ~1e-4 % per iteration for hundreds of iterations
+#: without ever converging.)
+STALL_RTOL = 1e-2
+
+#: Patience of a restart attempt (a random start that stops progressing is cheaper to replace).
+RESTART_PATIENCE = 10
+
+#: The numeric rules in the order the kernel unpacks them.
+KERNEL_RULES = (float(LOCK_ATOL), float(AT_LIMIT_ATOL), int(HALVINGS), float(TINY), STALL_RTOL)
