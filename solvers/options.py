@@ -32,7 +32,7 @@ def _positive(name: str, value: Any) -> float:
         number = float(value)
     except (TypeError, ValueError):
         number = math.nan
-    if not np.isfinite(number) or number <= 0:
+    if not math.isfinite(number) or number <= 0:
         raise InvalidInputError(f"`{name}` must be a positive number, got {value!r}")
     return number
 

@@ -53,8 +53,10 @@ def with_restarts(
     starts (:func:`draw_starts` from ``opts.seed``) with :attr:`SolveOptions.restart_patience`,
     until one converges, keeping the attempt :func:`keeps` chooses. Updates and returns
     ``first``; ``iterations`` and ``fallbacks`` count all attempts."""
+    if not opts.restarts:
+        return first
     bad = np.flatnonzero(first.status != rules.CONVERGED)
-    if opts.restarts and len(bad):
+    if len(bad):
         starts = draw_starts(robot, len(bad), opts.restarts, opts.seed)
         run(starts, goals[bad], opts.restart_patience, first, bad)
     return first
