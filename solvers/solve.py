@@ -194,7 +194,7 @@ def _use_kernel(robot: Robot, opts: SolveOptions) -> bool:
         blockers.append(f"robot {robot.name!r} with the {robot.backend!r} backend")
     if opts.engine == "numba" and blockers:
         raise InvalidInputError(
-            f"engine='numba' cannot run {'; '.join(blockers)} (the kernel runs "
+            f"engine='numba' cannot run: {'; '.join(blockers)} (the kernel runs "
             f"{'/'.join(fast.KERNEL_METHODS)} with compiled kinematics, the full step "
             "(step=None), no fallback and record=False; engine='auto' falls back to numpy)"
         )

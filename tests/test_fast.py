@@ -119,7 +119,7 @@ def test_unsupported_options_fall_back_or_raise_naming_them(options, named):
     kwargs = dict(max_iter=300, **options)
     with pytest.raises(InvalidInputError, match="engine") as info:
         solve(robot, q0, goal, engine="numba", **kwargs)
-    given = str(info.value).split(" (the kernel")[0].split("cannot run ")[1]
+    given = str(info.value).split(" (the kernel")[0].split("cannot run: ")[1]
     assert given.split("; ") == named
     auto = solve(robot, q0, goal, engine="auto", **kwargs)
     ref = solve(robot, q0, goal, engine="numpy", **kwargs)
