@@ -9,19 +9,19 @@ analytic / MuJoCo kinematics.
 
 from __future__ import annotations
 
+from .checks import MAX_ABS, real_array
 from .errors import InvalidInputError, JacobianIKError
 from .registry import DEFAULT_ROBOT, ROBOTS, on_register, register, spec, unregister
-from .checks import MAX_ABS, real_array
 from .robot import Robot
 from .robot_spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
 
 __all__ = [
     "BACKENDS",
     "DEFAULT_ROBOT",
+    "MAX_ABS",
     "ROBOTS",
     "InvalidInputError",
     "JacobianIKError",
-    "MAX_ABS",
     "ReachDefaults",
     "Robot",
     "RobotSpec",

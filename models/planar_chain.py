@@ -11,7 +11,10 @@ import numpy as np
 from .robot import Robot
 from .robot_spec import RobotSpec
 
-__all__ = ["PlanarChain", "planar_fk_jacobian"]
+__all__ = ["COMPILED", "PlanarChain", "chain_lengths", "planar_fk_jacobian"]
+
+#: The module of the compiled planar-chain kinematics (``RobotSpec.compiled`` of a planar arm).
+COMPILED = f"{__package__}.planar_chain_compiled"
 
 
 def planar_fk_jacobian(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..goal_grids import circle
-from ..planar_chain import PlanarChain
+from ..planar_chain import COMPILED, PlanarChain
 from ..robot_spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
 
 __all__ = ["SPEC"]
@@ -22,6 +22,7 @@ SPEC = RobotSpec(
     home=(0.3, 0.6, 0.9),
     package=__name__.rpartition(".")[0],
     xml="planar3.xml",
+    compiled=COMPILED,
     params={"l1": 1.0, "l2": 2.0, "l3": 3.0},
     analytic=PlanarChain,
     # goals 0.5-4 m away (reach 6 m); measured with `jacobian-ik evaluate`: pinv reaches >= 99 %

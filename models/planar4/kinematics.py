@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..goal_grids import circle_and_angle
-from ..planar_chain import PlanarChain
+from ..planar_chain import COMPILED, PlanarChain
 from ..robot_spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
 
 __all__ = ["SPEC"]
@@ -23,6 +23,7 @@ SPEC = RobotSpec(
     home=tuple(float(v) for v in np.deg2rad([15.0, -30.0, 45.0, 10.0])),
     package=__name__.rpartition(".")[0],
     xml="planar4.xml",
+    compiled=COMPILED,
     params={"l1": 1.0, "l2": 2.0, "l3": 3.0, "l4": 3.0},
     analytic=PlanarChain,
     reach=ReachDefaults(0.05, 1e-2, (0.5, 4.0), np.pi, 200, 9.5),

@@ -68,6 +68,7 @@ SPEC = RobotSpec(
     package=__name__.rpartition(".")[0],
     xml="puma.xml",
     params=PARAMS,
+    compiled=f"{__name__.rpartition('.')[0]}.compiled",
     analytic=Puma,
     # uniform PUMA goals often need another arm branch than the start's: with the joint limits
     # a local method then ends at a limit (pinv 88 %); goals within 0.5 rad per joint: 99.5 %

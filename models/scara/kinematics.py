@@ -68,6 +68,7 @@ SPEC = RobotSpec(
     package=__name__.rpartition(".")[0],
     xml="scara.xml",
     params=PARAMS,
+    compiled=f"{__name__.rpartition('.')[0]}.compiled",
     analytic=Scara,
     tasks=TASKS,
     task_name="xzphi",
