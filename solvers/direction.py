@@ -6,6 +6,7 @@ import numpy as np
 
 from ..models import Robot
 from .methods import Method
+from .rules import LOCK_ATOL
 
 __all__ = ["limited_direction", "method_direction"]
 
@@ -36,7 +37,7 @@ def limited_direction(
     e: np.ndarray,
     alpha: str | float,
     damping: float | np.ndarray,
-    atol: float = 1e-12,
+    atol: float = LOCK_ATOL,
     M: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`method_direction` with an active set for the joint limits.

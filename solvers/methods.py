@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError, JacobianIKError, real_array
+from .rules import TINY
 
 __all__ = [
     "ALPHAS",
@@ -55,10 +56,10 @@ def adaptive_damping(distance: ArrayLike) -> np.ndarray:
     """Error-scaled damping of Levenberg/LM, ``lambda = |e|^2 / 2`` (Sugihara's ``E``).
 
     Large far from the goal, vanishing near it (so the last steps are Gauss-Newton steps);
-    floored at 1e-300 so that B stays defined at the goal itself.
+    floored at :data:`~.rules.TINY` so that B stays defined at the goal itself.
     """
     d = np.asarray(distance, dtype=float)
-    return np.maximum(0.5 * d * d, 1e-300)
+    return np.maximum(0.5 * d * d, TINY)
 
 
 def check_manipulability(M: ArrayLike, name: str = "M") -> np.ndarray:

@@ -19,12 +19,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..models import InvalidInputError
+from .rules import TINY
 
 __all__ = ["STEP_SPACES", "check_step", "step_coefficient"]
 
 STEP_SPACES = ("joint", "task")
-
-_TINY = 1e-300
 
 
 def check_step(step: float | None, step_space: str) -> None:
@@ -60,10 +59,10 @@ def step_coefficient(
     """
     eu = np.einsum("...i,...i->...", e, u)
     uu = np.einsum("...i,...i->...", u, u)
-    xi_star = np.where((eu > 0) & (uu > _TINY), eu / np.maximum(uu, _TINY), 0.0)
+    xi_star = np.where((eu > 0) & (uu > TINY), eu / np.maximum(uu, TINY), 0.0)
     if step is None:
         assert scale is not None, "the full step needs the method's scale"
         return np.minimum(scale, xi_star)
     length = np.linalg.norm(d if step_space == "joint" else u, axis=-1)
-    bound = np.where(length > _TINY, step / np.maximum(length, _TINY), 0.0)
+    bound = np.where(length > TINY, step / np.maximum(length, TINY), 0.0)
     return np.minimum(bound, xi_star)

@@ -217,14 +217,3 @@ def test_solve_options_resolve_the_step_dependent_defaults() -> None:
     assert SolveOptions.create(restarts=2).patience == RESTART_PATIENCE
     assert SolveOptions.create(restarts=2, patience=50).restart_patience == RESTART_PATIENCE
     assert full.adaptive and not SolveOptions.create(damping=0.1).adaptive
-
-
-def test_numpy_helpers_use_the_solver_rules() -> None:
-    """The guards typed in methods.py, step.py and direction.py equal those of rules.py."""
-    import inspect
-
-    from jacobian_ik.solvers import adaptive_damping, limited_direction, rules, step
-
-    assert float(adaptive_damping(0.0)) == rules.TINY
-    assert step._TINY == rules.TINY
-    assert inspect.signature(limited_direction).parameters["atol"].default == rules.LOCK_ATOL
