@@ -34,7 +34,7 @@ try:  # numba is a regular dependency, but the numpy paths must keep working wit
     #: True when the compiled paths can be used (set JACOBIAN_IK_DISABLE_NUMBA=1 to turn them off).
     AVAILABLE = os.environ.get("JACOBIAN_IK_DISABLE_NUMBA", "") == ""
 except ImportError:  # pragma: no cover - exercised only where numba is missing
-    nb = None  # type: ignore[assignment]
+    nb = None
     AVAILABLE = False
 
 
