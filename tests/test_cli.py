@@ -34,9 +34,7 @@ def _cli_q(robot_name: str, rng: np.random.Generator) -> tuple[list[str], np.nda
 
 def test_version_is_the_installed_distributions(capsys) -> None:
     """`jacobian-ik --version` prints importlib.metadata's version of jacobian-ik."""
-    with pytest.raises(SystemExit) as exc:
-        main(["--version"])
-    assert exc.value.code == 0
+    assert main(["--version"]) == 0
     assert capsys.readouterr().out.split() == [
         "jacobian-ik",
         importlib.metadata.version("jacobian-ik"),
@@ -46,9 +44,7 @@ def test_version_is_the_installed_distributions(capsys) -> None:
 @pytest.mark.parametrize("command", [None, *_subcommands()])
 def test_every_help_exits_zero(capsys, command: str | None) -> None:
     """`jacobian-ik [COMMAND] --help` exits 0 and prints a usage line naming the command."""
-    with pytest.raises(SystemExit) as exc:
-        main([*([command] if command else []), "--help"])
-    assert exc.value.code == 0
+    assert main([*([command] if command else []), "--help"]) == 0
     assert capsys.readouterr().out.startswith(f"usage: jacobian-ik {command or ''}".rstrip())
 
 
@@ -121,13 +117,12 @@ def test_fk_task_option_reaches_the_model(capsys) -> None:
 
 
 def test_fk_bad_input_is_a_clear_error(capsys) -> None:
-    """Unknown robot: exit 2 with the known names; a wrong count names n; a bad task: exit 2."""
-    with pytest.raises(SystemExit) as exc:
-        main(["fk", "pumma", "1", "2"])
-    assert exc.value.code == 2
+    """Unknown robot: exit 2 with the known names; a wrong count: exit 2 naming n; a bad task:
+    exit 2."""
+    assert main(["fk", "pumma", "1", "2"]) == 2
     err = capsys.readouterr().err
     assert all(name in err for name in ROBOTS)
-    with pytest.raises(SystemExit, match="5 joints"):
-        main(["fk", "puma", "1", "2"])
+    assert main(["fk", "puma", "1", "2"]) == 2
+    assert "5 joints" in capsys.readouterr().err
     assert main(["fk", "scara", "1", "2", "0.1", "3", "--task", "xyz"]) == 2
     assert "xyz" in capsys.readouterr().err

@@ -10,16 +10,73 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
+import traceback
 from collections.abc import Callable, Sequence
+from typing import NoReturn
 
 from ..models import BACKENDS, DEFAULT_ROBOT, ROBOTS
 from . import __version__
+from .arguments import (
+    finite_float,
+    model_file,
+    plot_file,
+    positive_float,
+    positive_int,
+    seed,
+    writable_dir,
+    writable_file,
+)
 
-__all__ = ["DEFAULT_ROBOT", "build_parser", "main"]
+__all__ = ["DEFAULT_ROBOT", "REPRODUCE_OUT", "build_parser", "main"]
+
+#: The directory of ``reproduce``'s figures when ``--out`` is not given.
+REPRODUCE_OUT = "reproduce_out"
 
 _ROBOT_HELP = f"{', '.join(list(ROBOTS)[:-1])} or {list(ROBOTS)[-1]}"
 _BACKEND_HELP = f"kinematics backend: {' or '.join(BACKENDS)} (default {BACKENDS[0]})"
+_DEBUG_HELP = "on an error, print the traceback instead of the one-line message"
+_EPILOG = (
+    "Exit codes: 0 success, 2 usage error (a bad argument, refused before any work), "
+    "1 runtime failure, 130 interrupted. Errors are one line on stderr; --debug shows the "
+    "traceback. Output directories (--out, --video) are created if missing; an output file's "
+    "directory (--json, --plot) must exist."
+)
+#: Top-level module of an optional dependency -> the extra that installs it.
+_EXTRAS = {
+    **dict.fromkeys(("stable_baselines3", "torch", "tqdm", "rich", "tensorboard"), "train"),
+    "matplotlib": "plot",
+    "moviepy": "video",
+}
+
+
+#: The exit codes of :func:`main`.
+EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+_FILE = " (overwritten if it exists; its directory must exist)"
+_DIR = " (created with its parents if missing)"
+
+
+def _one_line(text: object) -> str:
+    """``text`` with its lines joined by ``"; "``: every message of the CLI is one line."""
+    return "; ".join(line.strip() for line in str(text).splitlines() if line.strip())
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line: ``<prog>: error: <message>``, exit 2.
+
+    Every argument that starts with ``-`` and a digit, ``-.`` and a digit, ``-inf`` or ``-nan`` is
+    a (negative) value, not an option: Python 3.11's argparse takes ``-1e-05`` for an unknown
+    option, and ``-inf`` must reach :func:`finite_float` to be refused as non-finite.
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-(\.?\d|inf|nan)", re.IGNORECASE)
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {_one_line(message)}\n")
 
 
 def _lazy(module: str, attr: str = "run") -> Callable[[argparse.Namespace], int]:
@@ -32,12 +89,22 @@ def _lazy(module: str, attr: str = "run") -> Callable[[argparse.Namespace], int]
     return handler
 
 
+def _add_parser(sub, name: str, **kwargs) -> argparse.ArgumentParser:
+    """A subcommand parser; ``--debug`` is accepted after the command too."""
+    p = sub.add_parser(name, **kwargs)
+    p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=_DEBUG_HELP)
+    return p
+
+
 def _add_robot_q(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", choices=list(ROBOTS), metavar="robot", help=_ROBOT_HELP)
     p.add_argument(
-        "q", nargs="+", type=float, help="joint values: revolute in degrees, prismatic in metres"
+        "q",
+        nargs="+",
+        type=finite_float,
+        help="joint values (finite): revolute in degrees, prismatic in metres",
     )
-    p.add_argument("--backend", default=BACKENDS[0], help=_BACKEND_HELP)
+    p.add_argument("--backend", default=BACKENDS[0], choices=BACKENDS, help=_BACKEND_HELP)
     p.add_argument(
         "--task",
         default=None,
@@ -50,19 +117,23 @@ def _add_robot_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", default=DEFAULT_ROBOT, choices=list(ROBOTS), help=_ROBOT_HELP)
 
 
+def _add_seed(p: argparse.ArgumentParser, default: int, what: str) -> None:
+    p.add_argument("--seed", type=seed, default=default, help=f"{what}, 0 .. 2**32 - 1")
+
+
 def _add_kinematics(sub) -> None:
-    p = sub.add_parser("models", help="list the robots")
+    p = _add_parser(sub, "models", help="list the robots")
     p.set_defaults(func=_lazy("models", "run_models"))
-    p = sub.add_parser("fk", help="forward kinematics at a configuration")
+    p = _add_parser(sub, "fk", help="forward kinematics at a configuration")
     _add_robot_q(p)
     p.set_defaults(func=_lazy("models", "run_fk"))
-    p = sub.add_parser("jacobian", help="Jacobian and manipulability at a configuration")
+    p = _add_parser(sub, "jacobian", help="Jacobian and manipulability at a configuration")
     _add_robot_q(p)
     p.set_defaults(func=_lazy("models", "run_jacobian"))
 
 
 def _add_reproduce(sub) -> None:
-    p = sub.add_parser("reproduce", help="regenerate the paper's Tables 1-6 and Figs 1-4")
+    p = _add_parser(sub, "reproduce", help="regenerate the paper's Tables 1-6 and Figs 1-4")
     p.add_argument(
         "--table",
         type=int,
@@ -71,79 +142,145 @@ def _add_reproduce(sub) -> None:
         metavar="1..6",
         help="only this table (repeatable); default all",
     )
-    p.add_argument("--out", default="reproduce_out", help="directory for the figures (PNG)")
-    p.add_argument("--json", dest="json_path", default=None, help="write the numbers here")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random configurations")
+    p.add_argument(
+        "--out",
+        type=writable_dir,
+        default=None,
+        help=f"directory for the figures (PNG; default {REPRODUCE_OUT}){_DIR}",
+    )
+    p.add_argument(
+        "--json", dest="json_path", type=writable_file, help=f"write the numbers here{_FILE}"
+    )
+    _add_seed(p, 0, "seed of the random configurations")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=_lazy("reproduce"))
 
 
+def _add_outputs(p: argparse.ArgumentParser, json_help: str) -> None:
+    p.add_argument("--json", dest="json_path", type=writable_file, help=f"{json_help}{_FILE}")
+    p.add_argument(
+        "--plot", type=plot_file, help=f"write a bar plot here (PNG unless the suffix says){_FILE}"
+    )
+
+
 def _add_evaluate(sub) -> None:
-    p = sub.add_parser("evaluate", help="every scripted Jacobian policy on the same reach tasks")
+    p = _add_parser(sub, "evaluate", help="every scripted Jacobian policy on the same reach tasks")
     _add_robot_option(p)
-    p.add_argument("--episodes", type=int, default=200)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--backend", default=BACKENDS[0], help=_BACKEND_HELP)
-    p.add_argument("--json", dest="json_path", default=None, help="write the table as JSON")
-    p.add_argument("--plot", default=None, help="write a bar plot (PNG) here")
-    p.add_argument("--video", default=None, help="record one episode per method into DIR")
+    p.add_argument("--episodes", type=positive_int, default=200, help="tasks per policy (>= 1)")
+    _add_seed(p, 0, "seed of the first task")
+    p.add_argument("--backend", default=BACKENDS[0], choices=BACKENDS, help=_BACKEND_HELP)
+    _add_outputs(p, "write the table as JSON")
+    p.add_argument(
+        "--video",
+        type=writable_dir,
+        metavar="DIR",
+        help=f"record one episode per method into DIR{_DIR}; headless needs MUJOCO_GL=egl",
+    )
     p.set_defaults(func=_lazy("evaluate"))
 
 
 def _add_train(sub) -> None:
-    p = sub.add_parser("train", help="train a method selector (SB3) on jacobian_ik/MethodSelect-*")
+    p = _add_parser(
+        sub, "train", help="train a method selector (SB3) on jacobian_ik/MethodSelect-*"
+    )
     _add_robot_option(p)
     p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"))
-    p.add_argument("--timesteps", type=int, default=300_000)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="runs/selector", help="directory for model, config, logs")
-    p.add_argument("--n-envs", type=int, default=8, help="parallel envs (DummyVecEnv)")
-    p.add_argument("--eval-freq", type=int, default=25_000, help="validate every N steps")
-    p.add_argument("--eval-episodes", type=int, default=100, help="validation episodes")
+    p.add_argument("--timesteps", type=positive_int, default=300_000, help="(>= 1)")
+    _add_seed(p, 0, "seed of the agent and the training tasks")
+    p.add_argument(
+        "--out", type=writable_dir, default="runs/selector", help=f"model, config, logs{_DIR}"
+    )
+    p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs (>= 1)")
+    p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
+    p.add_argument("--eval-episodes", type=positive_int, default=100, help="validation episodes")
     p.add_argument("--cost", default="iterations", choices=("iterations", "flops"))
     p.add_argument("--methods", default=None, help="action set, e.g. transpose,mlm (default)")
-    p.add_argument("--step", type=float, default=None, help="task-space step bound h")
+    p.add_argument("--step", type=positive_float, default=None, help="task-space step bound h")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_lazy("train"))
 
 
 def _add_evaluate_selector(sub) -> None:
-    p = sub.add_parser(
-        "evaluate-selector", help="a trained selector vs every baseline on held-out tasks"
+    p = _add_parser(
+        sub, "evaluate-selector", help="a trained selector vs every baseline on held-out tasks"
     )
     _add_robot_option(p)
-    p.add_argument("--model", default=None, help="model.zip (default: the shipped model)")
-    p.add_argument("--episodes", type=int, default=500)
-    p.add_argument("--seed", type=int, default=1_000_000, help="first held-out task seed")
-    p.add_argument("--json", dest="json_path", default=None, help="write the table as JSON")
-    p.add_argument("--plot", default=None, help="write a bar plot (PNG) here")
+    p.add_argument(
+        "--model", type=model_file, default=None, help="model.zip (default: the shipped model)"
+    )
+    p.add_argument("--episodes", type=positive_int, default=500, help="held-out tasks (>= 1)")
+    _add_seed(p, 1_000_000, "first held-out task seed")
+    _add_outputs(p, "write the table as JSON")
     p.set_defaults(func=_lazy("selector"))
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``jacobian-ik`` (exposed for tests and docs)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="jacobian-ik",
         description="Jacobian-based IK methods of Duleba & Opalka: models, solvers, envs.",
+        epilog=_EPILOG,
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    parser.add_argument("--debug", action="store_true", help=_DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for add in (_add_kinematics, _add_reproduce, _add_evaluate, _add_train, _add_evaluate_selector):
         add(sub)
     return parser
 
 
+def _unknown(extra: list[str]) -> str:
+    return _one_line(f"unrecognized arguments: {' '.join(extra)}")
+
+
+def _code(exc: SystemExit) -> int:
+    """The exit code argparse asked for (``--help``/``--version`` 0, a usage error 2)."""
+    return exc.code if isinstance(exc.code, int) else EXIT_USAGE if exc.code else EXIT_OK
+
+
+def _fail(args: argparse.Namespace, message: str, code: int) -> int:
+    """Report the exception being handled: one line, or its traceback with ``--debug``."""
+    if getattr(args, "debug", False):
+        traceback.print_exc()
+    else:
+        print(_one_line(message), file=sys.stderr)
+    return code
+
+
+def _failure_message(exc: Exception) -> str:
+    """The one line of a runtime failure (a missing extra named with its install command)."""
+    text = f"{type(exc).__name__}: {exc}"
+    extra = _EXTRAS.get((getattr(exc, "name", None) or "").split(".")[0])
+    if isinstance(exc, ImportError) and extra:
+        return f'jacobian-ik: error: {text}; pip install "jacobian-ik[{extra}]"'
+    return f"jacobian-ik: error: {text} (--debug shows the traceback)"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``jacobian-ik`` console script."""
+    """Entry point of the ``jacobian-ik`` console script; returns the exit code.
+
+    0 success; 2 a usage error (a bad argument value, checked before any work, or a package
+    error the library raised about one); 1 a runtime failure; 130 interrupted (Ctrl-C). Every
+    error is one line on stderr (``jacobian-ik [COMMAND]: error: ...``); ``--debug`` prints the
+    traceback instead.
+    """
     from ..models import JacobianIKError
 
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args, extra = parser.parse_known_args(argv)
+        if extra:  # reported by the subcommand, as its other usage errors are
+            parser.exit(EXIT_USAGE, f"{parser.prog} {args.command}: error: {_unknown(extra)}\n")
+    except SystemExit as exc:  # argparse already printed help, version or the error line
+        return _code(exc)
     try:
         return int(args.func(args))
+    except KeyboardInterrupt:
+        return _fail(args, "jacobian-ik: interrupted", EXIT_INTERRUPTED)
     except JacobianIKError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return _fail(args, f"jacobian-ik {args.command}: error: {exc}", EXIT_USAGE)
+    except Exception as exc:
+        return _fail(args, _failure_message(exc), EXIT_FAILURE)
 
 
 if __name__ == "__main__":

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
+import os
+import warnings
 from dataclasses import asdict
 from pathlib import Path
 
 from ...envs import DEFAULTS, ENV_IDS, JacobianPolicy
 from ...envs.evaluate import POLICIES, EvalRow, evaluate
 from ...models import InvalidInputError
+from ..arguments import gl_problem, require
 from ..tables import format_table
 
 __all__ = ["evaluate_table", "run"]
@@ -53,23 +55,39 @@ def _plot(rows: list[EvalRow], path: str, title: str) -> None:
     plt.close(fig)
 
 
-def _videos(robot: str, backend: str, seed: int, directory: str) -> None:
+def _check_video(robot: str, backend: str) -> None:
+    """Before any work: moviepy is installed and MuJoCo can create an offscreen renderer."""
+    require("moviepy", "--video", "video")
+    problem = gl_problem()
+    if problem:
+        raise InvalidInputError(f"--video: {problem}")
+    import gymnasium as gym
+
     try:
-        import moviepy  # noqa: F401
-    except ImportError:
-        print(
-            "videos skipped: gymnasium's RecordVideo needs moviepy "
-            "(pip install moviepy), which is not installed",
-            file=sys.stderr,
-        )
-        return
+        env = gym.make(ENV_IDS[robot], backend=backend, render_mode="rgb_array")
+        try:
+            env.reset(seed=0)
+            env.render()
+        finally:
+            env.close()
+    except Exception as exc:
+        gl = os.environ.get("MUJOCO_GL", "unset")
+        raise InvalidInputError(
+            f"--video: MuJoCo cannot create a renderer (MUJOCO_GL={gl}): {exc}; "
+            "set MUJOCO_GL=egl (or MUJOCO_GL=osmesa with libosmesa6)"
+        ) from exc
+
+
+def _videos(robot: str, backend: str, seed: int, directory: str) -> None:
     import gymnasium as gym
     from gymnasium.wrappers import RecordVideo
 
     for method, alpha in POLICIES:
         env = gym.make(ENV_IDS[robot], backend=backend, render_mode="rgb_array")
         label = method if alpha is None else f"{method}-{alpha}"
-        env = RecordVideo(env, directory, name_prefix=f"{robot}-{label}", disable_logger=True)
+        with warnings.catch_warnings():  # every method writes into DIR: not an overwrite
+            warnings.filterwarnings("ignore", message=".*Overwriting existing videos")
+            env = RecordVideo(env, directory, name_prefix=f"{robot}-{label}", disable_logger=True)
         policy = JacobianPolicy(env, method, alpha=alpha)
         obs, _ = env.reset(seed=seed)
         done = False
@@ -84,8 +102,8 @@ def run(args: argparse.Namespace) -> int:
     """The ``evaluate`` subcommand: table, optional JSON, plot and videos. Returns 0."""
     if args.robot not in ENV_IDS:
         raise InvalidInputError(f"unknown robot {args.robot!r}; known: {', '.join(ENV_IDS)}")
-    if int(args.episodes) < 1:
-        raise InvalidInputError(f"`--episodes` must be >= 1, got {args.episodes}")
+    if args.video:
+        _check_video(args.robot, args.backend)
     rows = [
         evaluate(args.robot, m, a, int(args.episodes), int(args.seed), args.backend)
         for m, a in POLICIES

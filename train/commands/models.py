@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from ...models import ROBOTS, Robot, load
+from ...models import ROBOTS, InvalidInputError, Robot, load
 from ..tables import format_table
 
 __all__ = ["run_fk", "run_jacobian", "run_models"]
@@ -53,7 +53,7 @@ def _robot_and_q(args: argparse.Namespace) -> tuple[Robot, np.ndarray]:
     robot = load(args.robot, backend=args.backend, **task)
     q = np.array(args.q, dtype=float)
     if q.shape != (robot.n,):
-        raise SystemExit(f"error: {args.robot} has {robot.n} joints, got {q.size} values")
+        raise InvalidInputError(f"{args.robot} has {robot.n} joints, got {q.size} values")
     q = np.where(robot.revolute, np.deg2rad(q), q)
     return robot, q
 

@@ -15,6 +15,8 @@ from typing import Any
 
 from ...solvers.paper import reproduce as paper
 from ...solvers.paper.paper_data import TABLE1, TABLE6, TABLES_234
+from ..arguments import check, require, writable_dir
+from ..cli import REPRODUCE_OUT
 from ..tables import format_table
 
 __all__ = ["run"]
@@ -158,8 +160,17 @@ def _figures(out: Path, seed: int, paths: dict | None) -> None:
     print(f"\nfigures: {', '.join(str(p) for p in written)}")
 
 
+def _figures_dir(args: argparse.Namespace) -> Path | None:
+    """Where the figures go (None with ``--no-figures``), checked before any work."""
+    if args.no_figures:
+        return None
+    require("matplotlib", "the figures (use --no-figures to skip them)", "plot")
+    return Path(check("--out", writable_dir, args.out or REPRODUCE_OUT))
+
+
 def run(args: argparse.Namespace) -> int:
     """The ``reproduce`` subcommand: print the tables, write the figures and JSON. Returns 0."""
+    out = _figures_dir(args)
     t_start = time.perf_counter()
     tables = set(args.table or range(1, 7))
     result: dict[str, Any] = {}
@@ -175,8 +186,8 @@ def run(args: argparse.Namespace) -> int:
     if 6 in tables:
         result["table6"], paths = paper.table6()
         _print_table6(result["table6"])
-    if not args.no_figures:
-        _figures(Path(args.out), args.seed, paths)
+    if out is not None:
+        _figures(out, args.seed, paths)
     result["seconds"] = time.perf_counter() - t_start
     result["readings"] = paper.default_readings()
     if args.json_path:

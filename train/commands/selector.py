@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from ...envs import SELECT_DEFAULTS
-from ...models import InvalidInputError
+from ...models import InvalidInputError, JacobianIKError
 from ..selector import SelectorRow, evaluate_selector, load_model, shipped_model
 from ..tables import format_table
 
@@ -91,7 +91,12 @@ def _model(args: argparse.Namespace) -> tuple[Any, dict[str, Any], Path]:
             f"unknown robot {args.robot!r}; known: {', '.join(SELECT_DEFAULTS)}"
         )
     path = Path(args.model) if args.model else shipped_model(args.robot)
-    model, config = load_model(path)
+    try:
+        model, config = load_model(path)
+    except JacobianIKError:
+        raise
+    except Exception as exc:
+        raise InvalidInputError(f"--model {path} cannot be loaded as an SB3 model: {exc}") from exc
     if config.get("robot", args.robot) != args.robot:
         raise InvalidInputError(
             f"the model at {path} was trained for {config['robot']!r}, not {args.robot!r}"

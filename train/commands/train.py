@@ -46,6 +46,15 @@ def _env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     return env_kwargs
 
 
+def _check_env(robot: str, env_kwargs: dict[str, Any]) -> None:
+    """Before any work: the selector env accepts the options (methods, step, cost)."""
+    import gymnasium as gym
+
+    from ...envs import SELECT_IDS
+
+    gym.make(SELECT_IDS[robot], **env_kwargs).close()
+
+
 def run(args: argparse.Namespace) -> int:
     """The ``train`` subcommand. Returns 0."""
     config = TrainConfig(
@@ -58,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
         eval_episodes=int(args.eval_episodes),
         env_kwargs=_env_kwargs(args),
     )
+    _check_env(config.robot, config.env_kwargs)
     config.command = command_line(config, args.out)
     path = train(config, args.out, progress_bar=not args.no_progress)
     print(
