@@ -235,6 +235,13 @@ def test_output_path_rules(tmp_path) -> None:
     assert writable_file(str(tmp_path / "x.json")) == str(tmp_path / "x.json")
 
 
+def test_negative_exponent_values_are_values(capsys) -> None:
+    """`fk planar3 -1e-05 -2E+1 0`: values in exponent notation are joint values, not options
+    (Python 3.11's argparse alone takes them for unknown options)."""
+    assert main(["fk", "planar3", "-1e-05", "-2E+1", "0"]) == 0
+    assert "-1e-05 deg, -20 deg, 0 deg" in capsys.readouterr().out
+
+
 # ---------------------------------------------------------------- properties, in-process
 def _main(argv: list[str]) -> tuple[int, str, str]:
     out, err = io.StringIO(), io.StringIO()

@@ -54,8 +54,8 @@ _EXTRAS = {
 #: The exit codes of :func:`main`.
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
-_FILE = " (overwritten if it exists; its directory must exist)"
-_DIR = " (created with its parents if missing)"
+_FILE = "; overwritten if it exists; its directory must exist (it is not created)"
+_DIR = "; created with its parents if missing"
 
 
 def _one_line(text: object) -> str:
@@ -146,10 +146,15 @@ def _add_reproduce(sub) -> None:
         "--out",
         type=writable_dir,
         default=None,
-        help=f"directory for the figures (PNG; default {REPRODUCE_OUT}){_DIR}",
+        metavar="DIR",
+        help=f"directory for the figures (PNG), default {REPRODUCE_OUT}{_DIR}",
     )
     p.add_argument(
-        "--json", dest="json_path", type=writable_file, help=f"write the numbers here{_FILE}"
+        "--json",
+        dest="json_path",
+        type=writable_file,
+        metavar="FILE",
+        help=f"write the numbers here{_FILE}",
     )
     _add_seed(p, 0, "seed of the random configurations")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
@@ -157,9 +162,14 @@ def _add_reproduce(sub) -> None:
 
 
 def _add_outputs(p: argparse.ArgumentParser, json_help: str) -> None:
-    p.add_argument("--json", dest="json_path", type=writable_file, help=f"{json_help}{_FILE}")
     p.add_argument(
-        "--plot", type=plot_file, help=f"write a bar plot here (PNG unless the suffix says){_FILE}"
+        "--json", dest="json_path", type=writable_file, metavar="FILE", help=f"{json_help}{_FILE}"
+    )
+    p.add_argument(
+        "--plot",
+        type=plot_file,
+        metavar="FILE",
+        help=f"write a bar plot here (PNG unless the suffix names another format){_FILE}",
     )
 
 
@@ -174,7 +184,8 @@ def _add_evaluate(sub) -> None:
         "--video",
         type=writable_dir,
         metavar="DIR",
-        help=f"record one episode per method into DIR{_DIR}; headless needs MUJOCO_GL=egl",
+        help=f"record one episode per method into DIR{_DIR}; needs moviepy, and "
+        "MUJOCO_GL=egl where there is no display",
     )
     p.set_defaults(func=_lazy("evaluate"))
 
@@ -188,7 +199,11 @@ def _add_train(sub) -> None:
     p.add_argument("--timesteps", type=positive_int, default=300_000, help="(>= 1)")
     _add_seed(p, 0, "seed of the agent and the training tasks")
     p.add_argument(
-        "--out", type=writable_dir, default="runs/selector", help=f"model, config, logs{_DIR}"
+        "--out",
+        type=writable_dir,
+        default="runs/selector",
+        metavar="DIR",
+        help=f"model, config, logs (default runs/selector){_DIR}",
     )
     p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs (>= 1)")
     p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
