@@ -84,14 +84,22 @@ def _versions() -> dict[str, str]:
 
 
 def _check(config: TrainConfig) -> None:
-    """Raise InvalidInputError for an unknown robot or algo or a budget below one."""
+    """Raise InvalidInputError for an unknown robot or algo, a budget below one or a bad seed."""
     if config.robot not in SELECT_IDS:
         raise InvalidInputError(f"unknown robot {config.robot!r}; known: {', '.join(SELECT_IDS)}")
     if config.algo not in ALGOS:
         raise InvalidInputError(f"unknown algo {config.algo!r}; known: {', '.join(ALGOS)}")
-    if config.timesteps < 1 or config.n_envs < 1:
+    for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes"):
+        value = getattr(config, name)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise InvalidInputError(f"`{name}` must be an integer >= 1, got {value!r}")
+    if (
+        not isinstance(config.seed, int)
+        or not 0 <= config.seed <= 2**32 - 1 - 10_000 - config.n_envs
+    ):
         raise InvalidInputError(
-            f"`timesteps` and `n_envs` must be >= 1, got {config.timesteps}, {config.n_envs}"
+            f"`seed` must be an integer in [0, 2**32 - 10 001 - n_envs] (validation uses seeds "
+            f"from seed + 10 000), got {config.seed!r}"
         )
 
 
