@@ -285,6 +285,14 @@ if nb is not None:
                 J[i, j] = Jn[i, j]
 
     @nb.njit(cache=True, inline="always")
+    def _changed(q, qn):
+        """True if the trial point differs from the current one (an update that moves q)."""
+        for j in range(q.shape[0]):
+            if qn[j] != q[j]:
+                return True
+        return False
+
+    @nb.njit(cache=True, inline="always")
     def _stuck_status(q, lower, upper, limited, atol):
         """LIMIT if a limited joint lies within ``atol`` of a bound, else STALLED."""
         for j in range(q.shape[0]):
@@ -336,7 +344,8 @@ if nb is not None:
                 )
             if backtrack and err_new > err:
                 xi = 0.0
-            if xi > 0.0:
+            moved = xi > 0.0 and _changed(q, qn)
+            if moved:
                 _accept(q, x, e, J, qn, xn, en, Jn)
                 err = err_new
                 iterations += 1
@@ -345,7 +354,9 @@ if nb is not None:
             since = 0 if improved else since + 1
             if err <= tol:
                 return iterations, CONVERGED, err
-            if xi <= 0.0 or since >= patience:
+            if not moved or since >= patience:
+                if not joint_limits:
+                    return iterations, STALLED, err
                 return iterations, _stuck_status(q, lower, upper, limited, at_limit_atol), err
         return iterations, status, err
 

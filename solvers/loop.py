@@ -151,10 +151,10 @@ def _iteration(
     q_new, x_new, j_new, err_new = _update(robot, qa, d, xi, xf[idx], joint_limits)
     if opts.backtrack:
         xi = _backtrack(robot, st, idx, xf, d, xi, (q_new, x_new, j_new, err_new), joint_limits)
-    moving = ok & (xi > 0)
+    moving = ok & (xi > 0) & np.any(q_new != qa, axis=-1)  # an update that moved q
     st.q[idx], st.x[idx], st.jac[idx], st.err[idx] = q_new, x_new, j_new, err_new
     st.iterations[idx[moving]] += 1
-    _settle(robot, opts.tol, patience, st, idx, ok, moving)
+    _settle(robot, opts.tol, patience, st, idx, ok, moving, joint_limits)
 
 
 def _direction(
@@ -188,9 +188,11 @@ def _fallback(
     xi: np.ndarray,
     joint_limits: bool,
 ) -> None:
-    """The paper's advice (section 3): where the method would not descend, take one step of a
-    method that always does (the transpose); updates ``d`` and ``xi`` in place."""
-    rows = np.flatnonzero(ok & (xi <= 0))
+    """The paper's advice (section 3): where the method would not descend (an uphill direction,
+    ``xi = 0``, or a step too small to change q in floating point), take one step of a method
+    that always does (the transpose); updates ``d`` and ``xi`` in place."""
+    still = np.all(qa + xi[:, None] * d == qa, axis=-1)
+    rows = np.flatnonzero(ok & ((xi <= 0) | still))
     if rows.size == 0:
         return
     mf, okf, df, uf, _ = _direction(
@@ -253,8 +255,10 @@ def _settle(
     idx: np.ndarray,
     ok: np.ndarray,
     moving: np.ndarray,
+    joint_limits: bool,
 ) -> None:
-    """Patience bookkeeping and the final statuses of the tasks that finished this iteration."""
+    """Patience bookkeeping and the final statuses of the tasks that finished this iteration
+    (``limit`` only where the limits are enforced)."""
     err = st.err[idx]
     improved = err < st.best[idx] * (1.0 - rules.STALL_RTOL)
     st.best[idx] = np.where(improved, err, st.best[idx])
@@ -262,7 +266,9 @@ def _settle(
     done = err <= tol
     st.status[idx[done & ok]] = rules.CONVERGED
     stuck = ok & ~done & (~moving | (st.since_best[idx] >= patience))
-    if np.any(stuck):
+    if np.any(stuck) and not joint_limits:
+        st.status[idx[stuck]] = rules.STALLED
+    elif np.any(stuck):
         s = idx[stuck]
         near = rules.AT_LIMIT_ATOL
         at_limit = np.any(

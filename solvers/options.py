@@ -27,25 +27,55 @@ DEFAULT_MAX_ITER = (500, 200_000)
 DEFAULT_PATIENCE = (30, 20_000)
 
 
+#: The largest ``max_iter`` accepted (a bounded step of 0.0005 crosses 50 km in it).
+MAX_ITER_LIMIT = 100_000_000
+
+_REAL = (int, float, np.integer, np.floating)
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, _REAL) and not isinstance(value, (bool, np.bool_))
+
+
 def _positive(name: str, value: Any) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        number = math.nan
+    """A positive finite real number (not a string, a bool or a complex number)."""
+    number = float(value) if _is_real(value) else math.nan
     if not math.isfinite(number) or number <= 0:
-        raise InvalidInputError(f"`{name}` must be a positive number, got {value!r}")
+        raise InvalidInputError(
+            f"`{name}` must be a positive number, got {value!r} ({type(value).__name__})"
+        )
     return number
 
 
-def _count(name: str, value: Any, least: int) -> int:
-    try:
-        number = int(value)
-        ok = number == value and not isinstance(value, bool) and number >= least
-    except (TypeError, ValueError, OverflowError):
-        ok = False
+def _count(name: str, value: Any, least: int, most: int | None = None) -> int:
+    """An integer (an integral float is not one) in ``[least, most]``."""
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    ok = ok and least <= value and (most is None or value <= most)
     if not ok:
-        raise InvalidInputError(f"`{name}` must be an integer >= {least}, got {value!r}")
-    return number
+        bound = f">= {least}" if most is None else f"in [{least}, {most:_}]"
+        raise InvalidInputError(f"`{name}` must be an integer {bound}, got {value!r}")
+    return int(value)
+
+
+def _flag(name: str, value: Any) -> bool:
+    """A bool (``numpy.bool_`` too); anything else is refused rather than read as truthy."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InvalidInputError(f"`{name}` must be True or False, got {value!r}")
+    return bool(value)
+
+
+def _method(name: str, value: Any) -> Method:
+    """The method named ``value``; the error names the parameter ``name``."""
+    try:
+        return get_method(value)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"`{name}`: {exc}") from None
+
+
+def _seed(seed: Any) -> int | None:
+    if seed is None:
+        return None
+    return _count("seed", seed, 0)
 
 
 @cache
@@ -58,7 +88,7 @@ def _constant_scale(method: str) -> float:
 
 def _patience(patience: int | None, bounded: int, restarts: int) -> int:
     if patience is not None:
-        return _count("patience", patience, 0)
+        return _count("patience", patience, 1)
     if restarts:  # a start that stops progressing is cheaper to replace than to wait on
         return min(DEFAULT_PATIENCE[bounded], rules.RESTART_PATIENCE)
     return DEFAULT_PATIENCE[bounded]
@@ -139,19 +169,27 @@ class SolveOptions:
             InvalidInputError: naming the parameter that is wrong.
         """
         name = DEFAULT_METHOD if method is None else method
-        meth = get_method(name)
+        meth = _method("method", name)
         alpha = _alpha(meth, alpha)
         damping = _damping(damping)
+        if step is not None:
+            step = _positive("step", step)
         check_step(step, step_space)
         if fallback is not None:
-            get_method(fallback)
+            _method("fallback", fallback)
         tol = _positive("tol", tol)
         bounded = int(step is not None)
         max_iter = _count(
-            "max_iter", DEFAULT_MAX_ITER[bounded] if max_iter is None else max_iter, 0
+            "max_iter",
+            DEFAULT_MAX_ITER[bounded] if max_iter is None else max_iter,
+            0,
+            MAX_ITER_LIMIT,
         )
-        if engine not in ENGINES:
-            raise InvalidInputError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
+        record = _flag("record", record)
+        if backtrack is not None:
+            backtrack = _flag("backtrack", backtrack)
+        if not isinstance(engine, str) or engine not in ENGINES:
+            raise InvalidInputError(f"unknown `engine` {engine!r}; known: {', '.join(ENGINES)}")
         restarts = _count("restarts", restarts, 0)
         if record and restarts:
             raise InvalidInputError("`record` keeps one trajectory per task; use restarts=0")
@@ -163,13 +201,13 @@ class SolveOptions:
             step_space=step_space,
             tol=tol,
             max_iter=max_iter,
-            joint_limits=bool(joint_limits),
+            joint_limits=_flag("joint_limits", joint_limits),
             backtrack=not bounded if backtrack is None else bool(backtrack),
             patience=_patience(patience, bounded, restarts),
             fallback=fallback,
             record=bool(record),
             restarts=restarts,
-            seed=seed,
+            seed=_seed(seed),
             engine=engine,
         )
 

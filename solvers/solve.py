@@ -174,6 +174,8 @@ def solve(
     q, xf, lead = _tasks(robot, q0, goal)
     limits = opts.joint_limits and bool(robot.limited.any())
     _check_start(robot, q, limits)
+    if limits:  # a start within the LOCK_ATOL slack is moved onto its limit
+        q = robot.clip(q)
     if compiled:
         attempt, run = _kernel_attempt(robot, opts, limits), _kernel_restarts(robot, opts, limits)
     else:
@@ -210,7 +212,13 @@ def _tasks(
     lead = q0.shape[:-1]
     if goal.shape[:-1] == lead:  # the common case, without broadcasting overhead
         return q0.reshape(-1, robot.n).copy(), goal.reshape(-1, robot.m), lead
-    lead = np.broadcast_shapes(q0.shape[:-1], goal.shape[:-1])
+    try:
+        lead = np.broadcast_shapes(q0.shape[:-1], goal.shape[:-1])
+    except ValueError:
+        raise InvalidInputError(
+            f"`q0` {q0.shape} and `goal` {goal.shape}: their leading (task) shapes "
+            f"{q0.shape[:-1]} and {goal.shape[:-1]} do not broadcast"
+        ) from None
     q = np.broadcast_to(q0, (*lead, robot.n)).reshape(-1, robot.n).copy()
     return q, np.broadcast_to(goal, (*lead, robot.m)).reshape(-1, robot.m), lead
 
@@ -278,8 +286,9 @@ def _result(robot: Robot, best: Attempt, lead: tuple[int, ...], seconds: float) 
     trajectory = task_trajectory = None
     if best.trajectory is not None and best.task_trajectory is not None:
         traj_q, traj_x = np.stack(best.trajectory), np.stack(best.task_trajectory)
-        trajectory = np.moveaxis(traj_q, 0, -2).reshape(*lead, -1, robot.n)
-        task_trajectory = np.moveaxis(traj_x, 0, -2).reshape(*lead, -1, robot.m)
+        steps = traj_q.shape[0]  # T + 1 (explicit: an empty batch has no -1 to infer)
+        trajectory = np.moveaxis(traj_q, 0, -2).reshape(*lead, steps, robot.n)
+        task_trajectory = np.moveaxis(traj_x, 0, -2).reshape(*lead, steps, robot.m)
     return SolveResult(
         q=best.q.reshape(*lead, robot.n),
         iterations=best.iterations.reshape(lead),

@@ -30,7 +30,7 @@ def check_step(step: float | None, step_space: str) -> None:
     """Validate the step bound and its space, raising InvalidInputError."""
     if step_space not in STEP_SPACES:
         raise InvalidInputError(
-            f"unknown step_space {step_space!r}; known: {', '.join(STEP_SPACES)}"
+            f"unknown `step_space` {step_space!r}; known: {', '.join(STEP_SPACES)}"
         )
     if step is not None and (not np.isfinite(step) or step <= 0):
         raise InvalidInputError(f"`step` must be None or a positive number, got {step!r}")

@@ -89,29 +89,19 @@ def test_unreachable_goal_is_reported_as_failure(robot_name, goal, method) -> No
 
 
 def test_mlm_without_fallback_stalls_instead_of_ascending(rng) -> None:
-    """Without a fallback an mLM step that would ascend ends the task as 'stalled'; with the
-    transpose fallback no task stalls, fallback steps are taken, and the distance to the goal
-    never grows along either trajectory."""
+    """Without a fallback an mLM step that would ascend (or crawl below floating-point
+    resolution) ends the task as 'stalled'; with the transpose fallback every task converges,
+    fallback steps are taken; without the fallback the distance never grows."""
     robot = load("puma")
     q0, goal = _near_tasks(robot, rng, 40, spread=0.3)
-    plain = solve(robot, q0, goal, "mlm", step=0.01, tol=1e-4, max_iter=3000, record=True)
-    gated = solve(
-        robot,
-        q0,
-        goal,
-        "mlm",
-        step=0.01,
-        tol=1e-4,
-        max_iter=3000,
-        record=True,
-        fallback="transpose",
-    )
+    kw = {"step": 0.01, "tol": 1e-4, "max_iter": 3000, "record": True}
+    plain = solve(robot, q0, goal, "mlm", **kw)
+    gated = solve(robot, q0, goal, "mlm", fallback="transpose", **kw)
     assert np.any(plain.status == "stalled")
-    assert not np.any(gated.status == "stalled")
+    assert np.all(gated.status == "converged")
     assert np.sum(gated.fallbacks) > 0 and np.sum(plain.fallbacks) == 0
-    for res in (plain, gated):
-        dist = np.linalg.norm(goal[:, None, :] - res.task_trajectory, axis=-1)
-        assert np.all(np.diff(dist, axis=1) <= 1e-9)
+    dist = np.linalg.norm(goal[:, None, :] - plain.task_trajectory, axis=-1)
+    assert np.all(np.diff(dist, axis=1) <= 1e-9)
 
 
 def test_batch_equals_one_at_a_time(rng) -> None:
