@@ -52,8 +52,9 @@ def with_restarts(
     """Re-solve each task of ``first`` that did not converge from up to ``opts.restarts``
     starts (:func:`draw_starts` from ``opts.seed``) with :attr:`SolveOptions.restart_patience`,
     until one converges, keeping the attempt :func:`keeps` chooses. Updates and returns
-    ``first``; ``iterations`` and ``fallbacks`` count all attempts."""
-    if not opts.restarts:
+    ``first``; ``iterations`` and ``fallbacks`` count all attempts. With ``max_iter = 0`` no
+    attempt can iterate, so none is made (the result is ``q0``)."""
+    if not opts.restarts or opts.max_iter == 0:
         return first
     bad = np.flatnonzero(first.status != rules.CONVERGED)
     if len(bad):
