@@ -28,6 +28,7 @@ import numpy as np
 
 from ..models import InvalidInputError
 from .select_layout import SelectLayout
+from .validation import check_methods, check_observation
 
 __all__ = ["GATES", "GatePolicy"]
 
@@ -46,8 +47,15 @@ class GatePolicy:
     """
 
     def __init__(self, methods: tuple[str, ...], layout: SelectLayout, rule: str) -> None:
-        self.methods = tuple(methods)
+        self.methods = check_methods(methods)
+        if not isinstance(layout, SelectLayout) or layout.size_of("cosine") != len(self.methods):
+            raise InvalidInputError(
+                f"`layout` must be the SelectLayout of an env with {len(self.methods)} methods, "
+                f"got {layout!r}"
+            )
         self.layout = layout
+        if not isinstance(rule, str):
+            raise InvalidInputError(f"`rule` must be a gate or method name, got {rule!r}")
         self.rule = rule
         if rule in GATES:
             missing = {"transpose", "mlm"} - set(self.methods)
@@ -79,8 +87,12 @@ class GatePolicy:
         episode_start: Any = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """Actions ``(...)`` int64 for observations ``(..., size)``; returns ``(action, state)``."""
-        obs = np.asarray(observation, dtype=float)
+        """Actions ``(...)`` int64 for observations ``(..., size)``; returns ``(action, state)``.
+
+        The observation must be real, finite, within ``+-1e9`` and of shape ``(..., size)``,
+        else :class:`jacobian_ik.models.InvalidInputError`.
+        """
+        obs = check_observation("observation", observation, self.layout.size)
         lead = obs.shape[:-1]
         if self.rule not in GATES:
             return np.full(lead, self.methods.index(self.rule), dtype=np.int64), state

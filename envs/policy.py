@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -12,7 +13,12 @@ from ..models import InvalidInputError, Robot, load
 from ..solvers import adaptive_damping, get_method, limited_direction, step_coefficient
 from .defaults import reach_defaults
 from .layout import ObsLayout
-from .validation import check_alpha, check_positive
+from .validation import (
+    check_alpha,
+    check_dict_observation,
+    check_observation,
+    check_positive,
+)
 
 __all__ = ["JacobianPolicy", "jacobian_step"]
 
@@ -126,6 +132,15 @@ class JacobianPolicy:
     def __repr__(self) -> str:
         return f"JacobianPolicy({self.robot.name!r}, {self.label!r})"
 
+    def _check_observation(self, observation: Any) -> np.ndarray | dict[str, np.ndarray]:
+        """The observation validated and as float64 (flat or goal-conditioned dict)."""
+        lay = self.layout
+        if isinstance(observation, Mapping):
+            sizes = {"observation": lay.n_joint, "achieved_goal": lay.robot.m}
+            sizes["desired_goal"] = lay.robot.m
+            return check_dict_observation(observation, sizes)
+        return check_observation("observation", observation, lay.size)
+
     def predict(
         self,
         observation: ArrayLike | dict[str, ArrayLike],
@@ -134,6 +149,11 @@ class JacobianPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """Action(s) for observation(s), SB3 style: returns ``(action, state)``.
+
+        The observation is validated first (real, finite, within ``+-1e9``, shape
+        ``(..., size)``, or a dict with exactly the goal-conditioned keys), else
+        :class:`jacobian_ik.models.InvalidInputError`; any accepted observation gives finite
+        actions.
 
         Args:
             observation: One observation or a batch (flat or dict).
@@ -144,7 +164,7 @@ class JacobianPolicy:
         Returns:
             float32 actions ``(..., n)`` in [-1, 1] and ``state``.
         """
-        q, e = self.layout.decode(observation)
+        q, e = self.layout.decode(self._check_observation(observation))
         lead = q.shape[:-1]
         act = jacobian_step(
             self.robot,

@@ -16,20 +16,30 @@ from .defaults import DEFAULT_ROBOT, reach_defaults
 from .fast import StepKernel
 from .layout import ObsLayout
 from .rewards import REWARD_TYPES, step_reward
-from .sampling import GOAL_MODES, sample_goal, task_distance
+from .sampling import GOAL_MODES, rng_rollback, sample_goal, task_distance
 from .trail import TRAIL_LENGTH, TrailRendering
 from .validation import (
+    MAX_PIXELS,
     check_action,
+    check_bool,
     check_choice,
     check_distance,
+    check_goal_pair,
+    check_int,
+    check_options,
     check_positive,
+    check_seed,
     check_task_options,
+    real_array,
 )
 
-__all__ = ["ENGINES", "ReachEnv"]
+__all__ = ["ENGINES", "RESET_OPTIONS", "ReachEnv"]
 
 #: Implementations of the step: ``auto`` uses the compiled one where it applies.
 ENGINES = ("auto", "numpy", "numba")
+
+#: The keys ``reset(options=...)`` accepts.
+RESET_OPTIONS = ("q0", "goal")
 
 
 class ReachEnv(TrailRendering, gym.Env):
@@ -43,7 +53,8 @@ class ReachEnv(TrailRendering, gym.Env):
     ## Action space
 
     ``Box(-1, 1, (n,), float32)``: the joint step as a fraction of ``step_size`` per joint
-    [rad or m]. Actions outside [-1, 1] are clipped; a wrong shape or NaN/inf raises ValueError.
+    [rad or m]. Actions outside [-1, 1] are clipped; a wrong shape, NaN/inf, or complex, bool
+    or string values raise :class:`jacobian_ik.models.InvalidInputError` (a ``ValueError``).
 
     ## Observation space
 
@@ -88,6 +99,14 @@ class ReachEnv(TrailRendering, gym.Env):
 
     * v0: Initial version: joint-step actions, the flat (or goal-conditioned Dict) observation
       above, dense/sparse distance rewards, random reachable goals.
+      Since issue 11 (same behaviour for valid input, so still v0) these are rejected, each
+      with an InvalidInputError that leaves the env as it was: unknown reset option keys,
+      complex, bool or string actions and options, ``q0``/``goal`` entries beyond
+      ``|1e9|`` (:data:`jacobian_ik.models.robot.MAX_ABS`), negative or non-integer seeds,
+      non-finite or non-real goals in ``compute_reward``, and constructor numbers given as
+      strings or bools. A ``q0`` within the accepted ``1e-12`` outside a joint limit is now
+      clipped onto the limit (it was kept outside it). A reset that raises (also a goal range
+      no candidate reaches) no longer reseeds or advances the generator.
 
     Args:
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`.
@@ -127,6 +146,11 @@ class ReachEnv(TrailRendering, gym.Env):
     ) -> None:
         defaults = reach_defaults(robot)
         check_choice("backend", backend, BACKENDS)
+        self.goal_conditioned = check_bool("goal_conditioned", goal_conditioned)
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
+        self.width = check_int("width", width, 1, MAX_PIXELS)
+        self.height = check_int("height", height, 1, MAX_PIXELS)
         self.robot_name = robot
         self.backend = backend
         self.robot = load(robot, backend=backend)
@@ -144,14 +168,10 @@ class ReachEnv(TrailRendering, gym.Env):
             "goal_spread", defaults.goal_spread if goal_spread is None else goal_spread
         )
         self.reward_type = check_choice("reward_type", reward_type, REWARD_TYPES)
-        self.goal_conditioned = bool(goal_conditioned)
-        if render_mode is not None:
-            check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
         self.render_mode = render_mode
-        self.width, self.height = int(width), int(height)
+        self.engine = check_choice("engine", engine, ENGINES)
 
         self.layout = ObsLayout(self.robot, defaults.workspace)
-        self.engine = check_choice("engine", engine, ENGINES)
         #: The compiled step, or None for the numpy path.
         self.kernel = self._make_kernel(engine)
         self.observation_space = self.layout.space(self.goal_conditioned)
@@ -181,26 +201,19 @@ class ReachEnv(TrailRendering, gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
-        """Start an episode; ``options`` may hold ``q0`` (n,) and ``goal`` (m,)."""
-        super().reset(seed=seed)
-        q0, goal = check_task_options(self.robot, self.layout.task_high, options)
-        self.q = self.robot.random_q(self.np_random) if q0 is None else q0.copy()
-        fk = self.robot.fk if self.kernel is None else self.kernel.fk
-        self.x = fk(self.q)
-        if goal is not None:
-            self.goal = goal
-        elif self.goal_mode == "random":
-            self.goal = sample_goal(
-                self.robot,
-                self.np_random,
-                self.q,
-                self.x,
-                self.goal_distance,
-                self.goal_spread,
-                fk=fk,
-            )
-        elif self.goal is None:
+        """Start an episode; ``options`` may hold ``q0`` (n,) and ``goal`` (m,) (no other key).
+
+        Everything is validated before the env changes: a raise leaves it as it was.
+        """
+        seed = check_seed(seed)
+        opts = check_options(options, RESET_OPTIONS)
+        q0, goal = check_task_options(self.robot, self.layout.task_high, opts)
+        if goal is None and self.goal_mode == "fixed" and self.goal is None:
             raise InvalidInputError('goal_mode="fixed" needs reset(options={"goal": ...})')
+        with rng_rollback(self):
+            super().reset(seed=seed)
+            q, x, goal = self._draw_task(q0, goal)
+        self.q, self.x, self.goal = q, x, goal
         self.trail.clear()
         self.trail.append(self.q.copy())
         obs = self._get_obs()
@@ -208,6 +221,22 @@ class ReachEnv(TrailRendering, gym.Env):
         if self.render_mode == "human":
             self.render()
         return obs, info
+
+    def _draw_task(
+        self, q0: np.ndarray | None, goal: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The start ``q``, its ``k(q)`` and the goal of a new episode (nothing is assigned)."""
+        q = self.robot.random_q(self.np_random) if q0 is None else q0.copy()
+        fk = self.robot.fk if self.kernel is None else self.kernel.fk
+        x = fk(q)
+        if goal is None and self.goal_mode == "random":
+            goal = sample_goal(
+                self.robot, self.np_random, q, x, self.goal_distance, self.goal_spread, fk=fk
+            )
+        elif goal is None:
+            assert self.goal is not None  # checked by reset
+            goal = self.goal
+        return q, x, goal
 
     def step(self, action: ArrayLike) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Apply ``dq = step_size * action``; return obs, reward, terminated, False, info."""
@@ -229,13 +258,9 @@ class ReachEnv(TrailRendering, gym.Env):
     def _fast_step(self, action: ArrayLike) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """The compiled step: the same arithmetic as the numpy path in one call."""
         assert self.kernel is not None and self.goal is not None
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            a = None
-        if a is None or a.shape != (self.robot.n,):
+        a = real_array("action", action)
+        if a.shape != (self.robot.n,):
             check_action(action, (self.robot.n,))  # raises the numpy path's error
-        assert a is not None
         obs, self.x, dist = self.kernel.single(self.q, a, self.step_size, self.goal)
         if dist < 0.0:
             check_action(action, (self.robot.n,))  # non-finite: the same error
@@ -270,9 +295,11 @@ class ReachEnv(TrailRendering, gym.Env):
         """Vectorised reward for (relabelled) goals ``(..., m)`` -> ``(...)``.
 
         With ``goal_conditioned=True`` this is also ``compute_reward`` (what SB3's HER calls).
+        The goals must be finite, within ``+-1e9`` and broadcast; ``info`` is not read.
         """
+        ach, des = check_goal_pair(achieved_goal, desired_goal, self.robot.m)
         return rewards.goal_reward(
-            achieved_goal, desired_goal, self.robot.angular_task, self.tolerance, self.reward_type
+            ach, des, self.robot.angular_task, self.tolerance, self.reward_type
         )
 
     # -- rendering ----------------------------------------------------------------------------

@@ -7,13 +7,23 @@ task position and goal are reported wrapped. The joint configuration itself is k
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
 
 import numpy as np
 
 from ..models import Robot
 
-__all__ = ["GOAL_MODES", "sample_goal", "task_distance", "task_error", "wrap_angle", "wrap_task"]
+__all__ = [
+    "GOAL_MODES",
+    "rng_rollback",
+    "sample_goal",
+    "task_distance",
+    "task_error",
+    "wrap_angle",
+    "wrap_task",
+]
 
 #: How an episode's goal is chosen: drawn by :func:`sample_goal`, or passed as a reset option.
 GOAL_MODES = ("random", "fixed")
@@ -76,3 +86,25 @@ def sample_goal(
         if hit.size:
             return wrap_task(xg[hit[0]], robot.angular_task)
     raise RuntimeError(f"no goal at a distance in {distance} found for {robot.name!r}")
+
+
+@contextmanager
+def rng_rollback(env: Any) -> Iterator[None]:
+    """Put a Gymnasium env's generator back (object, seed and state) if the block raises.
+
+    ``gym.Env.reset(seed=...)`` replaces ``env._np_random`` and drawing advances it; a reset that
+    fails after that (a goal range no candidate reaches) must leave the env as it was.
+    """
+    keys = ("_np_random", "_np_random_seed")
+    saved = {key: env.__dict__[key] for key in keys if key in env.__dict__}
+    gen = saved.get("_np_random")
+    state = None if gen is None else gen.bit_generator.state
+    try:
+        yield
+    except BaseException:
+        for key in keys:  # as before: the instance's own values or the class defaults
+            env.__dict__.pop(key, None)
+        env.__dict__.update(saved)
+        if gen is not None:
+            gen.bit_generator.state = state
+        raise

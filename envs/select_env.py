@@ -19,24 +19,32 @@ import numpy as np
 from gymnasium import spaces
 
 from ..models import BACKENDS, load
+from ..solvers.step import STEP_SPACES
 from .defaults import DEFAULT_METHODS, DEFAULT_ROBOT, reach_defaults, select_defaults
 from .layout import task_bounds
 from .rewards import COSTS, action_costs, select_reward
-from .sampling import sample_goal
+from .sampling import rng_rollback, sample_goal
 from .select_core import SelectCore
 from .trail import TRAIL_LENGTH, TrailRendering
 from .validation import (
+    MAX_PIXELS,
     check_alpha,
     check_choice,
     check_distance,
     check_index,
+    check_int,
     check_methods,
     check_nonnegative,
+    check_options,
     check_positive,
+    check_seed,
     check_task_options,
 )
 
-__all__ = ["MethodSelectEnv"]
+__all__ = ["RESET_OPTIONS", "MethodSelectEnv"]
+
+#: The keys ``reset(options=...)`` accepts.
+RESET_OPTIONS = ("q0", "goal")
 
 
 class MethodSelectEnv(TrailRendering, gym.Env):
@@ -50,7 +58,9 @@ class MethodSelectEnv(TrailRendering, gym.Env):
     ## Action space
 
     ``Discrete(k)``: index into ``methods`` (default ``("transpose", "mlm")``: 0 = transpose,
-    1 = mLM).
+    1 = mLM). An action is an integer of shape ``()`` (Python or numpy): floats (``2.0``
+    included, as ``Discrete.contains`` rejects them), bools, other shapes and values outside
+    ``[0, k)`` raise :class:`jacobian_ik.models.InvalidInputError`.
 
     ## Observation space
 
@@ -77,6 +87,12 @@ class MethodSelectEnv(TrailRendering, gym.Env):
 
     * v0: Initial version: the paper's methods as a ``Discrete`` action set, the task-space
       bounded step rule, the :class:`SelectLayout` observation and the progress-minus-cost reward.
+      Since issue 11 (same behaviour for valid input, so still v0) these are rejected with an
+      InvalidInputError that leaves the env as it was: float actions (they were truncated:
+      ``1.7`` applied method 1), bool actions, actions of shape ``(1,)``, unknown reset option
+      keys, complex/bool/string ``q0`` and ``goal``, entries beyond ``|1e9|``, bad seeds and
+      constructor numbers given as strings or bools. A ``q0`` within ``1e-12`` outside a limit
+      is clipped onto it; a reset that raises leaves the generator as it was.
 
     Args:
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`.
@@ -120,6 +136,11 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         methods = check_methods(methods)
         alpha = check_alpha(alpha)
         step_value = self._check_step(step, defaults.step)
+        check_choice("step_space", step_space, STEP_SPACES)
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
+        self.width = check_int("width", width, 1, MAX_PIXELS)
+        self.height = check_int("height", height, 1, MAX_PIXELS)
         self.robot_name = robot
         self.backend = backend
         self.methods = methods
@@ -142,17 +163,14 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         self.observation_space = self.layout.space
         self.action_space = spaces.Discrete(len(methods))
         self._started = False
-        if render_mode is not None:
-            check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
         self.render_mode = render_mode
-        self.width, self.height = int(width), int(height)
         self.trail: deque[np.ndarray] = deque(maxlen=TRAIL_LENGTH)
         self._renderer: Any = None
 
     @staticmethod
     def _check_step(step: float | str | None, default: float) -> float | None:
         """The bound ``h``: None for ``"full"``, else a positive number (``default`` if None)."""
-        if step == "full":
+        if isinstance(step, str) and step == "full":
             return None
         return check_positive("step", default if step is None else step)  # type: ignore[arg-type]
 
@@ -163,20 +181,26 @@ class MethodSelectEnv(TrailRendering, gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Start an episode; ``options`` may hold ``q0`` (n,) and ``goal`` (m,)."""
-        super().reset(seed=seed)
-        q0, goal = check_task_options(self.robot, self.task_high, options)
-        if q0 is None:
-            q0 = self.robot.random_q(self.np_random)
-        if goal is None:
-            goal = sample_goal(
-                self.robot,
-                self.np_random,
-                q0,
-                self.robot.fk(q0),
-                self.goal_distance,
-                self.goal_spread,
-            )
+        """Start an episode; ``options`` may hold ``q0`` (n,) and ``goal`` (m,) (no other key).
+
+        Everything is validated before the env changes: a raise leaves it as it was.
+        """
+        seed = check_seed(seed)
+        opts = check_options(options, RESET_OPTIONS)
+        q0, goal = check_task_options(self.robot, self.task_high, opts)
+        with rng_rollback(self):
+            super().reset(seed=seed)
+            if q0 is None:
+                q0 = self.robot.random_q(self.np_random)
+            if goal is None:
+                goal = sample_goal(
+                    self.robot,
+                    self.np_random,
+                    q0,
+                    self.robot.fk(q0),
+                    self.goal_distance,
+                    self.goal_spread,
+                )
         self.core.set_tasks(q0[None], goal[None])
         self._started = True
         self.trail.clear()

@@ -87,6 +87,11 @@ class SelectLayout:
             np.array(low, dtype=np.float32), np.array(high, dtype=np.float32), dtype=np.float32
         )
 
+    def size_of(self, name: str) -> int:
+        """The number of entries of block ``name``."""
+        block = self.slices[name]
+        return block.stop - block.start
+
     def read(self, obs: Any, name: str) -> np.ndarray:
         """The block ``name`` of observation(s) ``(..., size)`` as float64."""
         arr = np.asarray(obs, dtype=float)

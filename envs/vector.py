@@ -12,13 +12,29 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError
-from .reach import ReachEnv
+from .reach import RESET_OPTIONS, ReachEnv
 from .rewards import distance_reward, goal_reward
 from .sampling import sample_goal, task_distance
 from .trail import TRAIL_LENGTH
-from .validation import check_action, check_task_options
+from .validation import (
+    check_action,
+    check_choice,
+    check_goal_pair,
+    check_int,
+    check_mask,
+    check_options,
+    check_seeds,
+    check_task_options,
+    real_array,
+)
 
-__all__ = ["ReachVectorEnv"]
+__all__ = ["MAX_ENVS", "VECTOR_RESET_OPTIONS", "ReachVectorEnv"]
+
+#: The keys ``reset(options=...)`` of the vector env accepts.
+VECTOR_RESET_OPTIONS = (*RESET_OPTIONS, "reset_mask")
+
+#: Largest accepted ``num_envs``.
+MAX_ENVS = 10_000_000
 
 
 class ReachVectorEnv(VectorEnv):
@@ -38,7 +54,9 @@ class ReachVectorEnv(VectorEnv):
         **kwargs: The keyword arguments of :class:`ReachEnv` (``robot``, ``backend``, ...).
 
     Reset options: ``q0`` ``(n,)`` or ``(num_envs, n)``, ``goal`` ``(m,)`` or ``(num_envs, m)``,
-    and ``reset_mask`` ``(num_envs,)`` bool to reset only some sub-environments.
+    and ``reset_mask`` ``(num_envs,)`` bool to reset only some sub-environments; any other key
+    raises. Every row is validated before any sub-environment changes: a raise leaves the whole
+    vector env (configurations, goals, step counters, generators, trails) as it was.
 
     ``infos`` hold ``distance``, ``is_success`` and ``q`` per sub-environment (each with its
     ``_key`` mask); :class:`jacobian_ik.envs.VectorRecordMethod` adds ``method``.
@@ -47,6 +65,11 @@ class ReachVectorEnv(VectorEnv):
 
     * v0: Initial version: the vector entry point of the ``jacobian_ik/Reach-*-v0`` ids, with the
       observations, rewards and resets of ``ReachEnv`` v0.
+      Since issue 11 (same behaviour for valid input, so still v0): a reset whose options fail
+      in one row raises before any row is reset (rows before it used to be reset already);
+      rejected as in ``ReachEnv`` v0, plus a non-bool ``reset_mask`` and a non-integer
+      ``num_envs`` or ``max_episode_steps``. The env pickles after ``render()`` (the renderer
+      is dropped and made again on the next frame).
     """
 
     metadata: ClassVar[dict[str, Any]] = {  # type: ignore[misc]
@@ -62,14 +85,15 @@ class ReachVectorEnv(VectorEnv):
         render_mode: str | None = None,
         **kwargs: Any,
     ) -> None:
-        if int(num_envs) < 1:
-            raise InvalidInputError(f"`num_envs` must be >= 1, got {num_envs!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise InvalidInputError(f"unknown render_mode {render_mode!r}; known: rgb_array")
+        num_envs = check_int("num_envs", num_envs, 1, MAX_ENVS)
+        if max_episode_steps is not None:
+            max_episode_steps = check_int("max_episode_steps", max_episode_steps, 1)
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
         self.template = ReachEnv(**kwargs)
         t = self.template
-        self.num_envs = int(num_envs)
-        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.num_envs = num_envs
+        self.max_episode_steps = max_episode_steps
         self.render_mode = render_mode
         self.robot, self.layout = t.robot, t.layout
         self.robot_name, self.backend = t.robot_name, t.backend
@@ -99,40 +123,37 @@ class ReachVectorEnv(VectorEnv):
         self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any
     ) -> np.ndarray:
         """Vectorised reward for goals ``(..., m)`` (as :meth:`ReachEnv.compute_reward`)."""
-        return goal_reward(
-            achieved_goal, desired_goal, self.robot.angular_task, self.tolerance, self.reward_type
-        )
+        ach, des = check_goal_pair(achieved_goal, desired_goal, self.robot.m)
+        return goal_reward(ach, des, self.robot.angular_task, self.tolerance, self.reward_type)
 
     # -- helpers ------------------------------------------------------------------------------
 
-    def _row(self, value: Any, i: int, size: int) -> Any:
-        if value is None:
-            return None
-        arr = np.asarray(value, dtype=float)
-        return arr[i] if arr.ndim == 2 and arr.shape == (self.num_envs, size) else arr
-
-    def _reset_one(self, i: int, options: dict[str, Any]) -> None:
-        assert self._rngs is not None
-        opts = {
-            "q0": self._row(options.get("q0"), i, self.robot.n),
-            "goal": self._row(options.get("goal"), i, self.robot.m),
-        }
-        q0, goal = check_task_options(self.robot, self.layout.task_high, opts)
-        rng = self._rngs[i]
-        self.q[i] = self.robot.random_q(rng) if q0 is None else q0
+    def _draw_row(
+        self,
+        i: int,
+        rng: np.random.Generator,
+        q0: np.ndarray | None,
+        goal: np.ndarray | None,
+        out: tuple[np.ndarray, np.ndarray, np.ndarray],
+    ) -> None:
+        """Draw sub-env ``i``'s new task into row ``i`` of ``out = (q, x, goal)``."""
+        q, x, g = out
+        q[i] = self.robot.random_q(rng) if q0 is None else q0[i]
         fk = self.robot.fk if self.kernel is None else self.kernel.fk
-        self.x[i] = fk(self.q[i])
+        x[i] = fk(q[i])
         if goal is not None:
-            self.goal[i] = goal
+            g[i] = goal[i]
         elif self.goal_mode == "random":
-            self.goal[i] = sample_goal(
-                self.robot, rng, self.q[i], self.x[i], self.goal_distance, self.goal_spread, fk=fk
+            g[i] = sample_goal(
+                self.robot, rng, q[i], x[i], self.goal_distance, self.goal_spread, fk=fk
             )
-        elif np.any(np.isnan(self.goal[i])):
-            raise InvalidInputError('goal_mode="fixed" needs reset(options={"goal": ...})')
-        self.elapsed[i] = 0
-        self._trails[i].clear()
-        self._trails[i].append(self.q[i].copy())
+
+    def _start_rows(self, rows: np.ndarray) -> None:
+        """Zero the step counters and restart the trails of ``rows``."""
+        self.elapsed[rows] = 0
+        for i in rows:
+            self._trails[i].clear()
+            self._trails[i].append(self.q[i].copy())
 
     def _obs_info(
         self, obs: Any = None, dist: np.ndarray | None = None
@@ -155,30 +176,40 @@ class ReachVectorEnv(VectorEnv):
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
-        """Reset all (or ``options["reset_mask"]``) sub-environments."""
-        options = dict(options or {})
-        mask = np.asarray(options.pop("reset_mask", np.ones(self.num_envs, dtype=bool)), bool)
-        if mask.shape != (self.num_envs,):
-            raise InvalidInputError(f"`reset_mask` must have shape ({self.num_envs},)")
-        if seed is None:
-            seeds: list[int | None] = [None] * self.num_envs
-        elif isinstance(seed, int):
-            seeds = [seed + i for i in range(self.num_envs)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
-                raise InvalidInputError(f"`seed` must be an int or {self.num_envs} seeds")
-        if self._rngs is None:
-            self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        else:
-            for i, s in enumerate(seeds):
-                if s is not None and mask[i]:
-                    self._rngs[i] = seeding.np_random(s)[0]
-        for j in np.flatnonzero(mask):
-            self._reset_one(int(j), options)
+        """Reset all (or ``options["reset_mask"]``) sub-environments; a raise changes nothing."""
+        opts = check_options(options, VECTOR_RESET_OPTIONS)
+        mask = check_mask(opts.get("reset_mask"), self.num_envs)
+        seeds = check_seeds(seed, self.num_envs)
+        k, robot = self.num_envs, self.robot
+        q0, goal = check_task_options(robot, self.layout.task_high, opts, rows=k)
+        if goal is None and self.goal_mode == "fixed" and np.isnan(self.goal[mask]).any():
+            raise InvalidInputError('goal_mode="fixed" needs reset(options={"goal": ...})')
+        rngs = self._next_rngs(seeds, mask)
+        states = [rng.bit_generator.state for rng in rngs]
+        out = (self.q.copy(), self.x.copy(), self.goal.copy())
+        rows = np.flatnonzero(mask)
+        try:
+            for j in rows:
+                self._draw_row(int(j), rngs[j], q0, goal, out)
+        except BaseException:
+            for rng, state in zip(rngs, states):
+                rng.bit_generator.state = state
+            raise
+        self._rngs = rngs
+        self.q, self.x, self.goal = out
+        self._start_rows(rows)
         self._autoreset[mask] = False
         obs, info, _ = self._obs_info()
         return obs, info
+
+    def _next_rngs(self, seeds: list[int | None], mask: np.ndarray) -> list[np.random.Generator]:
+        """The generators after seeding (a new list; the env's own is not changed)."""
+        if self._rngs is None:
+            return [seeding.np_random(s)[0] for s in seeds]
+        return [
+            seeding.np_random(s)[0] if s is not None and mask[i] else rng
+            for i, (s, rng) in enumerate(zip(seeds, self._rngs))
+        ]
 
     def step(self, actions: ArrayLike) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict]:
         """Step every sub-environment (resetting those whose episode ended at the last step)."""
@@ -190,13 +221,9 @@ class ReachVectorEnv(VectorEnv):
         obs = dist = None
         if kernel is not None:
             shape = (self.num_envs, self.robot.n)
-            try:
-                a = np.ascontiguousarray(actions, dtype=np.float64)
-            except (TypeError, ValueError):
-                a = None
-            if a is None or a.shape != shape:
+            a = real_array("action", actions)
+            if a.shape != shape:
                 check_action(actions, shape)  # raises the numpy path's error
-            assert a is not None
             obs, self.x, dist, bad = kernel.batch(self.q, a, moving, self.step_size, self.goal)
             if bad >= 0:
                 check_action(actions, shape)  # non-finite: the same error
@@ -210,8 +237,10 @@ class ReachVectorEnv(VectorEnv):
             for i in np.flatnonzero(moving):
                 self._trails[i].append(self.q[i].copy())
         reset_rows = np.flatnonzero(resetting)
+        assert self._rngs is not None
         for i in reset_rows:
-            self._reset_one(int(i), {})
+            self._draw_row(int(i), self._rngs[i], None, None, (self.q, self.x, self.goal))
+        self._start_rows(reset_rows)
         if obs is not None and dist is not None and reset_rows.size:
             r = reset_rows
             obs[r] = self.layout.build(self.q[r], self.x[r], self.goal[r], False)
@@ -238,6 +267,11 @@ class ReachVectorEnv(VectorEnv):
             self._renderer.render(self.q[i], self.goal[i], self._trails[i])
             for i in range(self.num_envs)
         )
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # a GL context does not pickle; render() makes a new one
+        return state
 
     def close_extras(self, **kwargs: Any) -> None:
         """Release the renderer."""

@@ -2,12 +2,24 @@
 
 from __future__ import annotations
 
+import threading
+from typing import Any
+
 import mujoco
 import numpy as np
 
 from .robot import Robot, RobotSpec
 
 __all__ = ["MujocoRobot"]
+
+
+class _Workspace(threading.local):
+    """One thread's :class:`mujoco.MjData` and Jacobian buffers, made on its first call."""
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.data = mujoco.MjData(model)
+        self.jacp = np.zeros((3, model.nv))
+        self.jacr = np.zeros((3, model.nv))
 
 
 class MujocoRobot(Robot):
@@ -21,8 +33,11 @@ class MujocoRobot(Robot):
     the joint angles about that axis, so the value equals the paper's unwrapped sum (eqs 18-19)
     and both backends give identical task errors.
 
-    The model is stepped through one :class:`mujoco.MjData`, so a ``MujocoRobot`` is not
-    thread-safe; batched inputs are evaluated one configuration at a time.
+    Thread safety: the :class:`mujoco.MjModel` is shared read-only; every thread evaluates in
+    its own :class:`mujoco.MjData` (a ``threading.local``, created on the thread's first call),
+    so one ``MujocoRobot`` may be used by several threads at once. Pickling keeps the model and
+    drops the per-thread data (it is made again on the next call). Batched inputs are evaluated
+    one configuration at a time.
     """
 
     backend = "mujoco"
@@ -30,7 +45,6 @@ class MujocoRobot(Robot):
     def __init__(self, spec: RobotSpec) -> None:
         super().__init__(spec)
         self.model = mujoco.MjModel.from_xml_path(str(spec.xml_path()))
-        self.data = mujoco.MjData(self.model)
         assert self.model.nq == self.n, (self.model.nq, self.n)
         self.site_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, spec.site)
         assert self.site_id >= 0, spec.site
@@ -40,25 +54,38 @@ class MujocoRobot(Robot):
         # number of a planar rotation we use the joints that rotate about that world axis.
         hinge = int(mujoco.mjtJoint.mjJNT_HINGE)
         self._is_hinge = np.array([int(t) == hinge for t in self.model.jnt_type])
-        self._jacp = np.zeros((3, self.model.nv))
-        self._jacr = np.zeros((3, self.model.nv))
+        self._local = _Workspace(self.model)
 
-    def _one(self, q: np.ndarray, x_out: np.ndarray, j_out: np.ndarray) -> None:
-        model, data = self.model, self.data
+    @property
+    def data(self) -> mujoco.MjData:
+        """The calling thread's :class:`mujoco.MjData`."""
+        return self._local.data
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        del state["_local"]  # a threading.local does not pickle; each thread makes its own
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._local = _Workspace(self.model)
+
+    def _one(self, q: np.ndarray, x_out: np.ndarray, j_out: np.ndarray, ws: _Workspace) -> None:
+        model, data, jacp, jacr = self.model, ws.data, ws.jacp, ws.jacr
         data.qpos[:] = q
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
-        mujoco.mj_jacSite(model, data, self._jacp, self._jacr, self.site_id)
+        mujoco.mj_jacSite(model, data, jacp, jacr, self.site_id)
         pos = data.site_xpos[self.site_id]
         for row, axis in self._pos_rows:
             x_out[row] = pos[axis]
-            j_out[row] = self._jacp[axis]
+            j_out[row] = jacp[axis]
         if self._rot_rows:
             mat = data.site_xmat[self.site_id].reshape(3, 3)
             for row, axis in self._rot_rows:
                 assert axis == 2, "only rotations about the world z axis are used"
                 angle = np.arctan2(mat[1, 0], mat[0, 0])
-                jr = self._jacr[axis]
+                jr = jacr[axis]
                 # winding number from the hinges that turn the site about z (J_rot,z = 1)
                 turns = float(np.dot(np.where(self._is_hinge, np.round(jr), 0.0), q))
                 x_out[row] = angle + 2.0 * np.pi * np.round((turns - angle) / (2.0 * np.pi))
@@ -68,7 +95,8 @@ class MujocoRobot(Robot):
         flat = q.reshape(-1, self.n)
         xs = np.empty((flat.shape[0], self.m))
         js = np.empty((flat.shape[0], self.m, self.n))
+        ws = self._local  # this thread's MjData, looked up once per call
         for k in range(flat.shape[0]):
-            self._one(flat[k], xs[k], js[k])
+            self._one(flat[k], xs[k], js[k], ws)
         lead = q.shape[:-1]
         return xs.reshape(*lead, self.m), js.reshape(*lead, self.m, self.n)

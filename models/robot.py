@@ -12,6 +12,9 @@ from .robot_spec import RobotSpec, TaskRow
 
 __all__ = ["Robot", "RobotSpec", "TaskRow"]
 
+#: Bound on |q| and |x| the package accepts (beyond it the analytic FK's sums lose all precision).
+MAX_ABS: float = 1e9
+
 
 class Robot(ABC):
     """Forward kinematics k(q) and Jacobian J(q) = dk/dq of one manipulator.
