@@ -132,7 +132,7 @@ class JacobianPolicy:
     def __repr__(self) -> str:
         return f"JacobianPolicy({self.robot.name!r}, {self.label!r})"
 
-    def _check_observation(self, observation: Any) -> np.ndarray | dict[str, np.ndarray]:
+    def _check_observation(self, observation: Any) -> np.ndarray | dict[str, Any]:
         """The observation validated and as float64 (flat or goal-conditioned dict)."""
         lay = self.layout
         if isinstance(observation, Mapping):

@@ -261,9 +261,10 @@ class ReachEnv(TrailRendering, gym.Env):
         a = real_array("action", action)
         if a.shape != (self.robot.n,):
             check_action(action, (self.robot.n,))  # raises the numpy path's error
-        obs, self.x, dist = self.kernel.single(self.q, a, self.step_size, self.goal)
-        if dist < 0.0:
-            check_action(action, (self.robot.n,))  # non-finite: the same error
+        obs, x, dist = self.kernel.single(self.q, a, self.step_size, self.goal)
+        if dist < 0.0:  # non-finite: the same error (q untouched; x is not assigned)
+            check_action(action, (self.robot.n,))
+        self.x = x
         if self.render_mode is not None:
             self.trail.append(self.q.copy())
         info = self._info(dist)

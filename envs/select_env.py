@@ -172,7 +172,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         """The bound ``h``: None for ``"full"``, else a positive number (``default`` if None)."""
         if isinstance(step, str) and step == "full":
             return None
-        return check_positive("step", default if step is None else step)  # type: ignore[arg-type]
+        return check_positive("step", default if step is None else step)
 
     def step_costs(self) -> np.ndarray:
         """The cost of each action ``(k,)`` before ``cost_weight``."""

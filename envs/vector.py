@@ -224,9 +224,10 @@ class ReachVectorEnv(VectorEnv):
             a = real_array("action", actions)
             if a.shape != shape:
                 check_action(actions, shape)  # raises the numpy path's error
-            obs, self.x, dist, bad = kernel.batch(self.q, a, moving, self.step_size, self.goal)
-            if bad >= 0:
-                check_action(actions, shape)  # non-finite: the same error
+            obs, x, dist, bad = kernel.batch(self.q, a, moving, self.step_size, self.goal)
+            if bad >= 0:  # non-finite: the same error (no row moved; x is not assigned)
+                check_action(actions, shape)
+            self.x = x
         else:
             a = check_action(actions, (self.num_envs, self.robot.n))
             q_new = self.robot.clip(self.q + self.step_size * a)

@@ -331,3 +331,16 @@ def test_mujoco_robot_pickles_and_its_copy_matches():
     x2, j2 = copy.fk_jacobian(q)
     np.testing.assert_array_equal(x, x2)
     np.testing.assert_array_equal(j, j2)
+
+
+@pytest.mark.parametrize("vector", [False, True])
+def test_compiled_step_with_a_nan_action_changes_nothing(robot_name: str, vector: bool):
+    """A NaN action on the compiled step raises and leaves q and x as they were (the
+    kernel's unwritten x buffer used to be stored; found by the property suite)."""
+    env: object = ReachVectorEnv(3, robot=robot_name) if vector else ReachEnv(robot_name)
+    assert env.kernel is not None  # type: ignore[attr-defined]
+    env.reset(seed=2)  # type: ignore[attr-defined]
+    shape = (3, load(robot_name).n) if vector else (load(robot_name).n,)
+    action = np.zeros(shape, dtype=np.float32)
+    action[(0,) * len(shape)] = np.nan
+    _raises_and_keeps(env, lambda: env.step(action), "finite")  # type: ignore[attr-defined]
