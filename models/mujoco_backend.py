@@ -70,8 +70,15 @@ class MujocoRobot(Robot):
         self.__dict__.update(state)
         self._local = _Workspace(self.model)
 
-    def _one(self, q: np.ndarray, x_out: np.ndarray, j_out: np.ndarray, ws: _Workspace) -> None:
-        model, data, jacp, jacr = self.model, ws.data, ws.jacp, ws.jacr
+    def _one(
+        self,
+        q: np.ndarray,
+        x_out: np.ndarray,
+        j_out: np.ndarray,
+        work: tuple[mujoco.MjData, np.ndarray, np.ndarray],
+    ) -> None:
+        model = self.model
+        data, jacp, jacr = work
         data.qpos[:] = q
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
@@ -95,8 +102,9 @@ class MujocoRobot(Robot):
         flat = q.reshape(-1, self.n)
         xs = np.empty((flat.shape[0], self.m))
         js = np.empty((flat.shape[0], self.m, self.n))
-        ws = self._local  # this thread's MjData, looked up once per call
+        ws = self._local  # this thread's MjData and buffers, looked up once per call
+        work = (ws.data, ws.jacp, ws.jacr)
         for k in range(flat.shape[0]):
-            self._one(flat[k], xs[k], js[k], ws)
+            self._one(flat[k], xs[k], js[k], work)
         lead = q.shape[:-1]
         return xs.reshape(*lead, self.m), js.reshape(*lead, self.m, self.n)
