@@ -23,7 +23,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..models import Robot
+from ..models import MAX_ABS, Robot
 from ..solvers import adaptive_damping, get_method, limited_direction, step_coefficient
 from ..solvers.paper.complexity import iteration_ops
 from ..solvers.step import check_step
@@ -159,7 +159,10 @@ class SelectCore:
         if active is not None:
             dq = np.where(np.asarray(active, dtype=bool)[:, None], dq, 0.0)
         prev = self.dist
-        self.q = self.robot.clip(self.q + dq)
+        q_new = self.robot.clip(self.q + dq)
+        # a near-singular method's joint motion beyond MAX_ABS is not taken (as in solve())
+        wild = ~np.all(np.abs(q_new) <= MAX_ABS, axis=-1)
+        self.q = np.where(wild[:, None], self.q, q_new)
         self._evaluate()
         progress = log_progress(prev, self.dist, self.tolerance)
         self.last_action = a.copy()

@@ -84,6 +84,10 @@ def real_array(name: str, value: Any) -> np.ndarray:
     return np.array(arr, dtype=np.float64, order="C")  # a C-contiguous copy
 
 
+#: Bound on the entries of a start configuration (see :func:`check_q0`).
+Q0_MAX_ABS = MAX_ABS / 2
+
+
 def finite_array(name: str, value: Any, bound: float = MAX_ABS) -> np.ndarray:
     """:func:`real_array` whose entries are finite and at most ``bound`` in absolute value."""
     arr = real_array(name, value)
@@ -258,8 +262,10 @@ def check_q0(robot: Robot, q0: ArrayLike, rows: int | None = None) -> np.ndarray
 
     Values within ``1e-12`` outside a limit are accepted and clipped onto it, so the returned
     configuration always lies within the limits. With ``rows``, an ``(n,)`` value is repeated.
+    Entries must lie within ``+-Q0_MAX_ABS`` (half of ``MAX_ABS``), so that the goals drawn around
+    the start and the steps of an episode stay within the bound the kinematics accept.
     """
-    q = finite_array("q0", q0)
+    q = finite_array("q0", q0, Q0_MAX_ABS)
     shapes = _shapes(robot.n, rows)
     if q.shape not in shapes:
         raise InvalidInputError(

@@ -13,9 +13,6 @@ from .robot_spec import RobotSpec, TaskRow
 
 __all__ = ["MAX_ABS", "Robot", "RobotSpec", "TaskRow"]
 
-#: Bound on |q| and |x| the package accepts (beyond it the analytic FK's sums lose all precision).
-MAX_ABS: float = 1e9
-
 
 class Robot(ABC):
     """Forward kinematics k(q) and Jacobian J(q) = dk/dq of one manipulator.

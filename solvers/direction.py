@@ -6,7 +6,7 @@ import numpy as np
 
 from ..models import Robot
 from .methods import Method
-from .rules import LOCK_ATOL
+from .rules import LOCK_ATOL, LOCK_PUSH_RTOL
 
 __all__ = ["limited_direction", "method_direction"]
 
@@ -51,8 +51,9 @@ def limited_direction(
         locking but not after (the goal lies past a limit).
     """
     mm, ok, d, u = method_direction(meth, J, e, alpha, damping, M)
+    push = LOCK_PUSH_RTOL * np.max(np.abs(d), axis=-1, keepdims=True)  # rounding is no push
     blocked = robot.limited & (
-        ((q <= robot.lower + atol) & (d < 0)) | ((q >= robot.upper - atol) & (d > 0))
+        ((q <= robot.lower + atol) & (d < -push)) | ((q >= robot.upper - atol) & (d > push))
     )
     rows = np.flatnonzero(np.any(blocked, axis=-1))
     past_limit = np.zeros(ok.shape, dtype=bool)

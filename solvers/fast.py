@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..models import Robot
+from ..models.checks import MAX_ABS
 from ..models.compiled import AVAILABLE, kernel_spec, nb
 from .restarts import keeps_compiled
 from .rules import CONVERGED, LIMIT, MAX_ITER, SINGULAR, STALLED
@@ -77,13 +78,14 @@ if nb is not None:
     )
 
     #: Numba type of :meth:`SolveOptions.kernel_tuple`; its last five items are
-    #: ``rules.KERNEL_RULES`` ``(lock_atol, at_limit_atol, halvings, tiny, stall_rtol)``. (Flat:
+    #: ``rules.KERNEL_RULES`` ``(lock_atol, at_limit_atol, halvings, tiny, stall_rtol,
+    #: lock_push_rtol)``. (Flat:
     #: a parallel loop cannot take a nested tuple.)
     OPTIONS = types.Tuple(
         (
             *(_F, types.int64, types.int64, types.boolean, _F),
             *(types.boolean, types.boolean, types.boolean, _F),
-            *(_F, _F, types.int64, _F, _F),
+            *(_F, _F, types.int64, _F, _F, _F),
         )
     )
 
@@ -231,13 +233,19 @@ if nb is not None:
         return True
 
     @nb.njit(cache=True, inline="always")
-    def _lock(q, d, lower, upper, limited, atol, cols):
+    def _lock(q, d, lower, upper, limited, atol, push_rtol, cols):
         """Active set: unset ``cols[j]`` for each limited joint within ``atol`` of a bound that
-        d pushes further out; True if any was."""
+        d pushes further out (by more than ``push_rtol`` of the largest ``|d_j|``: a push at
+        rounding level is no push); True if any was."""
         blocked = False
+        push = 0.0
+        for j in range(q.shape[0]):
+            push = max(push, abs(d[j]))
+        push *= push_rtol
         for j in range(q.shape[0]):
             if limited[j] and (
-                (q[j] <= lower[j] + atol and d[j] < 0.0) or (q[j] >= upper[j] - atol and d[j] > 0.0)
+                (q[j] <= lower[j] + atol and d[j] < -push)
+                or (q[j] >= upper[j] - atol and d[j] > push)
             ):
                 cols[j] = False
                 blocked = True
@@ -253,12 +261,18 @@ if nb is not None:
 
     @nb.njit(cache=True, inline="always")
     def _trial(fkj, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en):
-        """The point ``q + xi d`` (clipped) into ``qn``, its k, J, e; returns its error."""
+        """The point ``q + xi d`` (clipped) into ``qn``, its k, J, e; returns its error. A point
+        with a joint beyond ``MAX_ABS`` is replaced by ``q`` (the step is not taken)."""
+        wild = False
         for j in range(q.shape[0]):
             v = q[j] + xi * d[j]
             if joint_limits and limited[j]:
                 v = min(max(v, lower[j]), upper[j])
             qn[j] = v
+            wild = wild or not abs(v) <= MAX_ABS
+        if wild:
+            for j in range(q.shape[0]):
+                qn[j] = q[j]
         fkj(par, qn, xn, Jn)
         return _norm_err(goal, xn, en)
 
@@ -308,7 +322,7 @@ if nb is not None:
         """
         lower, upper, limited = limits
         tol, max_iter, patience, adaptive, damping, lm, joint_limits, backtrack = options[:8]
-        scale, lock_atol, at_limit_atol, halvings, tiny, stall_rtol = options[8:]
+        scale, lock_atol, at_limit_atol, halvings, tiny, stall_rtol, push_rtol = options[8:]
         n, m = q.shape[0], goal.shape[0]
         x, J, e = np.empty(m), np.empty((m, n)), np.empty(m)
         qn, xn, Jn, en = np.empty(n), np.empty(m), np.empty((m, n)), np.empty(m)
@@ -324,7 +338,7 @@ if nb is not None:
             lam = max(0.5 * err * err, tiny) if adaptive else damping
             cols[:] = True
             ok = _direction(J, e, lam, lm, cols, M, A, B, be, d, u)
-            if joint_limits and _lock(q, d, lower, upper, limited, lock_atol, cols):
+            if joint_limits and _lock(q, d, lower, upper, limited, lock_atol, push_rtol, cols):
                 ok_b = _direction(J, e, lam, lm, cols, M, A, B, be, d, u)
                 if ok and not ok_b:  # B defined before locking but not after: past a limit
                     status = LIMIT

@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..models import Robot
+from ..models import MAX_ABS, Robot
 from . import rules
 from .direction import limited_direction, method_direction
 from .methods import Method, adaptive_damping
@@ -207,10 +207,17 @@ def _fallback(
 def _update(
     robot: Robot, qa: np.ndarray, d: np.ndarray, xi: np.ndarray, xf: np.ndarray, limits: bool
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``q + xi d`` (clipped into the limits), its k(q), J(q) and distance to ``xf``."""
+    """``q + xi d`` (clipped into the limits), its k(q), J(q) and distance to ``xf``.
+
+    A step that would take a joint beyond ``MAX_ABS`` (a near-singular method's joint motion)
+    is not taken: that task stays where it is (and ends ``stalled``).
+    """
     q_new = qa + xi[:, None] * d
     if limits:
         q_new = robot.clip(q_new)
+    wild = ~np.all(np.abs(q_new) <= MAX_ABS, axis=-1)
+    if wild.any():
+        q_new[wild] = qa[wild]
     x_new, j_new = robot.fk_jacobian(q_new)
     return q_new, x_new, j_new, np.linalg.norm(xf - x_new, axis=-1)
 

@@ -16,6 +16,7 @@ __all__ = [
     "KERNEL_RULES",
     "LIMIT",
     "LOCK_ATOL",
+    "LOCK_PUSH_RTOL",
     "MAX_ITER",
     "RESTART_PATIENCE",
     "SINGULAR",
@@ -38,6 +39,11 @@ LIMIT = STATUSES.index("limit")
 #: (active set); ``q0`` may lie this far outside its range [rad or m].
 LOCK_ATOL = 1e-12
 
+#: A joint at a bound is locked only if the direction pushes it out by more than this fraction of
+#: the direction's largest entry: a component at rounding level (the SCARA's quill when the z
+#: error is ~1e-16) must not decide the active set, or the two engines' rounding would.
+LOCK_PUSH_RTOL = 1e-9
+
 #: A stuck task with a limited joint this close to a bound ends ``limit``, else ``stalled``.
 AT_LIMIT_ATOL = 1e-9
 
@@ -57,4 +63,11 @@ STALL_RTOL = 1e-2
 RESTART_PATIENCE = 10
 
 #: The numeric rules in the order the kernel unpacks them.
-KERNEL_RULES = (float(LOCK_ATOL), float(AT_LIMIT_ATOL), int(HALVINGS), float(TINY), STALL_RTOL)
+KERNEL_RULES = (
+    float(LOCK_ATOL),
+    float(AT_LIMIT_ATOL),
+    int(HALVINGS),
+    float(TINY),
+    STALL_RTOL,
+    float(LOCK_PUSH_RTOL),
+)

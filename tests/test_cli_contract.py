@@ -204,13 +204,20 @@ def test_debug_shows_the_traceback(tmp_path) -> None:
         assert result.stderr.startswith("Traceback") and "RuntimeError: boom" in result.stderr
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
+#: Writing is denied under ``ro/`` (root may write anywhere, so the permission is faked).
+_READ_ONLY = (
+    "import os\n_access = os.access\n"
+    "os.access = lambda p, mode, **k: 'ro' not in str(p).split(os.sep) and _access(p, mode, **k)"
+)
+
+
 def test_unwritable_directory_is_a_usage_error(tmp_path) -> None:
-    """An output in a read-only directory: exit 2 before any work."""
-    ro = tmp_path / "ro"
-    ro.mkdir(mode=0o500)
+    """An output in a directory that may not be written: exit 2 before any work."""
+    (tmp_path / "ro").mkdir()
     for argv in (["evaluate", "--json", "ro/e.json"], ["train", "--out", "ro/run"]):
-        assert "not writable" in _assert_one_line_error(_cli(argv, tmp_path), _usage(argv[0]), 2)
+        result = _cli(argv, tmp_path, code=_READ_ONLY)
+        assert "not writable" in _assert_one_line_error(result, _usage(argv[0]), 2)
+        assert not any((tmp_path / "ro").iterdir())
 
 
 def test_permission_is_checked(tmp_path, monkeypatch) -> None:

@@ -200,20 +200,20 @@ def test_vector_env_pickles_after_render():
 
 @pytest.mark.parametrize("robot_name", FREE_JOINT_ROBOTS)
 def test_joint_values_beyond_the_bound_raise_before_any_change(robot_name: str):
-    """q0 or goal entries beyond MAX_ABS (1e308 overflowed the analytic FK) raise; at the bound
-    every observation is finite."""
+    """q0 entries beyond MAX_ABS / 2 or goal entries beyond MAX_ABS (1e308 overflowed the
+    analytic FK) raise; at the bound every observation is finite."""
     free = int(np.flatnonzero(~load(robot_name).limited)[0])
     for env in _reach_envs(robot_name).values():
         robot = env.robot  # type: ignore[attr-defined]
-        for big in (1e308, -1e300, np.nextafter(MAX_ABS, np.inf)):
+        for big in (1e308, -1e300, np.nextafter(MAX_ABS / 2, np.inf)):
             q0 = robot.home.copy()
             q0[free] = big
             _raises_and_keeps(env, lambda env=env, q0=q0: env.reset(options={"q0": q0}), "q0")
             goal = np.zeros(robot.m)
-            goal[-1] = big
+            goal[-1] = max(big, np.nextafter(MAX_ABS, np.inf))
             _raises_and_keeps(env, lambda env=env, g=goal: env.reset(options={"goal": g}), "goal")
         q0 = robot.home.copy()
-        q0[free] = MAX_ABS
+        q0[free] = MAX_ABS / 2
         obs, info = env.reset(seed=0, options={"q0": q0})  # type: ignore[attr-defined]
         flat = np.concatenate([np.ravel(v) for v in obs.values()]) if isinstance(obs, dict) else obs
         assert np.all(np.isfinite(flat)) and np.all(np.isfinite(info["distance"]))
