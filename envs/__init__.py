@@ -68,28 +68,32 @@ ENV_IDS: dict[str, str] = {}
 SELECT_IDS: dict[str, str] = {}
 
 
+def _register(ids: dict[str, str], task: str, robot: str, steps: int, **entry: str) -> None:
+    """Register ``jacobian_ik/<task>-<Robot>-v0`` once and record it in ``ids``."""
+    ids[robot] = _env_id(task, robot)
+    if ids[robot] not in gym.registry:
+        gym.register(id=ids[robot], max_episode_steps=steps, kwargs={"robot": robot}, **entry)
+
+
 def _register_ids(robot: RobotSpec) -> None:
     """Register the reach and selector ids of a robot of the registry (listener)."""
-    name = robot.name
     if robot.reach is not None:
-        ENV_IDS[name] = _env_id("Reach", name)
-        if ENV_IDS[name] not in gym.registry:
-            gym.register(
-                id=ENV_IDS[name],
-                entry_point="jacobian_ik.envs.reach:ReachEnv",
-                vector_entry_point="jacobian_ik.envs.vector:ReachVectorEnv",
-                max_episode_steps=robot.reach.max_episode_steps,
-                kwargs={"robot": name},
-            )
+        _register(
+            ENV_IDS,
+            "Reach",
+            robot.name,
+            robot.reach.max_episode_steps,
+            entry_point="jacobian_ik.envs.reach:ReachEnv",
+            vector_entry_point="jacobian_ik.envs.vector:ReachVectorEnv",
+        )
     if robot.select is not None:
-        SELECT_IDS[name] = _env_id("MethodSelect", name)
-        if SELECT_IDS[name] not in gym.registry:
-            gym.register(
-                id=SELECT_IDS[name],
-                entry_point="jacobian_ik.envs.select_env:MethodSelectEnv",
-                max_episode_steps=robot.select.max_episode_steps,
-                kwargs={"robot": name},
-            )
+        _register(
+            SELECT_IDS,
+            "MethodSelect",
+            robot.name,
+            robot.select.max_episode_steps,
+            entry_point="jacobian_ik.envs.select_env:MethodSelectEnv",
+        )
 
 
 on_register(_register_ids)

@@ -19,15 +19,14 @@ from .rewards import REWARD_TYPES, step_reward
 from .sampling import GOAL_MODES, rng_rollback, sample_goal, task_distance
 from .trail import TRAIL_LENGTH, TrailRendering
 from .validation import (
-    MAX_PIXELS,
     check_action,
     check_bool,
     check_choice,
     check_distance,
     check_goal_pair,
-    check_int,
     check_options,
     check_positive,
+    check_render,
     check_seed,
     check_task_options,
     real_array,
@@ -147,10 +146,8 @@ class ReachEnv(TrailRendering, gym.Env):
         defaults = reach_defaults(robot)
         check_choice("backend", backend, BACKENDS)
         self.goal_conditioned = check_bool("goal_conditioned", goal_conditioned)
-        if render_mode is not None:
-            check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
-        self.width = check_int("width", width, 1, MAX_PIXELS)
-        self.height = check_int("height", height, 1, MAX_PIXELS)
+        modes = tuple(self.metadata["render_modes"])
+        self.width, self.height = check_render(render_mode, width, height, modes)
         self.robot_name = robot
         self.backend = backend
         self.robot = load(robot, backend=backend)

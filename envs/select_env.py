@@ -27,16 +27,15 @@ from .sampling import rng_rollback, sample_goal
 from .select_core import SelectCore
 from .trail import TRAIL_LENGTH, TrailRendering
 from .validation import (
-    MAX_PIXELS,
     check_alpha,
     check_choice,
     check_distance,
     check_index,
-    check_int,
     check_methods,
     check_nonnegative,
     check_options,
     check_positive,
+    check_render,
     check_seed,
     check_task_options,
 )
@@ -137,10 +136,8 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         alpha = check_alpha(alpha)
         step_value = self._check_step(step, defaults.step)
         check_choice("step_space", step_space, STEP_SPACES)
-        if render_mode is not None:
-            check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
-        self.width = check_int("width", width, 1, MAX_PIXELS)
-        self.height = check_int("height", height, 1, MAX_PIXELS)
+        modes = tuple(self.metadata["render_modes"])
+        self.width, self.height = check_render(render_mode, width, height, modes)
         self.robot_name = robot
         self.backend = backend
         self.methods = methods

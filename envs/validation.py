@@ -49,6 +49,7 @@ __all__ = [
     "check_positive",
     "check_q0",
     "check_real",
+    "check_render",
     "check_seed",
     "check_seeds",
     "check_task_options",
@@ -364,3 +365,12 @@ def check_dict_observation(value: Mapping[str, Any], sizes: dict[str, int]) -> d
     if len(leads) != 1:
         raise InvalidInputError(f"the entries of `observation` must share batch shape, got {leads}")
     return out
+
+
+def check_render(
+    render_mode: str | None, width: Any, height: Any, modes: tuple[str, ...]
+) -> tuple[int, int]:
+    """A render mode of ``modes`` (or None) and the frame size ``(width, height)`` [pixels]."""
+    if render_mode is not None:
+        check_choice("render_mode", render_mode, modes)
+    return check_int("width", width, 1, MAX_PIXELS), check_int("height", height, 1, MAX_PIXELS)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 __all__ = ["format_table", "is_numeric"]
 
@@ -37,3 +38,15 @@ def format_table(
         sides = align or "".join(">" if is_numeric(c) else "<" for c in row)
         out.append("  ".join(f"{c:{s}{w}}" for c, s, w in zip(row, sides, widths)))
     return "\n".join(out)
+
+
+def save_figure(fig: Any, axes: Any, title: str, path: str, dpi: int) -> None:
+    """Rotate the x labels of ``axes``, title, lay out and write ``fig`` to ``path``, close it."""
+    import matplotlib.pyplot as plt
+
+    for ax in axes:
+        ax.tick_params(axis="x", rotation=45)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)

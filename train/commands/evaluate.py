@@ -13,7 +13,7 @@ from ...envs import DEFAULTS, ENV_IDS, JacobianPolicy
 from ...envs.evaluate import POLICIES, EvalRow, evaluate
 from ...models import InvalidInputError
 from ..arguments import gl_problem, require
-from ..tables import format_table
+from ..tables import format_table, save_figure
 
 __all__ = ["evaluate_table", "run"]
 
@@ -47,12 +47,7 @@ def _plot(rows: list[EvalRow], path: str, title: str) -> None:
     axes[0].set_ylabel("success [%]")
     axes[1].bar(labels, [r.mean_steps for r in rows], color="tab:orange")
     axes[1].set_ylabel("mean steps (successful episodes)")
-    for ax in axes:
-        ax.tick_params(axis="x", rotation=45)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, axes, title, path, dpi=120)
 
 
 def _check_video(robot: str, backend: str) -> None:

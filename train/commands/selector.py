@@ -11,7 +11,7 @@ from typing import Any
 from ...envs import SELECT_DEFAULTS
 from ...models import InvalidInputError, JacobianIKError
 from ..selector import SelectorRow, evaluate_selector, load_model, shipped_model
-from ..tables import format_table
+from ..tables import format_table, save_figure
 
 __all__ = ["run", "selector_table"]
 
@@ -76,12 +76,7 @@ def _plot(rows: list[SelectorRow], path: str, title: str) -> None:
     axes[1].set_ylabel("mean iterations (failures = budget)")
     axes[2].bar(labels, [r.flops for r in rows], color=colors)
     axes[2].set_ylabel("operations per task")
-    for ax in axes:
-        ax.tick_params(axis="x", rotation=45)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, axes, title, path, dpi=110)
 
 
 def _model(args: argparse.Namespace) -> tuple[Any, dict[str, Any], Path]:
