@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from functools import partial
-from typing import cast
+from functools import lru_cache, partial
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -129,8 +129,9 @@ def solve(
             ``stalled`` (or ``limit`` when a joint sits at a limit). Default 30 for full steps,
             20 000 for bounded steps.
         fallback: A method (e.g. ``"transpose"``) used for one step wherever ``method``'s
-            step would not shorten the distance (``<e, M B e> <= 0``), as the paper advises
-            for mLM. Without it such a task ends ``stalled``.
+            step would not shorten the distance (``<e, M B e> <= 0``, or a step too small to
+            change q in floating point), as the paper advises for mLM. Without it such a task
+            ends ``stalled``.
         record: Keep the trajectories.
         restarts: Re-solve each task that did not converge from up to this many random
             configurations within the limits (drawn from ``seed``). Off by default: a local
@@ -153,7 +154,7 @@ def solve(
         ``max_iter``, never ``converged``; nothing returned is NaN or inf.
     """
     t_start = time.perf_counter()
-    opts = SolveOptions.create(
+    opts = _options(
         method,
         alpha=alpha,
         damping=damping,
@@ -173,9 +174,7 @@ def solve(
     compiled = _use_kernel(robot, opts)
     q, xf, lead = _tasks(robot, q0, goal)
     limits = opts.joint_limits and bool(robot.limited.any())
-    _check_start(robot, q, limits)
-    if limits:  # a start within the LOCK_ATOL slack is moved onto its limit
-        q = robot.clip(q)
+    q = _check_start(robot, q, limits)
     if compiled:
         attempt, run = _kernel_attempt(robot, opts, limits), _kernel_restarts(robot, opts, limits)
     else:
@@ -223,10 +222,29 @@ def _tasks(
     return q, np.broadcast_to(goal, (*lead, robot.m)).reshape(-1, robot.m), lead
 
 
-def _check_start(robot: Robot, q: np.ndarray, joint_limits: bool) -> None:
-    """With joint limits, ``q`` must lie within them (``rules.LOCK_ATOL`` slack)."""
-    if not joint_limits:
-        return
+def _options(method: str | None, **kwargs: Any) -> SolveOptions:
+    """:meth:`SolveOptions.create`, remembered for repeated calls with the same arguments (a
+    single-task solve in a loop validates its options once)."""
+    values = tuple(kwargs.values())
+    try:
+        # the types are part of the key: 1, 1.0 and True are equal but not equally valid
+        return _cached_options(method, tuple(kwargs), values, tuple(map(type, values)))
+    except TypeError:  # an unhashable argument: validate it (and say what is wrong) uncached
+        return SolveOptions.create(method, **kwargs)
+
+
+@lru_cache(maxsize=256)
+def _cached_options(
+    method: str | None, names: tuple[str, ...], values: tuple[Any, ...], types: tuple[type, ...]
+) -> SolveOptions:
+    return SolveOptions.create(method, **dict(zip(names, values)))
+
+
+def _check_start(robot: Robot, q: np.ndarray, joint_limits: bool) -> np.ndarray:
+    """With joint limits, ``q`` must lie within them; a start within the ``rules.LOCK_ATOL``
+    slack outside a limit is moved onto it. Returns the start."""
+    if not joint_limits or not ((q < robot.lower).any() or (q > robot.upper).any()):
+        return q
     lo, hi = _limit_bounds(robot)
     if (q < lo).any() or (q > hi).any():
         lower, upper = np.round(robot.lower, 4).tolist(), np.round(robot.upper, 4).tolist()
@@ -234,6 +252,7 @@ def _check_start(robot: Robot, q: np.ndarray, joint_limits: bool) -> None:
             f"`q0` must lie within the joint limits of {robot.name!r} (lower {lower}, "
             f"upper {upper})"
         )
+    return robot.clip(q)
 
 
 def _limit_bounds(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
