@@ -65,7 +65,7 @@ from typing import Any
 
 import numpy as np
 
-from jacobian_ik.models import Robot, load
+from jacobian_ik.models import Robot, load, spec
 from jacobian_ik.solvers import solve
 
 TOL = 1e-6  #: position tolerance [m]
@@ -80,10 +80,13 @@ CAP = 1000  #: iteration cap of the loops written here (pinocchio CLIK, mink)
 # The paper's PUMA (eq 20) as a standard DH chain, T_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i),
 # followed by the tool Tz(D6). It matches robot.fk to ~3e-16 m with no joint offsets and no sign
 # changes (checked at run time below for every peer model).
+# The lengths are the PUMA spec's parameters (typed once, in models/puma/); the twists are the
+# DH convention's.
+_PUMA = spec("puma").params
 DH_ALPHA = np.deg2rad([-90.0, 0.0, 90.0, -90.0, 90.0])
-DH_D = (0.0, 0.0745, 0.0, 0.432, 0.0)
-DH_A = (0.0, 0.432, 0.0, 0.0, 0.0)
-TOOL_D6 = 0.056
+DH_D = (0.0, _PUMA["d2"], 0.0, _PUMA["d4"], 0.0)
+DH_A = (0.0, _PUMA["a2"], 0.0, 0.0, 0.0)
+TOOL_D6 = _PUMA["d6"]
 
 PEERS = ("ours-single", "ours-batched", "rtb", "pinocchio", "ikpy", "mink", "envs")
 DISTRIBUTIONS = (

@@ -68,11 +68,24 @@ ENV_IDS: dict[str, str] = {}
 SELECT_IDS: dict[str, str] = {}
 
 
-def _register(ids: dict[str, str], task: str, robot: str, steps: int, **entry: str) -> None:
+def _register(
+    ids: dict[str, str],
+    task: str,
+    robot: str,
+    steps: int,
+    entry_point: str,
+    vector_entry_point: str | None = None,
+) -> None:
     """Register ``jacobian_ik/<task>-<Robot>-v0`` once and record it in ``ids``."""
     ids[robot] = _env_id(task, robot)
     if ids[robot] not in gym.registry:
-        gym.register(id=ids[robot], max_episode_steps=steps, kwargs={"robot": robot}, **entry)
+        gym.register(
+            id=ids[robot],
+            entry_point=entry_point,
+            vector_entry_point=vector_entry_point,
+            max_episode_steps=steps,
+            kwargs={"robot": robot},
+        )
 
 
 def _register_ids(robot: RobotSpec) -> None:
