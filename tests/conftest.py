@@ -22,6 +22,7 @@ ROBOT_NAMES = tuple(ROBOTS)
 
 _COMMON = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow]}
 settings.register_profile("fast", max_examples=30, **_COMMON)
+settings.register_profile("medium", max_examples=1_000, **_COMMON)
 settings.register_profile("long", max_examples=10_000, **_COMMON)
 settings.load_profile("fast")
 

@@ -79,20 +79,27 @@ def _check_result(robot, res, q0, goal, opts) -> None:
 @pytest.mark.parametrize("name", ROBOT_NAMES)
 @given(opts=kernel_options, seed=st.integers(0, 2**31), far=st.floats(0.0, 1.0))
 def test_engines_agree_with_backtracking(name: str, opts: dict, seed: int, far: float) -> None:
-    """With backtracking (the default), the compiled kernel and the numpy reference give the
-    same status on every task, iterations within 10 on converged tasks (measured worst 6 of
-    970 000), and both results satisfy every invariant (finite, converged => FK error <= tol,
-    limits). On failing tasks the counts may differ more (rounding moves the iteration where a
-    creeping error last met the 1 % progress rule: measured worst 146)."""
+    """With backtracking (the default), the compiled kernel and the numpy reference converge on
+    the same tasks, with iterations within 10 there (without restarts; measured worst 6 of
+    970 000), give the same
+    status on every failing task unless one of them stopped at the budget (``max_iter``:
+    rounding moves the iteration where a creeping error last met the 1 % progress rule, by up
+    to ~150), and both satisfy every invariant (finite, converged => FK error <= tol, limits)."""
     robot = _ROBOTS[name]
     q0, goal = _tasks(robot, seed, far)
     ours = solve(robot, q0, goal, engine="numba", **opts)
     ref = solve(robot, q0, goal, engine="numpy", **opts)
     for res in (ours, ref):
         _check_result(robot, res, q0, goal, opts)
-    np.testing.assert_array_equal(ours.status, ref.status)
     conv = ref.status == "converged"
-    assert np.all(np.abs(ours.iterations - ref.iterations)[conv] <= 10)
+    np.testing.assert_array_equal(ours.status == "converged", conv)
+    if opts["restarts"] == 0:  # (with restarts the count includes failed attempts)
+        assert np.all(np.abs(ours.iterations - ref.iterations)[conv] <= 10)
+    # a failing task's stop may fall on either side of the budget (rounding moves the iteration
+    # at which the stall rule fires): then one of the two says max_iter
+    differ = ours.status != ref.status
+    at_budget = (ours.status == "max_iter") | (ref.status == "max_iter")
+    assert np.all(~differ | at_budget), (ours.status, ref.status)
 
 
 @pytest.mark.parametrize("name", ROBOT_NAMES)
