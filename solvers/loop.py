@@ -116,7 +116,7 @@ def iterate(
         if opts.record:
             st.traj_q.append(st.q.copy())
             st.traj_x.append(st.x.copy())
-    error = np.linalg.norm(xf - robot.fk(st.q), axis=-1)
+    error = np.linalg.norm(xf - st.x, axis=-1)  # st.x is k(st.q)
     traj = (st.traj_q, st.traj_x) if opts.record else (None, None)
     return Attempt(st.q, st.iterations, st.status, error, st.fallbacks, *traj)
 
@@ -218,7 +218,7 @@ def _update(
     wild = ~np.all(np.abs(q_new) <= MAX_ABS, axis=-1)
     if wild.any():
         q_new[wild] = qa[wild]
-    x_new, j_new = robot.fk_jacobian(q_new)
+    x_new, j_new = robot._fk_jacobian(q_new)  # finite and within MAX_ABS by construction
     return q_new, x_new, j_new, np.linalg.norm(xf - x_new, axis=-1)
 
 
