@@ -1,8 +1,9 @@
 """Shared fixtures: headless rendering, the robot names, a seeded generator, hypothesis profiles.
 
 Hypothesis profiles (``python -m pytest --hypothesis-profile=long``): ``fast`` (the default, for
-CI: a few dozen cases per property) and ``long`` (10 000 cases per property and robot, the fuzz
-campaign whose numbers the README reports).
+CI: 30 cases per property, derandomized so that every CI run tests the same cases), ``medium``
+(1 000) and ``long`` (10 000 cases per property and robot, the fuzz campaign whose numbers the
+README reports).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from jacobian_ik.models import ROBOTS
 ROBOT_NAMES = tuple(ROBOTS)
 
 _COMMON = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow]}
-settings.register_profile("fast", max_examples=30, **_COMMON)
+settings.register_profile("fast", max_examples=30, derandomize=True, **_COMMON)
 settings.register_profile("medium", max_examples=1_000, **_COMMON)
 settings.register_profile("long", max_examples=10_000, **_COMMON)
 settings.load_profile("fast")
