@@ -20,14 +20,13 @@ Rules shared by every validator:
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..models import InvalidInputError, Robot
-from ..models.robot import MAX_ABS
+from ..models import InvalidInputError, Robot, checks
+from ..models.checks import MAX_ABS, check_bool, check_int, check_positive, check_real
 from ..solvers import ALPHAS, METHODS
 from .sampling import wrap_task
 
@@ -60,29 +59,11 @@ __all__ = [
 #: Largest accepted frame width or height [px].
 MAX_PIXELS = 8192
 
-#: Array kinds accepted as real numbers: signed, unsigned integers and floats.
-_REAL_KINDS = "iuf"
-
-
-def _kind_name(arr: np.ndarray) -> str:
-    return {"b": "bool", "c": "complex", "U": "str", "S": "bytes", "O": "object"}.get(
-        arr.dtype.kind, str(arr.dtype)
-    )
-
 
 def real_array(name: str, value: Any) -> np.ndarray:
-    """``value`` as a float64 array if it holds real numbers (no complex, bool, str or object)."""
-    try:
-        arr = np.asarray(value)
-    except (TypeError, ValueError):  # ragged nested sequences
-        raise InvalidInputError(
-            f"`{name}` must be an array of real numbers, got {value!r}"
-        ) from None
-    if arr.dtype.kind not in _REAL_KINDS:
-        raise InvalidInputError(
-            f"`{name}` must hold real numbers, got {_kind_name(arr)} values {value!r}"
-        )
-    return np.array(arr, dtype=np.float64, order="C")  # a C-contiguous copy
+    """``value`` as a C-contiguous float64 copy if it holds real numbers
+    (:func:`jacobian_ik.models.checks.real_values`)."""
+    return np.array(checks.real_values(value, name), dtype=np.float64, order="C")
 
 
 #: Bound on the entries of a start configuration (see :func:`check_q0`).
@@ -90,33 +71,9 @@ Q0_MAX_ABS = MAX_ABS / 2
 
 
 def finite_array(name: str, value: Any, bound: float = MAX_ABS) -> np.ndarray:
-    """:func:`real_array` whose entries are finite and at most ``bound`` in absolute value."""
-    arr = real_array(name, value)
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"`{name}` must be finite, got {arr!r}")
-    if np.any(np.abs(arr) > bound):
-        raise InvalidInputError(
-            f"`{name}` must lie within +-{bound:g}, got max |{name}| = {np.abs(arr).max():g}"
-        )
-    return arr
-
-
-def check_real(name: str, value: Any, expected: str = "a real number") -> float:
-    """A real scalar (int or float, numpy or not; not bool, str or complex) as a float."""
-    if isinstance(value, np.ndarray) and value.shape == ():
-        value = value[()]
-    if isinstance(value, bool | np.bool_) or not isinstance(value, Real):
-        raise InvalidInputError(f"`{name}` must be {expected}, got {value!r}")
-    return float(value)
-
-
-def check_positive(name: str, value: Any, high: float = MAX_ABS) -> float:
-    """A finite number in ``(0, high]`` as a float, else InvalidInputError."""
-    expected = f"a positive number <= {high:g}"
-    out = check_real(name, value, expected)
-    if not (np.isfinite(out) and 0 < out <= high):
-        raise InvalidInputError(f"`{name}` must be {expected}, got {value!r}")
-    return out
+    """A C-contiguous float64 copy of ``value``, real, finite and at most ``bound`` in magnitude
+    (:func:`jacobian_ik.models.checks.real_array`)."""
+    return np.array(checks.real_array(value, name, bound), dtype=np.float64, order="C")
 
 
 def check_nonnegative(name: str, value: Any, high: float = MAX_ABS) -> float:
@@ -126,26 +83,6 @@ def check_nonnegative(name: str, value: Any, high: float = MAX_ABS) -> float:
     if not (np.isfinite(out) and 0 <= out <= high):
         raise InvalidInputError(f"`{name}` must be {expected}, got {value!r}")
     return out
-
-
-def check_int(name: str, value: Any, low: int, high: int | None = None) -> int:
-    """An integer (not bool, not float) in ``[low, high]`` as an int, else InvalidInputError."""
-    span = f">= {low}" if high is None else f"in [{low}, {high}]"
-    if isinstance(value, np.ndarray) and value.shape == ():
-        value = value[()]
-    if isinstance(value, bool | np.bool_) or not isinstance(value, Integral):
-        raise InvalidInputError(f"`{name}` must be an integer {span}, got {value!r}")
-    out = int(value)
-    if out < low or (high is not None and out > high):
-        raise InvalidInputError(f"`{name}` must be an integer {span}, got {value!r}")
-    return out
-
-
-def check_bool(name: str, value: Any) -> bool:
-    """``value`` if it is a bool (Python or numpy), else InvalidInputError."""
-    if not isinstance(value, bool | np.bool_):
-        raise InvalidInputError(f"`{name}` must be True or False, got {value!r}")
-    return bool(value)
 
 
 def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:

@@ -7,7 +7,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .checks import MAX_ABS, real_array
+from .checks import MAX_ABS, real_array, real_values
 from .errors import InvalidInputError
 from .robot_spec import RobotSpec, TaskRow
 
@@ -51,10 +51,10 @@ class Robot(ABC):
         """``q`` as a float array of shape ``(..., n)``: real, finite, within ``+-MAX_ABS``.
 
         Raises:
-            InvalidInputError: wrong shape, NaN/inf, or beyond :data:`~.checks.MAX_ABS`.
-            TypeError: complex, boolean or non-numeric entries.
+            InvalidInputError: wrong shape, non-real entries (complex, bool, str), NaN/inf, or
+                beyond :data:`~.checks.MAX_ABS`.
         """
-        arr = np.asarray(q)
+        arr = real_values(q, name)
         if arr.ndim == 0 or arr.shape[-1] != self.n:
             raise InvalidInputError(
                 f"`{name}` must have shape (..., {self.n}) for {self.name!r}, got {arr.shape}"
@@ -63,7 +63,7 @@ class Robot(ABC):
 
     def check_x(self, x: ArrayLike, name: str = "goal") -> np.ndarray:
         """``x`` as a float array of shape ``(..., m)``, checked as :meth:`check_q`."""
-        arr = np.asarray(x)
+        arr = real_values(x, name)
         if arr.ndim == 0 or arr.shape[-1] != self.m:
             raise InvalidInputError(
                 f"`{name}` must have shape (..., {self.m}) for {self.name!r} "

@@ -66,8 +66,7 @@ def check_manipulability(M: ArrayLike, name: str = "M") -> np.ndarray:
     """``M`` as a float array of shape ``(..., m, m)``, real, finite, within ``+-MAX_ABS``.
 
     Raises:
-        InvalidInputError: wrong shape, NaN/inf or an entry beyond ``MAX_ABS``.
-        TypeError: complex, boolean or non-numeric entries.
+        InvalidInputError: wrong shape, non-real entries, NaN/inf or an entry beyond ``MAX_ABS``.
     """
     arr = np.asarray(M)
     if arr.ndim < 2 or arr.shape[-1] != arr.shape[-2]:

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from ..models import InvalidInputError
+from ..models.checks import check_bool, check_int, check_positive
 from . import rules
 from .methods import ALPHAS, Method, get_method
 from .step import check_step
@@ -30,38 +31,15 @@ DEFAULT_PATIENCE = (30, 20_000)
 #: The largest ``max_iter`` accepted (a bounded step of 0.0005 crosses 50 km in it).
 MAX_ITER_LIMIT = 100_000_000
 
-_REAL = (int, float, np.integer, np.floating)
-
-
-def _is_real(value: Any) -> bool:
-    return isinstance(value, _REAL) and not isinstance(value, (bool, np.bool_))
-
 
 def _positive(name: str, value: Any) -> float:
     """A positive finite real number (not a string, a bool or a complex number)."""
-    number = float(value) if _is_real(value) else math.nan
-    if not math.isfinite(number) or number <= 0:
-        raise InvalidInputError(
-            f"`{name}` must be a positive number, got {value!r} ({type(value).__name__})"
-        )
-    return number
+    return check_positive(name, value, math.inf)
 
 
 def _count(name: str, value: Any, least: int, most: int | None = None) -> int:
     """An integer (an integral float is not one) in ``[least, most]``."""
-    ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
-    ok = ok and least <= value and (most is None or value <= most)
-    if not ok:
-        bound = f">= {least}" if most is None else f"in [{least}, {most:_}]"
-        raise InvalidInputError(f"`{name}` must be an integer {bound}, got {value!r}")
-    return int(value)
-
-
-def _flag(name: str, value: Any) -> bool:
-    """A bool (``numpy.bool_`` too); anything else is refused rather than read as truthy."""
-    if not isinstance(value, (bool, np.bool_)):
-        raise InvalidInputError(f"`{name}` must be True or False, got {value!r}")
-    return bool(value)
+    return check_int(name, value, least, most)
 
 
 def _method(name: str, value: Any) -> Method:
@@ -185,9 +163,9 @@ class SolveOptions:
             0,
             MAX_ITER_LIMIT,
         )
-        record = _flag("record", record)
+        record = check_bool("record", record)
         if backtrack is not None:
-            backtrack = _flag("backtrack", backtrack)
+            backtrack = check_bool("backtrack", backtrack)
         if not isinstance(engine, str) or engine not in ENGINES:
             raise InvalidInputError(f"unknown `engine` {engine!r}; known: {', '.join(ENGINES)}")
         restarts = _count("restarts", restarts, 0)
@@ -201,7 +179,7 @@ class SolveOptions:
             step_space=step_space,
             tol=tol,
             max_iter=max_iter,
-            joint_limits=_flag("joint_limits", joint_limits),
+            joint_limits=check_bool("joint_limits", joint_limits),
             backtrack=not bounded if backtrack is None else bool(backtrack),
             patience=_patience(patience, bounded, restarts),
             fallback=fallback,

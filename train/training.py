@@ -24,6 +24,7 @@ from typing import Any
 
 from ..envs import SELECT_IDS
 from ..models import InvalidInputError
+from ..models.checks import check_int
 
 __all__ = ["ALGOS", "TrainConfig", "train"]
 
@@ -90,17 +91,9 @@ def _check(config: TrainConfig) -> None:
     if config.algo not in ALGOS:
         raise InvalidInputError(f"unknown algo {config.algo!r}; known: {', '.join(ALGOS)}")
     for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes"):
-        value = getattr(config, name)
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise InvalidInputError(f"`{name}` must be an integer >= 1, got {value!r}")
-    if (
-        not isinstance(config.seed, int)
-        or not 0 <= config.seed <= 2**32 - 1 - 10_000 - config.n_envs
-    ):
-        raise InvalidInputError(
-            f"`seed` must be an integer in [0, 2**32 - 10 001 - n_envs] (validation uses seeds "
-            f"from seed + 10 000), got {config.seed!r}"
-        )
+        check_int(name, getattr(config, name), 1)
+    # the validation env uses seeds from seed + 10 000; NumPy's legacy seed stops at 2**32 - 1
+    check_int("seed", config.seed, 0, 2**32 - 1 - 10_000 - config.n_envs)
 
 
 def _algo_kwargs(config: TrainConfig) -> dict[str, Any]:
