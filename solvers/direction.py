@@ -43,8 +43,10 @@ def limited_direction(
     """:func:`method_direction` with an active set for the joint limits.
 
     A limited joint within ``atol`` of a bound that ``d`` pushes further out is locked: its
-    Jacobian column is zeroed and the direction recomputed without it. ``M = J J^T`` may be
-    passed precomputed.
+    Jacobian column is zeroed and the direction recomputed without it; a task row that the
+    locks leave without any free joint (the SCARA's z when its quill is locked) is dropped from
+    that recomputation, so the other rows are still solved. ``M = J J^T`` may be passed
+    precomputed.
 
     Returns:
         M, ok, d, u as :func:`method_direction`, and ``(k,)`` True where B was defined before
@@ -62,6 +64,29 @@ def limited_direction(
         lam = np.asarray(damping)
         lam_b = lam[rows] if lam.ndim else damping
         mm[rows], ok_b, d[rows], u[rows] = method_direction(meth, jb, e[rows], alpha, lam_b)
+        retry = ~ok_b & np.any(np.diagonal(mm[rows], axis1=-2, axis2=-1) == 0.0, axis=-1)
+        if retry.any():  # B undefined only because locking left a task row uncontrollable
+            sub = rows[retry]
+            lam_r = lam_b[retry] if np.ndim(lam_b) else lam_b
+            ok_b[retry], d[sub], u[sub] = _without_zero_rows(meth, jb[retry], e[sub], alpha, lam_r)
         past_limit[rows] = ok[rows] & ~ok_b
         ok[rows] = ok_b
     return mm, ok, d, u, past_limit
+
+
+def _without_zero_rows(
+    meth: Method, J: np.ndarray, e: np.ndarray, alpha: str | float, damping: float | np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """ok, d and u of the task without the rows of J that are zero (``diag(M) = 0``, dropped).
+
+    A zero row of ``J`` (every joint that moves that task coordinate is locked) makes
+    ``M = J J^T`` singular, so B of pinv, lm and mlm is undefined although the other rows are
+    solvable. B is formed from M with a 1 on the zero rows' diagonal, a block that neither
+    ``d = J^T B e`` nor ``u = M B e`` sees (the rows of J and M are zero there); the kernel does
+    the same (:func:`jacobian_ik.solvers.fast._direction`).
+    """
+    mm = J @ np.swapaxes(J, -1, -2)
+    zero = np.diagonal(mm, axis1=-2, axis2=-1) == 0.0
+    b, ok = meth.matrix(mm + zero[..., None, :] * np.eye(J.shape[-2]), alpha=alpha, damping=damping)
+    be = np.einsum("kij,kj->ki", b, e)
+    return ok, np.einsum("kji,kj->ki", J, be), np.einsum("kij,kj->ki", mm, be)

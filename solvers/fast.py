@@ -191,12 +191,14 @@ if nb is not None:
         return det > 0.0
 
     @nb.njit(cache=True, inline="always")
-    def _direction(J, e, lam, lm, cols, M, A, B, be, d, u):
+    def _direction(J, e, lam, lm, cols, M, A, B, be, d, u, drop):
         """d = J^T B e, u = M B e with B = (M + lam A)^-1 over the columns ``cols``; ok flag.
 
         ``M``, ``A``, ``B`` (m, m), ``be`` (m,) are work buffers (no allocation per call; arrays,
         not a tuple of them, which would cost reference counting per call). A is I (Levenberg)
         or diag(M) (``lm``). ``ok`` is ``det > 0`` and a finite ``B e``, as the numpy mask.
+        With ``drop`` (after locking), a zero row of J over ``cols`` is dropped: a 1 on its
+        diagonal, which neither d nor u sees (as :func:`.direction._without_zero_rows`).
         """
         m, n = J.shape
         _gram(J, cols, M)
@@ -204,6 +206,8 @@ if nb is not None:
             for k in range(m):
                 A[i, k] = M[i, k]
             A[i, i] += lam * (M[i, i] if lm else 1.0)
+            if drop and M[i, i] == 0.0:
+                A[i, i] = 1.0
         if m == 3:
             ok = _inverse3(A, B)
         elif m == 2:
@@ -337,9 +341,9 @@ if nb is not None:
         for _ in range(max_iter):
             lam = max(0.5 * err * err, tiny) if adaptive else damping
             cols[:] = True
-            ok = _direction(J, e, lam, lm, cols, M, A, B, be, d, u)
+            ok = _direction(J, e, lam, lm, cols, M, A, B, be, d, u, False)
             if joint_limits and _lock(q, d, lower, upper, limited, lock_atol, push_rtol, cols):
-                ok_b = _direction(J, e, lam, lm, cols, M, A, B, be, d, u)
+                ok_b = _direction(J, e, lam, lm, cols, M, A, B, be, d, u, True)
                 if ok and not ok_b:  # B defined before locking but not after: past a limit
                     status = LIMIT
                 ok = ok_b

@@ -143,6 +143,50 @@ def test_singular_start_is_reported_not_nan() -> None:
     assert np.all(np.isfinite(res.q)) and np.isfinite(res.error)
 
 
+@pytest.mark.parametrize("method", ["lm", "pinv", "mlm", "levenberg"])
+def test_a_lock_that_leaves_a_task_row_without_joints_drops_that_row(method: str) -> None:
+    """The SCARA's quill at its upper limit, pushed further by the error: locking it leaves the
+    task row it alone moves with a zero Jacobian row (M singular). The direction is then that of
+    the reduced problem (the other rows, the free joints), built here independently."""
+    from jacobian_ik.solvers import get_method, limited_direction
+
+    robot = load("scara")
+    q = np.array([[0.3, 0.5, robot.upper[2], 0.2]])
+    J = robot.jacobian(q)
+    free_row = np.all(J[0][:, [0, 1, 3]] == 0.0, axis=-1)
+    assert free_row.tolist() == [False, True, False]  # row 1 is the quill's alone
+    e = np.array([[0.01, 1e-3, 0.02]])  # e[1] > 0 pushes the quill up, out of its range
+    lam = 0.05
+    _, ok, d, u, past = limited_direction(get_method(method), robot, q, J, e, "a1", lam)
+    Jr = J[0][np.ix_([0, 2], [0, 1, 3])]
+    Mr = Jr @ Jr.T
+    B = {
+        "lm": np.linalg.inv(Mr + lam * np.diag(np.diag(Mr))),
+        "levenberg": np.linalg.inv(Mr + lam * np.eye(2)),
+        "pinv": np.linalg.inv(Mr),
+        "mlm": np.diag(1.0 / np.diag(Mr)),
+    }[method]
+    dr = Jr.T @ B @ e[0, [0, 2]]
+    assert ok.all() and not past.any()
+    np.testing.assert_allclose(d[0], [dr[0], dr[1], 0.0, dr[2]], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(u[0], [(Mr @ B @ e[0, [0, 2]])[0], 0.0, (Mr @ B @ e[0, [0, 2]])[1]])
+
+
+def test_goal_at_the_quill_limit_converges_on_both_engines() -> None:
+    """Regression (found by the long property run): SCARA goals whose quill coordinate is the
+    quill's limit, LM with tol 1e-9. The kernel locked the quill on a rounding-level push and
+    reported ``limit`` where the numpy engine converged; both now drop the row and converge."""
+    robot = load("scara")
+    rng = np.random.default_rng(9840687)
+    q0 = robot.random_q(rng, 6)
+    goal = robot.fk(robot.clip(q0 + rng.normal(0.0, 0.6, q0.shape)))
+    opts = {"method": "lm", "tol": 1e-9, "restarts": 0}
+    ours = solve(robot, q0, goal, engine="numba", **opts)
+    ref = solve(robot, q0, goal, engine="numpy", **opts)
+    assert (ours.status == "converged").all() and (ref.status == "converged").all()
+    assert np.all(np.linalg.norm(goal - robot.fk(ours.q), axis=-1) <= 1e-9)
+
+
 def test_bad_input_errors() -> None:
     """Unknown method/alpha/step space, alpha for a method without one, bad shapes, NaN goal
     and q0 outside the limits raise ValueErrors that name the parameter."""
