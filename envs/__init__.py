@@ -2,7 +2,7 @@
 
 Importing this module registers, for every robot of :data:`jacobian_ik.models.ROBOTS`, a reach
 env ``jacobian_ik/Reach-<Robot>-v0`` (with ``max_episode_steps`` and a native vector entry point)
-and a method-selector env ``jacobian_ik/MethodSelect-<Robot>-v0``
+and a method-selector env ``jacobian_ik/MethodSelect-<Robot>-v1`` (also a native vector entry point)
 (:mod:`jacobian_ik.envs.select_env`, baselines in :mod:`jacobian_ik.envs.gates`); ``<Robot>``
 is the robot's name capitalised:
 
@@ -31,6 +31,7 @@ from .reach import ReachEnv
 from .select_core import SelectCore
 from .select_env import MethodSelectEnv
 from .select_layout import SelectLayout
+from .select_vector import MethodSelectVectorEnv
 from .vector import ReachVectorEnv
 from .wrappers import RecordMethod, VectorRecordMethod
 
@@ -40,9 +41,11 @@ __all__ = [
     "GATES",
     "SELECT_DEFAULTS",
     "SELECT_IDS",
+    "VERSIONS",
     "GatePolicy",
     "JacobianPolicy",
     "MethodSelectEnv",
+    "MethodSelectVectorEnv",
     "ObsLayout",
     "ReachDefaults",
     "ReachEnv",
@@ -56,9 +59,13 @@ __all__ = [
 ]
 
 
+#: The current version of each env family (its Version History is in the class docstring).
+VERSIONS = {"Reach": 0, "MethodSelect": 1}
+
+
 def _env_id(task: str, robot: str) -> str:
-    """The registered id of ``task`` (``"Reach"``, ``"MethodSelect"``) for ``robot``, version 0."""
-    return f"jacobian_ik/{task}-{robot.capitalize()}-v0"
+    """The registered id of ``task`` (``"Reach"``, ``"MethodSelect"``) for ``robot``."""
+    return f"jacobian_ik/{task}-{robot.capitalize()}-v{VERSIONS[task]}"
 
 
 #: Registered reach ids by robot name (every robot of the registry, later ones too).
@@ -76,7 +83,7 @@ def _register(
     entry_point: str,
     vector_entry_point: str | None = None,
 ) -> None:
-    """Register ``jacobian_ik/<task>-<Robot>-v0`` once and record it in ``ids``."""
+    """Register ``jacobian_ik/<task>-<Robot>-v<k>`` once and record it in ``ids``."""
     ids[robot] = _env_id(task, robot)
     if ids[robot] not in gym.registry:
         gym.register(
@@ -106,6 +113,7 @@ def _register_ids(robot: RobotSpec) -> None:
             robot.name,
             robot.select.max_episode_steps,
             entry_point="jacobian_ik.envs.select_env:MethodSelectEnv",
+            vector_entry_point="jacobian_ik.envs.select_vector:MethodSelectVectorEnv",
         )
 
 

@@ -15,6 +15,11 @@ and mLM move the end effector by very different lengths (their ``|u| / |d|`` dif
 ratio of the singular values), and on the planar arms, whose Jacobian scale changes by an order of
 magnitude across the workspace, a fixed joint step is either far too short or overshoots.
 ``step_space="joint"`` and ``step=None`` (the full step of ``solve()``) are kept as options.
+
+Engines: the numpy code here is the reference; :mod:`.select_fast` runs the same arithmetic
+compiled (the transpose and mLM; the analytic kinematics) and the tests require both to agree bit
+for bit. Every product is summed in index order for that reason
+(:func:`jacobian_ik.solvers.direction.gram`, ``dot``); the logarithms are numpy's in both.
 """
 
 from __future__ import annotations
@@ -23,15 +28,22 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..models import MAX_ABS, Robot
+from ..models import MAX_ABS, InvalidInputError, Robot
 from ..solvers import adaptive_damping, get_method, limited_direction, step_coefficient
+from ..solvers.direction import dot, gram
 from ..solvers.paper.complexity import iteration_ops
 from ..solvers.step import check_step
 from .rewards import log_progress
 from .sampling import task_error
+from .select_fast import SelectKernel, supported
 from .select_layout import SelectLayout
+from .validation import check_choice
 
-__all__ = ["LIMIT_ATOL", "SelectCore"]
+__all__ = ["ENGINES", "LIMIT_ATOL", "SelectCore"]
+
+#: ``engine`` values: the compiled kernel where it applies (``"auto"``), always (``"numba"``,
+#: refused naming what keeps it from running) or never (``"numpy"``, the reference).
+ENGINES = ("auto", "numba", "numpy")
 
 #: A limited joint within this of a limit counts as at the limit.
 LIMIT_ATOL = 1e-9
@@ -47,6 +59,11 @@ class SelectCore:
         step_space: ``"task"`` (bound ``|xi u|``) or ``"joint"`` (bound ``|xi d|``).
         tolerance: Success threshold on ``|e|``.
         alpha: alpha of approx1/approx2 in the action set.
+        engine: ``"auto"``, ``"numba"`` or ``"numpy"`` (:data:`ENGINES`).
+
+    State (arrays over the ``N`` tasks): ``q``, ``goal``, ``x``, ``e``, ``dist``, ``M`` and each
+    method's direction ``d (N, k, n)``, predicted motion ``u (N, k, m)`` and coefficient
+    ``xi (N, k)``.
     """
 
     def __init__(
@@ -57,11 +74,13 @@ class SelectCore:
         step_space: str,
         tolerance: float,
         alpha: str | float = "a1",
+        engine: str = "auto",
     ) -> None:
         self.robot = robot
         self.methods = tuple(methods)
         self.meths = [get_method(name) for name in self.methods]
         check_step(step, step_space)
+        check_choice("engine", engine, ENGINES)
         self.h, self.step_space = step, step_space
         self.tolerance = tolerance
         self.alpha = alpha
@@ -70,28 +89,65 @@ class SelectCore:
         self.ops = np.array([iteration_ops(name, robot.n, robot.m) for name in self.methods])
         #: Reference cost of one iteration (the cheapest method in the set).
         self.ops_ref = float(self.ops.min())
+        missing = supported(robot, self.methods) if engine != "numpy" else ["numpy"]
+        if engine == "numba" and missing:
+            raise InvalidInputError(f'`engine`="numba" cannot run: {"; ".join(missing)}')
+        #: The compiled arithmetic, or None (the numpy reference runs).
+        self.kernel = (
+            None
+            if missing
+            else SelectKernel(robot, self.methods, step, step_space, self.layout, LIMIT_ATOL)
+        )
         self.set_tasks(robot.home[None], robot.fk(robot.home[None]))
 
     def set_tasks(self, q0: np.ndarray, goal: np.ndarray) -> None:
         """Start ``N`` tasks: ``q0 (N, n)`` and ``goal (N, m)``."""
-        self.q = np.array(q0, dtype=float).reshape(-1, self.robot.n)
-        self.goal = np.array(goal, dtype=float).reshape(-1, self.robot.m)
-        self.last_action = np.full(self.q.shape[0], -1)
-        self.last_progress = np.zeros(self.q.shape[0])
-        self._evaluate()
-
-    def _evaluate(self) -> None:
-        """Kinematics at ``q`` and every method's candidate step."""
-        robot, n_tasks = self.robot, self.q.shape[0]
-        x, jac = robot.fk_jacobian(self.q)
-        self.x = x
-        self.e = task_error(x, self.goal, robot.angular_task)
-        self.dist = np.sqrt(np.sum(self.e * self.e, axis=-1))
-        lam = adaptive_damping(self.dist)  # levenberg/lm: as solve()
+        robot = self.robot
+        self.q = np.array(q0, dtype=float).reshape(-1, robot.n)
+        self.goal = np.array(goal, dtype=float).reshape(-1, robot.m)
+        n_tasks = self.q.shape[0]
+        self.x = np.zeros((n_tasks, robot.m))
+        self.e = np.zeros((n_tasks, robot.m))
+        self.dist = np.zeros(n_tasks)
+        self.M = np.zeros((n_tasks, robot.m, robot.m))
         self.d = np.zeros((n_tasks, self.k, robot.n))
         self.u = np.zeros((n_tasks, self.k, robot.m))
         self.xi = np.zeros((n_tasks, self.k))
-        self.M = jac @ np.swapaxes(jac, -1, -2)
+        #: The observation blocks that need no logarithm (float64, before clipping).
+        self.blocks = np.zeros((n_tasks, self.layout.size))
+        self.last_action = np.full(n_tasks, -1)
+        self.last_progress = np.zeros(n_tasks)
+        self._evaluate()
+
+    def reset_rows(self, rows: np.ndarray, q0: np.ndarray, goal: np.ndarray) -> None:
+        """Start new tasks in ``rows`` (``q0 (r, n)``, ``goal (r, m)``); the others keep theirs."""
+        rows = np.asarray(rows, dtype=np.int64)
+        self.q[rows], self.goal[rows] = q0, goal
+        self.last_action[rows] = -1
+        self.last_progress[rows] = 0.0
+        self._evaluate(rows)
+
+    def _state(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+        return (self.q, self.goal, self.x, self.e, self.dist, self.M), (
+            self.d,
+            self.u,
+            self.xi,
+            self.blocks,
+        )
+
+    def _evaluate(self, rows: np.ndarray | None = None) -> None:
+        """Kinematics at ``q`` and every method's candidate step (of ``rows``; all if None)."""
+        if self.kernel is not None:
+            todo = np.arange(self.q.shape[0]) if rows is None else rows
+            self.kernel.evaluate(todo, *self._state())
+            return
+        robot, n_tasks = self.robot, self.q.shape[0]  # numpy: every row (the same numbers)
+        x, jac = robot.fk_jacobian(self.q)
+        self.x[:] = x
+        self.e[:] = task_error(x, self.goal, robot.angular_task)
+        self.dist[:] = np.sqrt(dot(self.e, self.e))
+        lam = adaptive_damping(self.dist)  # levenberg/lm: as solve()
+        self.M[:] = gram(jac)
         for i, meth in enumerate(self.meths):
             mm, ok, d, u, _ = limited_direction(
                 meth, robot, self.q, jac, self.e, self.alpha, lam, atol=LIMIT_ATOL, M=self.M
@@ -100,42 +156,51 @@ class SelectCore:
             xi = step_coefficient(self.e, d, u, scale, self.h, self.step_space)
             self.d[:, i], self.u[:, i] = d, u
             self.xi[:, i] = np.where(ok, xi, 0.0)
+        self._numpy_blocks(np.arange(n_tasks))
 
-    def predicted_ascent(self) -> np.ndarray:
-        """``(N, k)`` True where method k's direction points uphill: ``<e, u_k> <= 0``."""
-        return np.einsum("nj,nkj->nk", self.e, self.u) <= 0.0
-
-    def observe(self) -> np.ndarray:
-        """Observations ``(N, size)`` float32 (see :class:`SelectLayout`)."""
+    def _numpy_blocks(self, rows: np.ndarray) -> None:
+        """The log-free observation blocks (the reference of the kernel's ``_blocks``)."""
         lay, robot = self.layout, self.robot
-        n_tasks = self.q.shape[0]
-        obs = np.zeros((n_tasks, lay.size))
-        dist = np.maximum(self.dist, 1e-300)
-        obs[:, lay.slices["direction"]] = self.e / dist[:, None]
-        obs[:, lay.slices["log_error"]] = np.clip(np.log10(dist / self.tolerance), -2.0, 6.0)[
-            :, None
-        ]
-        tr = np.trace(self.M, axis1=-2, axis2=-1)
-        trs = np.maximum(tr, 1e-300)[:, None]
-        obs[:, lay.slices["diag"]] = np.diagonal(self.M, axis1=-2, axis2=-1) / trs
-        obs[:, lay.slices["offdiag"]] = self.M[:, lay.iu[0], lay.iu[1]] / trs
-        obs[:, lay.slices["log_trace"]] = np.clip(np.log10(np.maximum(tr, 1e-8)), -8.0, 8.0)[
-            :, None
-        ]
-        eu = np.einsum("nj,nkj->nk", self.e, self.u)
-        unorm = np.linalg.norm(self.u, axis=-1)
+        obs = np.zeros((rows.size, lay.size))
+        e, u, xi, M, q = self.e[rows], self.u[rows], self.xi[rows], self.M[rows], self.q[rows]
+        dist = np.maximum(self.dist[rows], 1e-300)
+        obs[:, lay.slices["direction"]] = e / dist[:, None]
+        trs = np.maximum(np.trace(M, axis1=-2, axis2=-1), 1e-300)[:, None]
+        obs[:, lay.slices["diag"]] = np.diagonal(M, axis1=-2, axis2=-1) / trs
+        obs[:, lay.slices["offdiag"]] = M[:, lay.iu[0], lay.iu[1]] / trs
+        eu = dot(e[:, None, :], u)
+        unorm = np.sqrt(dot(u, u))
         good = unorm > 1e-300
         obs[:, lay.slices["cosine"]] = np.where(
             good, eu / np.maximum(unorm * dist[:, None], 1e-300), 0.0
         )
-        rem = self.e[:, None, :] - self.xi[..., None] * self.u
-        obs[:, lay.slices["remaining"]] = np.linalg.norm(rem, axis=-1) / dist[:, None]
+        rem = e[:, None, :] - xi[..., None] * u
+        obs[:, lay.slices["remaining"]] = np.sqrt(dot(rem, rem)) / dist[:, None]
         obs[:, lay.slices["uphill"]] = eu <= 0.0
-        qr = self.q[:, lay.rev]
+        qr = q[:, lay.rev]
         obs[:, lay.slices["cos"]] = np.cos(qr)
         obs[:, lay.slices["sin"]] = np.sin(qr)
         lo, hi = robot.lower[lay.lim], robot.upper[lay.lim]
-        obs[:, lay.slices["limited"]] = 2.0 * (self.q[:, lay.lim] - lo) / (hi - lo) - 1.0
+        obs[:, lay.slices["limited"]] = 2.0 * (q[:, lay.lim] - lo) / (hi - lo) - 1.0
+        self.blocks[rows] = obs
+
+    def predicted_ascent(self) -> np.ndarray:
+        """``(N, k)`` True where method k's direction points uphill: ``<e, u_k> <= 0``."""
+        return dot(self.e[:, None, :], self.u) <= 0.0
+
+    def observe(self) -> np.ndarray:
+        """Observations ``(N, size)`` float32 (see :class:`SelectLayout`)."""
+        lay = self.layout
+        n_tasks = self.q.shape[0]
+        obs = self.blocks.copy()
+        dist = np.maximum(self.dist, 1e-300)
+        obs[:, lay.slices["log_error"]] = np.clip(np.log10(dist / self.tolerance), -2.0, 6.0)[
+            :, None
+        ]
+        tr = np.trace(self.M, axis1=-2, axis2=-1)
+        obs[:, lay.slices["log_trace"]] = np.clip(np.log10(np.maximum(tr, 1e-8)), -8.0, 8.0)[
+            :, None
+        ]
         onehot = np.zeros((n_tasks, self.k))
         started = self.last_action >= 0
         onehot[np.flatnonzero(started), self.last_action[started]] = 1.0
@@ -152,18 +217,21 @@ class SelectCore:
             ``ascended`` (the distance grew), ``predicted_ascent`` (``<e, u> <= 0`` for the
             chosen method before the step) and ``ops`` (:func:`iteration_ops`).
         """
-        rows = np.arange(self.q.shape[0])
-        a = np.asarray(actions, dtype=int).reshape(-1)
-        uphill = self.predicted_ascent()[rows, a]
-        dq = self.xi[rows, a, None] * self.d[rows, a]
-        if active is not None:
-            dq = np.where(np.asarray(active, dtype=bool)[:, None], dq, 0.0)
-        prev = self.dist
-        q_new = self.robot.clip(self.q + dq)
-        # a near-singular method's joint motion beyond MAX_ABS is not taken (as in solve())
-        wild = ~np.all(np.abs(q_new) <= MAX_ABS, axis=-1)
-        self.q = np.where(wild[:, None], self.q, q_new)
-        self._evaluate()
+        n_tasks = self.q.shape[0]
+        a = np.asarray(actions, dtype=np.int64).reshape(-1)
+        on = np.ones(n_tasks, dtype=bool) if active is None else np.asarray(active, dtype=bool)
+        prev = self.dist.copy()
+        if self.kernel is not None:
+            uphill = self.kernel.step(np.ascontiguousarray(a), on, *self._state())
+        else:
+            rows = np.arange(n_tasks)
+            uphill = self.predicted_ascent()[rows, a]
+            dq = np.where(on[:, None], self.xi[rows, a, None] * self.d[rows, a], 0.0)
+            q_new = self.robot.clip(self.q + dq)
+            # a near-singular method's joint motion beyond MAX_ABS is not taken (as in solve())
+            wild = ~np.all(np.abs(q_new) <= MAX_ABS, axis=-1)
+            self.q[:] = np.where(wild[:, None], self.q, q_new)
+            self._evaluate()
         progress = log_progress(prev, self.dist, self.tolerance)
         self.last_action = a.copy()
         self.last_progress = progress

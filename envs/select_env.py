@@ -84,6 +84,13 @@ class MethodSelectEnv(TrailRendering, gym.Env):
 
     ## Version History
 
+    * v1 (0.3.0): a compiled engine (``engine="auto"``: :mod:`jacobian_ik.envs.select_fast`
+      for the transpose and mLM on the analytic kinematics, the numpy core otherwise) and a
+      native vector entry point (:class:`jacobian_ik.envs.MethodSelectVectorEnv`). For both
+      engines to agree bit for bit, every product is now summed in index order: observations
+      and rewards differ from v0 in the last bits (and so may an episode's length where a step
+      sits on a threshold). A lock that leaves a task row without free joints drops that row
+      (it made B undefined before: no move). Same spaces, step rule and reward.
     * v0: Initial version: the paper's methods as a ``Discrete`` action set, the task-space
       bounded step rule, the :class:`SelectLayout` observation and the progress-minus-cost reward.
       Since issue 11 (same behaviour for valid input, so still v0) these are rejected with an
@@ -109,6 +116,8 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         render_mode: None or ``"rgb_array"`` (the reach env's MuJoCo frame with the trail).
         width: Frame width [px].
         height: Frame height [px].
+        engine: ``"auto"`` (compiled where it applies), ``"numba"`` (refused, naming why, where
+            it does not) or ``"numpy"`` (the reference).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}  # type: ignore[misc]
@@ -129,6 +138,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
+        engine: str = "auto",
     ) -> None:
         reach, defaults = reach_defaults(robot), select_defaults(robot)
         check_choice("backend", backend, BACKENDS)
@@ -155,7 +165,10 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         self.robot = load(robot, backend=backend)
         #: Bounds of goals passed as reset options (the reach env's observation bounds).
         self.task_high = task_bounds(self.robot, reach.workspace)
-        self.core = SelectCore(self.robot, methods, step_value, step_space, self.tolerance, alpha)
+        self.core = SelectCore(
+            self.robot, methods, step_value, step_space, self.tolerance, alpha, engine=engine
+        )
+        self.engine = engine
         self.layout = self.core.layout
         self.observation_space = self.layout.space
         self.action_space = spaces.Discrete(len(methods))

@@ -40,6 +40,7 @@ __all__ = [
     "check_distance",
     "check_goal",
     "check_index",
+    "check_indices",
     "check_int",
     "check_mask",
     "check_methods",
@@ -123,16 +124,20 @@ def check_action(action: Any, shape: tuple[int, ...]) -> np.ndarray:
 
 def check_index(action: Any, k: int) -> int:
     """A discrete ``action``: an integer of shape ``()`` in ``[0, k)`` (no float, no bool)."""
+    return int(check_indices(action, k, ()))
+
+
+def check_indices(action: Any, k: int, shape: tuple[int, ...]) -> np.ndarray:
+    """Discrete actions: integers of ``shape`` in ``[0, k)`` (no float, no bool), as int64."""
     arr = np.asarray(action) if not isinstance(action, str) else None
-    if arr is None or arr.dtype.kind not in "iu" or arr.shape != ():
+    what = "an integer of shape ()" if shape == () else f"integers of shape {shape}"
+    if arr is None or arr.dtype.kind not in "iu" or arr.shape != shape:
         raise InvalidInputError(
-            f"`action` must be an integer of shape () in [0, {k}) (floats and bools are "
-            f"rejected), got {action!r}"
+            f"`action` must be {what} in [0, {k}) (floats and bools are rejected), got {action!r}"
         )
-    a = int(arr)
-    if not 0 <= a < k:
+    if not np.all((arr >= 0) & (arr < k)):
         raise InvalidInputError(f"`action` must be in [0, {k}), got {action!r}")
-    return a
+    return arr.astype(np.int64)
 
 
 def check_distance(value: Any) -> tuple[float, float]:

@@ -8,7 +8,31 @@ from ..models import Robot
 from .methods import Method
 from .rules import LOCK_ATOL, LOCK_PUSH_RTOL
 
-__all__ = ["limited_direction", "method_direction"]
+__all__ = ["dot", "gram", "limited_direction", "matvec", "method_direction", "tmatvec"]
+
+
+# Products summed in index order (an elementwise product reduced over its contiguous last axis,
+# which numpy sums left to right for these short axes, measured bit for bit): the compiled
+# kernels (:mod:`.fast`, :mod:`jacobian_ik.envs.select_fast`) repeat exactly these sums, whereas
+# ``@`` and ``einsum`` reorder them (BLAS, FMA, SIMD), which changes the last bits.
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``sum_i a_i b_i`` over the last axis, in index order."""
+    return np.sum(a * b, axis=-1)
+
+
+def gram(J: np.ndarray) -> np.ndarray:
+    """``M = J J^T`` ``(..., m, m)`` of ``J (..., m, n)``, each entry summed in index order."""
+    return np.sum(J[..., :, None, :] * J[..., None, :, :], axis=-1)
+
+
+def matvec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``A v`` ``(..., p)`` of ``A (..., p, q)`` and ``v (..., q)``, in index order."""
+    return np.sum(A * v[..., None, :], axis=-1)
+
+
+def tmatvec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``A^T v`` ``(..., q)`` of ``A (..., p, q)`` and ``v (..., p)``, in index order."""
+    return np.sum(np.multiply(np.swapaxes(A, -1, -2), v[..., None, :], order="C"), axis=-1)
 
 
 def method_direction(
@@ -23,10 +47,10 @@ def method_direction(
 
     ``M = J J^T`` is computed unless given (callers that try several methods on one J pass it).
     """
-    mm = J @ np.swapaxes(J, -1, -2) if M is None else M.copy()
+    mm = gram(J) if M is None else M.copy()
     b, ok = meth.matrix(mm, alpha=alpha, damping=damping)
-    be = np.einsum("kij,kj->ki", b, e)
-    return mm, ok, np.einsum("kji,kj->ki", J, be), np.einsum("kij,kj->ki", mm, be)
+    be = matvec(b, e)
+    return mm, ok, tmatvec(J, be), matvec(mm, be)
 
 
 def limited_direction(
@@ -81,12 +105,16 @@ def _without_zero_rows(
 
     A zero row of ``J`` (every joint that moves that task coordinate is locked) makes
     ``M = J J^T`` singular, so B of pinv, lm and mlm is undefined although the other rows are
-    solvable. B is formed from M with a 1 on the zero rows' diagonal, a block that neither
-    ``d = J^T B e`` nor ``u = M B e`` sees (the rows of J and M are zero there); the kernel does
+    solvable. B is formed from M with the mean of the other diagonal entries on the zero rows'
+    diagonal (so scale-free tests such as pinv's keep their meaning), a block that neither
+    ``d = J^T B e`` nor ``u = M B e`` sees (the rows of J and M are zero there); the kernels do
     the same (:func:`jacobian_ik.solvers.fast._direction`).
     """
-    mm = J @ np.swapaxes(J, -1, -2)
-    zero = np.diagonal(mm, axis1=-2, axis2=-1) == 0.0
-    b, ok = meth.matrix(mm + zero[..., None, :] * np.eye(J.shape[-2]), alpha=alpha, damping=damping)
-    be = np.einsum("kij,kj->ki", b, e)
-    return ok, np.einsum("kji,kj->ki", J, be), np.einsum("kij,kj->ki", mm, be)
+    mm = gram(J)
+    diag = np.diagonal(mm, axis1=-2, axis2=-1)
+    zero = diag == 0.0
+    fill = np.sum(diag, axis=-1) / np.maximum(np.sum(~zero, axis=-1), 1)  # their mean scale
+    filled = mm + (zero * fill[..., None])[..., None, :] * np.eye(J.shape[-2])
+    b, ok = meth.matrix(filled, alpha=alpha, damping=damping)
+    be = matvec(b, e)
+    return ok, tmatvec(J, be), matvec(mm, be)

@@ -191,23 +191,34 @@ if nb is not None:
         return det > 0.0
 
     @nb.njit(cache=True, inline="always")
+    def _fill(M):
+        """The mean of the nonzero diagonal entries of M (the numpy engine's fill of the rows a
+        lock leaves without joints)."""
+        tr, free = 0.0, 0
+        for i in range(M.shape[0]):
+            tr += M[i, i]
+            free += M[i, i] != 0.0
+        return tr / max(free, 1)
+
+    @nb.njit(cache=True, inline="always")
     def _direction(J, e, lam, lm, cols, M, A, B, be, d, u, drop):
         """d = J^T B e, u = M B e with B = (M + lam A)^-1 over the columns ``cols``; ok flag.
 
         ``M``, ``A``, ``B`` (m, m), ``be`` (m,) are work buffers (no allocation per call; arrays,
         not a tuple of them, which would cost reference counting per call). A is I (Levenberg)
         or diag(M) (``lm``). ``ok`` is ``det > 0`` and a finite ``B e``, as the numpy mask.
-        With ``drop`` (after locking), a zero row of J over ``cols`` is dropped: a 1 on its
-        diagonal, which neither d nor u sees (as :func:`.direction._without_zero_rows`).
+        With ``drop`` (after locking), a zero row of J over ``cols`` is dropped: the mean of the
+        other diagonal entries on its diagonal, which neither d nor u sees (as
+        :func:`.direction._without_zero_rows`).
         """
         m, n = J.shape
         _gram(J, cols, M)
+        fill = _fill(M) if drop else 0.0
         for i in range(m):
             for k in range(m):
                 A[i, k] = M[i, k]
-            A[i, i] += lam * (M[i, i] if lm else 1.0)
-            if drop and M[i, i] == 0.0:
-                A[i, i] = 1.0
+            mii = fill if drop and M[i, i] == 0.0 else M[i, i]
+            A[i, i] = mii + lam * (mii if lm else 1.0)
         if m == 3:
             ok = _inverse3(A, B)
         elif m == 2:

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..models import InvalidInputError
+from .direction import dot
 from .rules import TINY
 
 __all__ = ["STEP_SPACES", "check_step", "step_coefficient"]
@@ -57,12 +58,13 @@ def step_coefficient(
     Returns:
         ``xi`` of shape ``(N,)``, finite and non-negative.
     """
-    eu = np.einsum("...i,...i->...", e, u)
-    uu = np.einsum("...i,...i->...", u, u)
+    eu = dot(e, u)
+    uu = dot(u, u)
     xi_star = np.where((eu > 0) & (uu > TINY), eu / np.maximum(uu, TINY), 0.0)
     if step is None:
         assert scale is not None, "the full step needs the method's scale"
         return np.minimum(scale, xi_star)
-    length = np.linalg.norm(d if step_space == "joint" else u, axis=-1)
+    v = d if step_space == "joint" else u
+    length = np.sqrt(dot(v, v))
     bound = np.where(length > TINY, step / np.maximum(length, TINY), 0.0)
     return np.minimum(bound, xi_star)

@@ -211,6 +211,12 @@ def _add_train(sub) -> None:
     p.add_argument("--cost", default="iterations", choices=("iterations", "flops"))
     p.add_argument("--methods", default=None, help="action set, e.g. transpose,mlm (default)")
     p.add_argument("--step", type=positive_float, default=None, help="task-space step bound h")
+    p.add_argument(
+        "--vec-env",
+        default="native",
+        choices=("native", "dummy"),
+        help="native: the compiled vector env (default); dummy: SB3's DummyVecEnv, same episodes",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_lazy("train"))
 

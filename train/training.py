@@ -1,10 +1,12 @@
 """Training the selector (``jacobian-ik train``): when to use modified LM, when the transpose.
 
-Stable-Baselines3 trains PPO (default) or DQN on ``jacobian_ik/MethodSelect-<Robot>-v0``
-(:class:`jacobian_ik.envs.MethodSelectEnv`) with SB3's own pieces: ``make_vec_env`` (DummyVecEnv;
-on 2 cores it is as fast as SubprocVecEnv), ``EvalCallback`` (periodic validation on separately
-seeded tasks, keeps the best model), ``CheckpointCallback``, TensorBoard logging and the
-progress bar. ``torch`` runs single-threaded (with two threads and another process on the other
+Stable-Baselines3 trains PPO (default) or DQN on ``jacobian_ik/MethodSelect-<Robot>-v1``
+(:class:`jacobian_ik.envs.MethodSelectEnv`) with SB3's own pieces: the envs are the native vector
+env behind SB3's ``VecEnv`` interface (:mod:`jacobian_ik.train.vec_env`, one compiled call per
+step for all envs; ``vec_env="dummy"`` gives SB3's ``make_vec_env`` DummyVecEnv of single envs,
+the same episodes), ``VecMonitor``, ``EvalCallback`` (periodic validation on separately seeded
+tasks, keeps the best model), ``CheckpointCallback``, TensorBoard logging and the progress bar.
+``torch`` runs single-threaded (with two threads and another process on the other
 core, PPO's update became 15-35x slower on this kind of machine).
 
 The output directory holds ``model.zip`` (the checkpoint with the best validation return, which
@@ -26,9 +28,12 @@ from ..envs import SELECT_IDS
 from ..models import InvalidInputError
 from ..models.checks import check_int
 
-__all__ = ["ALGOS", "TrainConfig", "train"]
+__all__ = ["ALGOS", "VEC_ENVS", "TrainConfig", "train"]
 
 ALGOS = ("ppo", "dqn")
+
+#: How the training envs are vectorised: the native vector env (default) or SB3's DummyVecEnv.
+VEC_ENVS = ("native", "dummy")
 
 #: PPO settings used for the shipped models (SB3 defaults except where noted).
 PPO_KWARGS: dict[str, Any] = {
@@ -62,6 +67,7 @@ class TrainConfig:
     n_envs: int = 8
     eval_freq: int = 25_000
     eval_episodes: int = 100
+    vec_env: str = "native"
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     command: str = ""
@@ -90,6 +96,8 @@ def _check(config: TrainConfig) -> None:
         raise InvalidInputError(f"unknown robot {config.robot!r}; known: {', '.join(SELECT_IDS)}")
     if config.algo not in ALGOS:
         raise InvalidInputError(f"unknown algo {config.algo!r}; known: {', '.join(ALGOS)}")
+    if config.vec_env not in VEC_ENVS:
+        raise InvalidInputError(f"unknown vec_env {config.vec_env!r}; known: {', '.join(VEC_ENVS)}")
     for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes"):
         check_int(name, getattr(config, name), 1)
     # the validation env uses seeds from seed + 10 000; NumPy's legacy seed stops at 2**32 - 1
@@ -157,14 +165,17 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
     from stable_baselines3 import DQN, PPO
     from stable_baselines3.common.env_util import make_vec_env
 
+    from .vec_env import make_vec
+
     _check(config)
     torch.set_num_threads(1)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     env_id = SELECT_IDS[config.robot]
     kwargs = dict(config.env_kwargs)
-    env = make_vec_env(env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=kwargs)
-    eval_env = make_vec_env(env_id, n_envs=1, seed=config.seed + 10_000, env_kwargs=kwargs)
+    maker = make_vec if config.vec_env == "native" else make_vec_env
+    env = maker(env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=kwargs)
+    eval_env = maker(env_id, n_envs=1, seed=config.seed + 10_000, env_kwargs=kwargs)
     config.algo_kwargs = _algo_kwargs(config)
     cls = PPO if config.algo == "ppo" else DQN
     model = cls(

@@ -23,6 +23,8 @@ def command_line(config: TrainConfig, out: str | Path) -> str:
         f"--eval-freq {config.eval_freq}",
         f"--eval-episodes {config.eval_episodes}",
     ]
+    if config.vec_env != "native":
+        parts.append(f"--vec-env {config.vec_env}")
     kw = config.env_kwargs
     if "cost" in kw:
         parts.append(f"--cost {kw['cost']}")
@@ -65,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
         n_envs=int(args.n_envs),
         eval_freq=int(args.eval_freq),
         eval_episodes=int(args.eval_episodes),
+        vec_env=args.vec_env,
         env_kwargs=_env_kwargs(args),
     )
     _check_env(config.robot, config.env_kwargs)

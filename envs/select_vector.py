@@ -1,0 +1,200 @@
+"""A native vector version of the method-selector env: all tasks in one :class:`SelectCore`."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numpy.typing import ArrayLike
+
+from ..models import InvalidInputError
+from .rewards import select_reward
+from .sampling import sample_goal
+from .select_core import SelectCore
+from .select_env import RESET_OPTIONS, MethodSelectEnv
+from .validation import (
+    check_indices,
+    check_int,
+    check_mask,
+    check_options,
+    check_seeds,
+    check_task_options,
+)
+
+__all__ = ["MAX_ENVS", "VECTOR_RESET_OPTIONS", "MethodSelectVectorEnv"]
+
+#: The keys ``reset(options=...)`` of the vector env accepts.
+VECTOR_RESET_OPTIONS = (*RESET_OPTIONS, "reset_mask")
+
+#: Largest accepted ``num_envs``.
+MAX_ENVS = 10_000_000
+
+#: The step infos that only a step (not a reset) gives.
+_STEP_INFOS = ("method", "ascended", "predicted_ascent", "ops")
+
+
+class MethodSelectVectorEnv(VectorEnv):
+    """``num_envs`` selector envs stepped in lockstep, with the semantics of
+    ``SyncVectorEnv([TimeLimit(MethodSelectEnv(...))] * num_envs)``.
+
+    One :class:`SelectCore` holds every task, so a step is one compiled call for all of them
+    (``engine="auto"``, :mod:`jacobian_ik.envs.select_fast`) plus a few numpy operations over
+    the batch. Autoreset is ``NEXT_STEP`` (Gymnasium's default): the step after an episode ends
+    resets that sub-env and ignores its action (reward 0, not terminated or truncated).
+    ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i``, so sub-env ``i`` replays exactly the
+    episodes of ``gym.make(id)`` reset with seed ``s + i``; the tests require equality with
+    ``SyncVectorEnv`` bit for bit.
+
+    Args:
+        num_envs: Number of sub-envs.
+        max_episode_steps: Truncate episodes after this many steps (None: never).
+        **kwargs: The keyword arguments of :class:`MethodSelectEnv` (``robot``, ``methods``,
+            ``engine``, ...); ``render_mode`` is not supported here (render a single env).
+
+    Reset options: ``q0`` ``(n,)`` or ``(num_envs, n)``, ``goal`` ``(m,)`` or ``(num_envs, m)``
+    and ``reset_mask`` ``(num_envs,)`` bool; any other key raises. Everything is validated
+    before any sub-env changes: a raise leaves the vector env as it was.
+
+    ``infos`` hold ``distance``, ``is_success`` and ``q`` per sub-env and, after a step,
+    ``method``, ``ascended``, ``predicted_ascent`` and ``ops`` (each with its ``_key`` mask,
+    False on the sub-envs that were reset instead of stepped).
+
+    ## Version History
+
+    * v1: Initial version: the vector entry point of the ``jacobian_ik/MethodSelect-*-v1`` ids.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {  # type: ignore[misc]
+        "render_modes": [],
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any
+    ) -> None:
+        num_envs = check_int("num_envs", num_envs, 1, MAX_ENVS)
+        if max_episode_steps is not None:
+            max_episode_steps = check_int("max_episode_steps", max_episode_steps, 1)
+        if kwargs.get("render_mode") is not None:
+            raise InvalidInputError(
+                "`render_mode`: the selector's vector env does not render; render a single env"
+            )
+        self.template = t = MethodSelectEnv(**kwargs)
+        self.num_envs = num_envs
+        self.max_episode_steps = max_episode_steps
+        self.render_mode = None
+        self.robot, self.methods, self.tolerance = t.robot, t.methods, t.tolerance
+        self.robot_name, self.backend, self.engine = t.robot_name, t.backend, t.engine
+        self.single_observation_space = t.observation_space
+        self.single_action_space = t.action_space
+        self.observation_space = batch_space(t.observation_space, num_envs)
+        self.action_space = batch_space(t.action_space, num_envs)
+        c = t.core
+        self.core = SelectCore(
+            t.robot, t.methods, c.h, c.step_space, t.tolerance, c.alpha, engine=t.engine
+        )
+        self.layout = self.core.layout
+        home = self.robot.home
+        self.core.set_tasks(
+            np.tile(home, (num_envs, 1)), self.robot.fk(np.tile(home, (num_envs, 1)))
+        )
+        self.step_costs, self.cost_weight = t.step_costs(), t.cost_weight
+        self.elapsed = np.zeros(num_envs, dtype=int)
+        self._autoreset = np.zeros(num_envs, dtype=bool)
+        self._rngs: list[np.random.Generator] | None = None
+
+    def _draw(
+        self, rows: np.ndarray, rngs: list[np.random.Generator], q0: Any, goal: Any
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """New tasks of ``rows``, drawn as :meth:`MethodSelectEnv.reset` does."""
+        t, robot = self.template, self.robot
+        qs, goals = np.empty((rows.size, robot.n)), np.empty((rows.size, robot.m))
+        for r, i in enumerate(rows):
+            qs[r] = robot.random_q(rngs[i]) if q0 is None else q0[i]
+            goals[r] = (
+                goal[i]
+                if goal is not None
+                else sample_goal(
+                    robot, rngs[i], qs[r], robot.fk(qs[r]), t.goal_distance, t.goal_spread
+                )
+            )
+        return qs, goals
+
+    def _info(
+        self, stepped: np.ndarray | None = None, facts: Any = None, a: Any = None
+    ) -> dict[str, Any]:
+        core, k = self.core, self.num_envs
+        info: dict[str, Any] = {
+            "distance": core.dist.copy(),
+            "is_success": core.dist <= self.tolerance,
+            "q": core.q.copy(),
+        }
+        for key in list(info):
+            info[f"_{key}"] = np.ones(k, dtype=bool)
+        if stepped is not None and stepped.any():  # (no key at all if none was stepped)
+            # the reset sub-envs have none of these: None / 0 / False, as SyncVectorEnv fills
+            info["method"] = np.where(stepped, np.array(self.methods, dtype=object)[a], None)
+            info["ascended"] = facts["ascended"] & stepped
+            info["predicted_ascent"] = facts["predicted_ascent"] & stepped
+            info["ops"] = np.where(stepped, facts["ops"], 0)
+            for key in _STEP_INFOS:
+                info[f"_{key}"] = stepped.copy()
+        return info
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset all (or ``options["reset_mask"]``) sub-envs; a raise changes nothing."""
+        opts = check_options(options, VECTOR_RESET_OPTIONS)
+        mask = check_mask(opts.get("reset_mask"), self.num_envs)
+        seeds = check_seeds(seed, self.num_envs)
+        q0, goal = check_task_options(self.robot, self.template.task_high, opts, rows=self.num_envs)
+        if self._rngs is None:
+            rngs = [seeding.np_random(s)[0] for s in seeds]
+        else:
+            rngs = [
+                seeding.np_random(s)[0] if s is not None and mask[i] else rng
+                for i, (s, rng) in enumerate(zip(seeds, self._rngs))
+            ]
+        states = [rng.bit_generator.state for rng in rngs]
+        rows = np.flatnonzero(mask)
+        try:
+            qs, goals = self._draw(rows, rngs, q0, goal)
+        except BaseException:
+            for rng, state in zip(rngs, states):
+                rng.bit_generator.state = state
+            raise
+        self._rngs = rngs
+        self.core.reset_rows(rows, qs, goals)
+        self.elapsed[rows] = 0
+        self._autoreset[rows] = False
+        return self.core.observe(), self._info()
+
+    def step(
+        self, actions: ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Step every sub-env (resetting those whose episode ended at the last step)."""
+        if self._rngs is None:
+            raise InvalidInputError("call reset() before step()")
+        a = check_indices(actions, self.core.k, (self.num_envs,))
+        resetting = self._autoreset.copy()
+        moving = ~resetting
+        facts = self.core.step(a, moving)
+        costs = self.step_costs[a]
+        reward = np.where(moving, select_reward(facts["progress"], costs, self.cost_weight), 0.0)
+        self.elapsed[moving] += 1
+        rows = np.flatnonzero(resetting)
+        if rows.size:
+            qs, goals = self._draw(rows, self._rngs, None, None)
+            self.core.reset_rows(rows, qs, goals)
+            self.elapsed[rows] = 0
+        info = self._info(moving, facts, a)
+        terminated = info["is_success"] & moving
+        truncated = np.zeros(self.num_envs, dtype=bool)
+        if self.max_episode_steps is not None:
+            truncated = (self.elapsed >= self.max_episode_steps) & moving
+        self._autoreset = terminated | truncated
+        return self.core.observe(), reward, terminated, truncated, info
