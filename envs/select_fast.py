@@ -113,35 +113,13 @@ if nb is not None:
             s += M[i, i]
         return s
 
-    @nb.njit(cache=True)
-    def _limited(consts, code, q, J, e, M, d, u, Jb, Mb, be):
-        """The method's direction with the joints at a limit locked (numpy's
-        :func:`jacobian_ik.solvers.limited_direction`); returns (ok, tr of the M used)."""
-        (
-            _,
-            _,
-            _,
-            lower,
-            upper,
-            limited,
-            _,
-            _,
-            _,
-            _,
-            _,
-            _,
-            _,
-            _,
-            _,
-            lock_atol,
-            push_rtol,
-            rtol,
-            tiny_trace,
-            _,
-        ) = consts
+    @nb.njit(cache=True, inline="always")
+    def _lock(consts, q, J, d, Jb):
+        """Jb = J with the columns of the joints at a limit that d pushes out zeroed (numpy's
+        active set, :func:`jacobian_ik.solvers.limited_direction`); True if any was."""
+        lower, upper, limited = consts[3:6]
+        lock_atol, push_rtol = consts[15:17]
         m, n = J.shape
-        tr = _trace(M)
-        ok = _method(code, J, e, M, tr, d, u, be, rtol, tiny_trace)
         push = 0.0
         for j in range(n):
             push = max(push, abs(d[j]))
@@ -155,7 +133,17 @@ if nb is not None:
             for i in range(m):
                 Jb[i, j] = 0.0 if lock else J[i, j]
             blocked = blocked or lock
-        if not blocked:
+        return blocked
+
+    @nb.njit(cache=True)
+    def _limited(consts, code, q, J, e, M, d, u, Jb, Mb, be):
+        """The method's direction with the joints at a limit locked (numpy's
+        :func:`jacobian_ik.solvers.limited_direction`); returns (ok, tr of the M used)."""
+        rtol, tiny_trace = consts[17:19]
+        m = J.shape[0]
+        tr = _trace(M)
+        ok = _method(code, J, e, M, tr, d, u, be, rtol, tiny_trace)
+        if not _lock(consts, q, J, d, Jb):
             return ok, tr
         _gram(Jb, Mb)
         tr = _trace(Mb)
@@ -196,28 +184,10 @@ if nb is not None:
     @nb.njit(cache=True)
     def _evaluate(consts, t, q, goal, x, e, dist, M, D, U, XI, obs):
         """Kinematics, candidates and observation blocks of task t (the numpy ``_evaluate``)."""
-        (
-            fk_c,
-            fk_jit,
-            par,
-            _,
-            _,
-            _,
-            angular,
-            _,
-            _,
-            codes,
-            _,
-            _,
-            _,
-            h,
-            joint,
-            _,
-            _,
-            _,
-            tiny_trace,
-            tiny,
-        ) = consts
+        fk_c, fk_jit, par = consts[:3]
+        angular, codes = consts[6], consts[9]
+        h, joint = consts[13:15]
+        tiny_trace, tiny = consts[18:20]
         fkj = as_fkj((fk_c, fk_jit))
         n, m, k = q.shape[1], goal.shape[1], codes.shape[0]
         J, Jb, Mb = np.empty((m, n)), np.empty((m, n)), np.empty((m, m))

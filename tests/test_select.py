@@ -229,9 +229,12 @@ def test_baselines_on_held_out_tasks_match_the_single_env():
         assert out["iterations"][i] == steps
         assert out["success"][i] == term
     rows = evaluate_selector("planar3", None, episodes=20, seed=5)
-    assert [r.policy for r in rows] == list(BASELINES)
-    pinv = rows[-1]
-    assert pinv.success == 1.0 and pinv.mean_iterations < rows[0].mean_iterations
+    assert [r.policy for r in rows] == ["oracle", *BASELINES]
+    pinv, oracle = rows[-1], rows[0]
+    assert pinv.success == 1.0 and pinv.mean_iterations < rows[1].mean_iterations
+    pure = [r for r in rows if r.policy in ("transpose", "mlm")]
+    assert oracle.success >= max(r.success for r in pure)
+    assert oracle.mean_iterations <= min(r.mean_iterations for r in pure)
 
 
 @pytest.mark.slow
@@ -291,10 +294,11 @@ def test_evaluate_selector_cli_json(tmp_path, capsys):
     assert code == 0
     payload = json.loads(out.read_text())
     assert payload["robot"] == "puma"
-    assert [r["policy"] for r in payload["rows"]] == ["agent", *BASELINES]
+    assert [r["policy"] for r in payload["rows"]] == ["agent", "oracle", *BASELINES]
     for row in payload["rows"]:
         assert {"success", "mean_iterations", "median_iterations", "flops"} <= set(row)
         assert all(np.isfinite(v) for v in row.values() if isinstance(v, float))
+    assert payload["rows"][0]["seeds"] == 1 and payload["rows"][0]["success_ci"] is None
     assert plot.stat().st_size > 0
     assert "agent vs best" in capsys.readouterr().out
 

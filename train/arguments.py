@@ -35,6 +35,7 @@ __all__ = [
     "finite_float",
     "gl_problem",
     "model_file",
+    "model_path",
     "nonnegative_int",
     "plot_file",
     "positive_float",
@@ -159,11 +160,7 @@ def plot_file(text: str) -> str:
     return path
 
 
-def model_file(text: str) -> str:
-    """An existing Stable-Baselines3 model file (a zip archive with SB3's ``data`` entry)."""
-    path = _nonempty(text)
-    if not path.is_file():
-        raise argparse.ArgumentTypeError(f"{text!r} is not a file")
+def _sb3_zip(path: Path, text: str) -> None:
     if not zipfile.is_zipfile(path):
         raise argparse.ArgumentTypeError(f"{text!r} is not a saved SB3 model (not a zip archive)")
     with zipfile.ZipFile(path) as archive:
@@ -171,7 +168,29 @@ def model_file(text: str) -> str:
             raise argparse.ArgumentTypeError(
                 f"{text!r} is not a saved SB3 model (a zip without SB3's 'data' entry)"
             )
+
+
+def model_file(text: str) -> str:
+    """An existing Stable-Baselines3 model file (a zip archive with SB3's ``data`` entry)."""
+    path = _nonempty(text)
+    if not path.is_file():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a file")
+    _sb3_zip(path, text)
     return text
+
+
+def model_path(text: str) -> str:
+    """A model file (:func:`model_file`) or a directory of seeds (``*/model.zip``, as
+    ``jacobian-ik sweep`` writes ``DIR/<robot>``), each one checked."""
+    path = _nonempty(text)
+    if path.is_dir():
+        found = sorted(path.glob("*/model.zip"))
+        if not found:
+            raise argparse.ArgumentTypeError(f"{text!r} holds no */model.zip (a sweep's robot dir)")
+        for item in found:
+            _sb3_zip(item, str(item))
+        return text
+    return model_file(text)
 
 
 def check(option: str, kind: Callable[[str], T], text: str) -> T:

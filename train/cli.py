@@ -20,7 +20,7 @@ from ..models import BACKENDS, DEFAULT_ROBOT, ROBOTS
 from . import __version__
 from .arguments import (
     finite_float,
-    model_file,
+    model_path,
     plot_file,
     positive_float,
     positive_int,
@@ -46,6 +46,8 @@ _EPILOG = (
 #: Top-level module of an optional dependency -> the extra that installs it.
 _EXTRAS = {
     **dict.fromkeys(("stable_baselines3", "torch", "tqdm", "rich", "tensorboard"), "train"),
+    "ray": "sweep",
+    "scipy": "train",
     "matplotlib": "plot",
     "moviepy": "video",
 }
@@ -227,12 +229,50 @@ def _add_evaluate_selector(sub) -> None:
     )
     _add_robot_option(p)
     p.add_argument(
-        "--model", type=model_file, default=None, help="model.zip (default: the shipped model)"
+        "--model",
+        type=model_path,
+        nargs="+",
+        default=None,
+        help="model.zip files or a sweep's DIR/<robot> of seeds (default: the shipped model)",
     )
     p.add_argument("--episodes", type=positive_int, default=500, help="held-out tasks (>= 1)")
     _add_seed(p, 1_000_000, "first held-out task seed")
     _add_outputs(p, "write the table as JSON")
     p.set_defaults(func=_lazy("selector"))
+
+
+def _add_sweep(sub) -> None:
+    p = _add_parser(
+        sub, "sweep", help="train every (robot, seed) as a Ray Tune trial (the sweep extra)"
+    )
+    p.add_argument(
+        "--robot",
+        action="append",
+        choices=list(ROBOTS),
+        default=None,
+        help="a robot to train (repeatable; default: every robot)",
+    )
+    p.add_argument("--seeds", type=positive_int, default=5, help="seeds 0 .. K-1 per robot")
+    p.add_argument(
+        "--timesteps",
+        type=positive_int,
+        default=None,
+        help="budget per trial (default: each robot's shipped model's budget)",
+    )
+    p.add_argument(
+        "--out", type=writable_dir, required=True, metavar="DIR", help=f"the sweep's output{_DIR}"
+    )
+    p.add_argument(
+        "--address", default=None, help="join this Ray cluster (default: start Ray here)"
+    )
+    p.add_argument(
+        "--cpus-per-trial", type=positive_float, default=1.0, help="CPUs per trial (default 1)"
+    )
+    p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"))
+    p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs per trial")
+    p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
+    p.add_argument("--eval-episodes", type=positive_int, default=200, help="validation episodes")
+    p.set_defaults(func=_lazy("sweep"))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -245,7 +285,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument("--debug", action="store_true", help=_DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for add in (_add_kinematics, _add_reproduce, _add_evaluate, _add_train, _add_evaluate_selector):
+    adders = (_add_kinematics, _add_reproduce, _add_evaluate, _add_train, _add_evaluate_selector)
+    for add in (*adders, _add_sweep):
         add(sub)
     return parser
 

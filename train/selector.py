@@ -17,12 +17,21 @@ Counting:
   agent, whose observation holds every candidate's predicted motion). The agent's network is
   extra and reported separately (``network_flops_per_step``).
 * ``ascending``: fraction of steps that increased the distance.
+
+Several models (the seeds of a sweep): the ``agent`` row pools every seed's tasks and gains
+``seeds``, ``success_ci`` and ``mean_iterations_ci`` (95 % percentile bootstrap,
+``scipy.stats.bootstrap`` with the seeds and the tasks resampled independently, 2000
+resamples, seeded) and ``iqm_iterations`` (interquartile mean over seeds x tasks). The ``oracle``
+row is, per task, the better of pure transpose and pure mLM with hindsight (solved if either
+solves; iterations the smaller, failures at the budget). ``agent_only`` / ``other_only`` count
+the (seed, task) pairs that only the agent / only the best single rule (``compared_with``, the
+most successful of transpose, mLM, paper gate, safeguard) solves.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -35,6 +44,7 @@ from ..models import InvalidInputError
 
 __all__ = [
     "BASELINES",
+    "COMPARED",
     "DEFAULT_EVAL_SEED",
     "SelectorRow",
     "evaluate_selector",
@@ -45,6 +55,12 @@ __all__ = [
 
 #: The baselines, in table order (pinv runs in an env whose only action is pinv).
 BASELINES = ("transpose", "mlm", "paper_gate", "safeguard", "greedy", "pinv")
+
+#: The single rules the agent is compared with (its paired counts; the summary line).
+COMPARED = ("transpose", "mlm", "paper_gate", "safeguard")
+
+#: Bootstrap resamples of the intervals over seeds and tasks.
+RESAMPLES = 2000
 
 #: Default first seed of the held-out tasks; training uses seeds far below it.
 DEFAULT_EVAL_SEED = 1_000_000
@@ -64,6 +80,13 @@ class SelectorRow:
     ascending: float
     mlm_share: float
     network_flops_per_step: int = 0
+    seeds: int = 0
+    success_ci: tuple[float, float] | None = None
+    mean_iterations_ci: tuple[float, float] | None = None
+    iqm_iterations: float | None = None
+    agent_only: int | None = None
+    other_only: int | None = None
+    compared_with: str | None = None
 
 
 def held_out_tasks(env: MethodSelectEnv, episodes: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -195,6 +218,64 @@ def load_model(path: str | Path) -> tuple[Any, dict[str, Any]]:
     return cls.load(str(path), device="cpu"), config
 
 
+def _pooled(outs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Several rollouts' per-task arrays, concatenated."""
+    return {key: np.concatenate([out[key] for out in outs]) for key in outs[0]}
+
+
+def _interval(matrix: np.ndarray) -> tuple[float, float]:
+    """95 % percentile bootstrap of the mean of ``matrix (seeds, tasks)``, seeds and tasks
+    resampled independently (``scipy.stats.bootstrap``)."""
+    from scipy import stats
+
+    def mean(seeds: np.ndarray, tasks: np.ndarray) -> float:
+        return float(matrix[np.ix_(seeds.astype(int), tasks.astype(int))].mean())
+
+    res = stats.bootstrap(
+        (np.arange(matrix.shape[0]), np.arange(matrix.shape[1])),
+        mean,
+        paired=False,
+        vectorized=False,
+        n_resamples=RESAMPLES,
+        method="percentile",
+        rng=np.random.default_rng(0),
+    )
+    low, high = res.confidence_interval
+    return float(low), float(high)
+
+
+def _agent_row(
+    outs: list[dict[str, np.ndarray]], flops: int, baselines: dict[str, dict[str, np.ndarray]]
+) -> SelectorRow:
+    """The agent row: pooled over seeds; intervals and paired counts with several seeds."""
+    row = _row("agent", _pooled(outs), flops)
+    extra: dict[str, Any] = {"seeds": len(outs)}
+    compared = [name for name in COMPARED if name in baselines]
+    if compared:
+        best = max(compared, key=lambda name: baselines[name]["success"].mean())
+        other = baselines[best]["success"]
+        extra["compared_with"] = best
+        extra["agent_only"] = int(sum(np.sum(o["success"] & ~other) for o in outs))
+        extra["other_only"] = int(sum(np.sum(~o["success"] & other) for o in outs))
+    if len(outs) > 1:
+        from scipy import stats
+
+        success = np.array([o["success"] for o in outs], dtype=float)
+        iterations = np.array([o["iterations"] for o in outs], dtype=float)
+        extra["success_ci"] = _interval(success)
+        extra["mean_iterations_ci"] = _interval(iterations)
+        extra["iqm_iterations"] = float(stats.trim_mean(iterations.ravel(), 0.25))
+    return replace(row, **extra)
+
+
+def _oracle(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Per task the better of two rollouts with hindsight (solved first, then iterations)."""
+    pick_b = (b["success"] & ~a["success"]) | (
+        (b["success"] == a["success"]) & (b["iterations"] < a["iterations"])
+    )
+    return {key: np.where(pick_b, b[key], a[key]) for key in a}
+
+
 def evaluate_selector(
     robot: str,
     model: Any = None,
@@ -203,15 +284,16 @@ def evaluate_selector(
     env_kwargs: dict[str, Any] | None = None,
     baselines: tuple[str, ...] = BASELINES,
 ) -> list[SelectorRow]:
-    """The agent (if given) and the baselines on ``episodes`` held-out tasks.
+    """The agent (if given), the oracle and the baselines on ``episodes`` held-out tasks.
 
     Args:
         robot: Robot name.
-        model: An SB3 model (or anything with ``predict``), or None for the baselines only.
+        model: An SB3 model (or anything with ``predict``), a list of them (the seeds of a
+            sweep: one pooled ``agent`` row with intervals), or None for the baselines only.
         episodes: Number of tasks.
         seed: Task ``i`` is drawn as ``env.reset(seed=seed + i)``.
         env_kwargs: Options of :class:`MethodSelectEnv` (the model's training config).
-        baselines: Which baselines to run.
+        baselines: Which baselines to run (``oracle`` needs transpose and mLM).
     """
     if int(episodes) < 1:
         raise InvalidInputError(f"`episodes` must be >= 1, got {episodes!r}")
@@ -220,19 +302,23 @@ def evaluate_selector(
     env = MethodSelectEnv(**kwargs)
     limit = SELECT_DEFAULTS[robot].max_episode_steps
     tasks = held_out_tasks(env, int(episodes), int(seed))
-    rows = []
-    if model is not None:
-        flops = network_flops(model) if hasattr(model, "policy") else 0
-        rows.append(_row("agent", rollout(env, model, tasks, limit, "all"), flops))
-    gate_kwargs = dict(kwargs, methods=DEFAULT_METHODS)
-    gate_env = MethodSelectEnv(**gate_kwargs)
+    gate_env = MethodSelectEnv(**dict(kwargs, methods=DEFAULT_METHODS))
+    outs: dict[str, dict[str, np.ndarray]] = {}
     for name in baselines:
         if name == "pinv":
             pinv_env = MethodSelectEnv(**dict(kwargs, methods=("pinv",)))
-            policy = GatePolicy.for_env(pinv_env, "pinv")
-            rows.append(_row(name, rollout(pinv_env, policy, tasks, limit)))
+            outs[name] = rollout(pinv_env, GatePolicy.for_env(pinv_env, "pinv"), tasks, limit)
             continue
         policy = GatePolicy.for_env(gate_env, name)
         evaluates = {"greedy": "all", "safeguard": "safeguard"}.get(name, "chosen")
-        rows.append(_row(name, rollout(gate_env, policy, tasks, limit, evaluates)))
+        outs[name] = rollout(gate_env, policy, tasks, limit, evaluates)
+    rows = []
+    models = [] if model is None else list(model) if isinstance(model, list | tuple) else [model]
+    if models:
+        agent = [rollout(env, m, tasks, limit, "all") for m in models]
+        flops = network_flops(models[0]) if hasattr(models[0], "policy") else 0
+        rows.append(_agent_row(agent, flops, outs))
+    if "transpose" in outs and "mlm" in outs:
+        rows.append(_row("oracle", _oracle(outs["transpose"], outs["mlm"])))
+    rows += [_row(name, out) for name, out in outs.items()]
     return rows

@@ -10,21 +10,25 @@ from typing import Any
 
 from ...envs import SELECT_DEFAULTS
 from ...models import InvalidInputError, JacobianIKError
-from ..selector import SelectorRow, evaluate_selector, load_model, shipped_model
+from ..selector import COMPARED, SelectorRow, evaluate_selector, load_model, shipped_model
 from ..tables import format_table, save_figure
 
-__all__ = ["run", "selector_table"]
+__all__ = ["model_paths", "run", "selector_table"]
 
-#: The single-rule policies the agent is compared with in the summary line.
-COMPARED = ("transpose", "mlm", "paper_gate", "safeguard")
+
+def _ci(value: tuple[float, float] | None, scale: float, digits: int) -> str:
+    return "" if value is None else f"{scale * value[0]:.{digits}f}-{scale * value[1]:.{digits}f}"
 
 
 def selector_table(rows: list[SelectorRow]) -> str:
     """The rows as the fixed-width table ``evaluate-selector`` prints."""
+    intervals = any(r.success_ci is not None for r in rows)
     header = [
         "policy",
         "success %",
+        *(["95 % CI"] if intervals else []),
         "mean it",
+        *(["95 % CI", "IQM it"] if intervals else []),
         "median it",
         "mean it (solved)",
         "ops/task",
@@ -33,9 +37,18 @@ def selector_table(rows: list[SelectorRow]) -> str:
     ]
     cells = [
         [
-            r.policy,
+            r.policy + (f" ({r.seeds} seeds)" if r.seeds > 1 else ""),
             f"{100 * r.success:.1f}",
+            *([_ci(r.success_ci, 100, 1)] if intervals else []),
             f"{r.mean_iterations:.1f}",
+            *(
+                [
+                    _ci(r.mean_iterations_ci, 1, 1),
+                    "" if r.iqm_iterations is None else f"{r.iqm_iterations:.1f}",
+                ]
+                if intervals
+                else []
+            ),
             f"{r.median_iterations:.0f}",
             f"{r.mean_iterations_solved:.1f}",
             f"{r.flops:.0f}",
@@ -53,12 +66,18 @@ def _summary(rows: list[SelectorRow]) -> str:
     agent = rows[0]
     best_it = min(r.mean_iterations for r in best)
     best_ok = max(r.success for r in best)
-    return (
+    line = (
         f"agent vs best of {'/'.join(COMPARED)}: success "
         f"{100 * agent.success:.1f} % vs {100 * best_ok:.1f} %, mean iterations "
         f"{agent.mean_iterations:.1f} vs {best_it:.1f} "
         f"({100 * (agent.mean_iterations / best_it - 1):+.1f} %)"
     )
+    if agent.compared_with is not None:
+        line += (
+            f"\npaired with {agent.compared_with} (seed x task pairs): only the agent solves "
+            f"{agent.agent_only}, only {agent.compared_with} solves {agent.other_only}"
+        )
+    return line
 
 
 def _plot(rows: list[SelectorRow], path: str, title: str) -> None:
@@ -79,31 +98,52 @@ def _plot(rows: list[SelectorRow], path: str, title: str) -> None:
     save_figure(fig, axes, title, path, dpi=110)
 
 
-def _model(args: argparse.Namespace) -> tuple[Any, dict[str, Any], Path]:
-    """The model of ``--model`` (default: the shipped one), its config and path."""
-    if args.robot not in SELECT_DEFAULTS:
-        raise InvalidInputError(
-            f"unknown robot {args.robot!r}; known: {', '.join(SELECT_DEFAULTS)}"
-        )
-    path = Path(args.model) if args.model else shipped_model(args.robot)
+def model_paths(given: list[str] | None, robot: str) -> list[Path]:
+    """The model files of ``--model``: files as given, a directory as its ``*/model.zip``
+    (sorted), none given as the shipped model."""
+    if not given:
+        return [shipped_model(robot)]
+    paths: list[Path] = []
+    for item in given:
+        path = Path(item)
+        paths += sorted(path.glob("*/model.zip")) if path.is_dir() else [path]
+    return list(dict.fromkeys(paths))
+
+
+def _load(path: Path, robot: str) -> tuple[Any, dict[str, Any]]:
     try:
         model, config = load_model(path)
     except JacobianIKError:
         raise
     except Exception as exc:
         raise InvalidInputError(f"--model {path} cannot be loaded as an SB3 model: {exc}") from exc
-    if config.get("robot", args.robot) != args.robot:
+    if config.get("robot", robot) != robot:
         raise InvalidInputError(
-            f"the model at {path} was trained for {config['robot']!r}, not {args.robot!r}"
+            f"the model at {path} was trained for {config['robot']!r}, not {robot!r}"
         )
-    return model, config, path
+    return model, config
+
+
+def _models(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any], list[Path]]:
+    """The models of ``--model`` (default: the shipped one), the first one's config, paths."""
+    if args.robot not in SELECT_DEFAULTS:
+        raise InvalidInputError(
+            f"unknown robot {args.robot!r}; known: {', '.join(SELECT_DEFAULTS)}"
+        )
+    paths = model_paths(args.model, args.robot)
+    loaded = [_load(path, args.robot) for path in paths]
+    kwargs = [config.get("env_kwargs", {}) for _, config in loaded]
+    if any(k != kwargs[0] for k in kwargs):
+        raise InvalidInputError("--model: the models were trained on different env options")
+    return [model for model, _ in loaded], loaded[0][1], paths
 
 
 def run(args: argparse.Namespace) -> int:
     """The ``evaluate-selector`` subcommand. Returns 0."""
-    model, config, path = _model(args)
+    models, config, paths = _models(args)
     env_kwargs = config.get("env_kwargs", {})
-    rows = evaluate_selector(args.robot, model, int(args.episodes), int(args.seed), env_kwargs)
+    rows = evaluate_selector(args.robot, models, int(args.episodes), int(args.seed), env_kwargs)
+    path = paths[0] if len(paths) == 1 else f"{len(paths)} models ({paths[0].parent.parent})"
     d = SELECT_DEFAULTS[args.robot]
     title = (
         f"{args.robot}: {args.episodes} held-out tasks from seed {args.seed}, step h = "
@@ -119,6 +159,7 @@ def run(args: argparse.Namespace) -> int:
             "episodes": int(args.episodes),
             "seed": int(args.seed),
             "model": str(path),
+            "models": [str(p) for p in paths],
             "config": config,
             "rows": [asdict(r) for r in rows],
         }

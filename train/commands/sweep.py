@@ -1,0 +1,68 @@
+"""``jacobian-ik sweep``: every (robot, seed) training run as a Ray Tune trial."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from ...models import ROBOTS
+from ..selector import shipped_model
+from ..sweep import SweepRecord, run_sweep
+from ..tables import format_table
+from ..training import TrainConfig
+
+__all__ = ["run", "shipped_budget"]
+
+
+def shipped_budget(robot: str) -> int | None:
+    """The training budget of the robot's shipped model (its ``config.json``), if any."""
+    try:
+        config = json.loads(shipped_model(robot).with_name("config.json").read_text())
+    except (OSError, ValueError):
+        return None
+    value = config.get("timesteps")
+    return int(value) if isinstance(value, int) else None
+
+
+def _budgets(robots: list[str], timesteps: int | None) -> dict[str, int]:
+    default = TrainConfig(robot=robots[0]).timesteps
+    if timesteps is not None:
+        return dict.fromkeys(robots, timesteps)
+    return {robot: shipped_budget(robot) or default for robot in robots}
+
+
+def sweep_table(records: list[SweepRecord]) -> str:
+    """The records as the table ``sweep`` prints."""
+    header = ["robot", "seed", "timesteps", "seconds", "best validation", "status"]
+    cells = [
+        [
+            r.robot,
+            str(r.seed),
+            str(r.timesteps),
+            f"{r.seconds:.0f}",
+            "-" if r.best_score is None else f"{r.best_score:.2f}",
+            r.status if not r.error else f"{r.status}: {r.error[:60]}",
+        ]
+        for r in records
+    ]
+    return format_table(header, cells)
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``sweep`` subcommand. Returns 0, or 1 if a trial failed (all are recorded)."""
+    robots: list[str] = list(dict.fromkeys(args.robot or ROBOTS))
+    template = TrainConfig(
+        robot=robots[0],
+        algo=args.algo,
+        n_envs=int(args.n_envs),
+        eval_freq=int(args.eval_freq),
+        eval_episodes=int(args.eval_episodes),
+    )
+    kwargs: dict[str, Any] = {"address": args.address, "cpus_per_trial": args.cpus_per_trial}
+    budgets = _budgets(robots, args.timesteps)
+    records = run_sweep(template, robots, args.seeds, args.out, timesteps=budgets, **kwargs)
+    print(sweep_table(records))
+    failed = [r for r in records if r.status == "error"]
+    print(f"{len(records) - len(failed)} of {len(records)} trials finished; {args.out}/sweep.json")
+    return 1 if failed else 0

@@ -1,0 +1,172 @@
+"""Training sweeps over robots and seeds on Ray Tune (``jacobian-ik sweep``).
+
+Every (robot, seed) training run of :func:`jacobian_ik.train.training.train` is one Ray Tune
+trial. Without an address Ray starts on this machine with its cores; with ``address`` it joins an
+existing cluster (``ray start --head`` on one machine, ``ray start --address=...`` on the others),
+so the same command runs on many machines. Ray is the engine: this module only builds the grid,
+skips what is finished and writes the records.
+
+Layout of ``out``: ``<robot>/seed<k>/`` exactly as ``jacobian-ik train --out`` writes it
+(``model.zip``, ``config.json``, ``evaluations.npz``, ...), ``sweep.json`` (one record per
+trial) and ``ray/`` (Tune's own experiment state and logs). A trial whose ``config.json`` and
+``model.zip`` exist with the requested budget is finished: rerunning the same command skips it
+(and so resumes an interrupted sweep). A failed trial is recorded with its error, never dropped.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..models import InvalidInputError
+from .training import TrainConfig
+
+__all__ = ["SweepRecord", "best_validation_score", "run_sweep", "trial_dir"]
+
+
+@dataclass
+class SweepRecord:
+    """One trial of ``sweep.json``."""
+
+    robot: str
+    seed: int
+    timesteps: int
+    seconds: float
+    best_score: float | None
+    status: str  # "done", "skipped" (finished by an earlier run) or "error"
+    error: str = ""
+    path: str = ""
+
+
+def trial_dir(out: Path, robot: str, seed: int) -> Path:
+    """``out/<robot>/seed<k>``: one training run's output directory."""
+    return out / robot / f"seed{seed}"
+
+
+def best_validation_score(run: Path) -> float | None:
+    """The best mean validation return of a run (``evaluations.npz`` of SB3's EvalCallback)."""
+    path = run / "evaluations.npz"
+    if not path.is_file():
+        return None
+    with np.load(path) as data:
+        results = data["results"]
+    return float(np.max(np.mean(results, axis=-1))) if results.size else None
+
+
+def _finished(run: Path, timesteps: int) -> dict[str, Any] | None:
+    """The run's config if it finished with this budget, else None."""
+    config_path = run / "config.json"
+    if not (config_path.is_file() and (run / "model.zip").is_file()):
+        return None
+    config = json.loads(config_path.read_text())
+    return config if config.get("timesteps") == timesteps else None
+
+
+def _trainable(params: dict[str, Any]) -> None:
+    """One Ray Tune trial: train and report (runs in a Ray worker process)."""
+    from ray import tune
+
+    from .commands.train import command_line
+    from .training import train
+
+    trial = params["trial"]
+    config = TrainConfig(**trial["config"])
+    out = Path(trial["out"])
+    config.command = command_line(config, out)
+    train(config, out, progress_bar=False)
+    score = best_validation_score(out)
+    tune.report({"best_score": np.nan if score is None else score, "seconds": config.seconds})
+
+
+def run_sweep(
+    template: TrainConfig,
+    robots: list[str],
+    seeds: int,
+    out: str | Path,
+    address: str | None = None,
+    cpus_per_trial: float = 1.0,
+    timesteps: dict[str, int] | None = None,
+) -> list[SweepRecord]:
+    """Train ``seeds`` seeds (0 .. seeds-1) of every robot as Ray Tune trials.
+
+    Args:
+        template: The training settings shared by the trials (robot and seed are replaced).
+        robots: Robot names.
+        seeds: Number of seeds per robot.
+        out: Output directory (see the module docstring).
+        address: A Ray cluster to join (``"auto"`` or ``host:port``); None starts Ray here.
+        cpus_per_trial: CPUs Ray reserves per trial.
+        timesteps: Budget per robot (default: ``template.timesteps`` for every robot).
+
+    Returns:
+        The records (also written to ``out/sweep.json``), robot by robot, seed by seed.
+    """
+    if seeds < 1:
+        raise InvalidInputError(f"`seeds` must be >= 1, got {seeds}")
+    out = Path(out).resolve()
+    budgets = {robot: (timesteps or {}).get(robot, template.timesteps) for robot in robots}
+    records: dict[tuple[str, int], SweepRecord] = {}
+    todo = []
+    for robot in robots:
+        for seed in range(seeds):
+            run = trial_dir(out, robot, seed)
+            done = _finished(run, budgets[robot])
+            if done is not None:
+                records[robot, seed] = SweepRecord(
+                    robot, seed, budgets[robot], float(done.get("seconds", 0.0)),
+                    best_validation_score(run), "skipped", path=str(run),
+                )  # fmt: skip
+                continue
+            config = replace(template, robot=robot, seed=seed, timesteps=budgets[robot])
+            todo.append({"config": asdict(config), "out": str(run)})
+    if todo:
+        records.update(_fit(todo, out, address, cpus_per_trial))
+    ordered = [records[robot, seed] for robot in robots for seed in range(seeds)]
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "sweep.json").write_text(json.dumps([asdict(r) for r in ordered], indent=2) + "\n")
+    return ordered
+
+
+def _fit(
+    todo: list[dict[str, Any]], out: Path, address: str | None, cpus_per_trial: float
+) -> dict[tuple[str, int], SweepRecord]:
+    """Run the trials on Ray Tune; one record per trial, failures included."""
+    import ray
+    from ray import tune
+
+    if not ray.is_initialized():
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    tuner = tune.Tuner(
+        tune.with_resources(_trainable, {"cpu": cpus_per_trial}),
+        param_space={"trial": tune.grid_search(todo)},
+        run_config=tune.RunConfig(
+            name=f"sweep-{time.strftime('%Y%m%d-%H%M%S')}",
+            storage_path=str(out / "ray"),
+            failure_config=tune.FailureConfig(max_failures=0),
+            verbose=0,
+        ),
+    )
+    results = tuner.fit()
+    records = {}
+    for result in results:
+        params = result.config["trial"]
+        config = params["config"]
+        key = (config["robot"], int(config["seed"]))
+        metrics = result.metrics or {}
+        score = metrics.get("best_score")
+        records[key] = SweepRecord(
+            robot=key[0],
+            seed=key[1],
+            timesteps=int(config["timesteps"]),
+            seconds=float(metrics.get("seconds", 0.0)),
+            best_score=None if score is None or not np.isfinite(score) else float(score),
+            status="error" if result.error else "done",
+            error="" if not result.error else f"{type(result.error).__name__}: {result.error}",
+            path=params["out"],
+        )
+    return records
