@@ -100,6 +100,10 @@ class SelectCore:
         )
         self.set_tasks(robot.home[None], robot.fk(robot.home[None]))
 
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """``k(q)``: the kernel's compiled kinematics where it runs, else the robot's."""
+        return self.robot.fk(q) if self.kernel is None else self.kernel.fk(q)
+
     def set_tasks(self, q0: np.ndarray, goal: np.ndarray) -> None:
         """Start ``N`` tasks: ``q0 (N, n)`` and ``goal (N, m)``."""
         robot = self.robot

@@ -203,13 +203,15 @@ class MethodSelectEnv(TrailRendering, gym.Env):
             if q0 is None:
                 q0 = self.robot.random_q(self.np_random)
             if goal is None:
+                fk = self.core.fk
                 goal = sample_goal(
                     self.robot,
                     self.np_random,
                     q0,
-                    self.robot.fk(q0),
+                    fk(q0),
                     self.goal_distance,
                     self.goal_spread,
+                    fk=fk,
                 )
         self.core.set_tasks(q0[None], goal[None])
         self._started = True

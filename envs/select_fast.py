@@ -34,7 +34,7 @@ KERNEL_METHODS = ("transpose", "mlm")
 if nb is not None:
     from numba import types
 
-    from ..models.compiled import FKJ_ADDRESS, address, as_fkj
+    from ..models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows
 
     def _ro(dtype: types.Type) -> types.Array:
         return types.Array(dtype, 1, "C", readonly=True)
@@ -135,7 +135,7 @@ if nb is not None:
             blocked = blocked or lock
         return blocked
 
-    @nb.njit(cache=True)
+    @nb.njit(cache=True, inline="always")
     def _limited(consts, code, q, J, e, M, d, u, Jb, Mb, be):
         """The method's direction with the joints at a limit locked (numpy's
         :func:`jacobian_ik.solvers.limited_direction`); returns (ok, tr of the M used)."""
@@ -181,17 +181,16 @@ if nb is not None:
         bound = h / max(length, tiny) if length > tiny else 0.0
         return min(bound, xs)
 
-    @nb.njit(cache=True)
-    def _evaluate(consts, t, q, goal, x, e, dist, M, D, U, XI, obs):
+    @nb.njit(cache=True, inline="always")
+    def _evaluate(consts, t, q, goal, x, e, dist, M, D, U, XI, obs, work):
         """Kinematics, candidates and observation blocks of task t (the numpy ``_evaluate``)."""
         fk_c, fk_jit, par = consts[:3]
         angular, codes = consts[6], consts[9]
         h, joint = consts[13:15]
         tiny_trace, tiny = consts[18:20]
         fkj = as_fkj((fk_c, fk_jit))
-        n, m, k = q.shape[1], goal.shape[1], codes.shape[0]
-        J, Jb, Mb = np.empty((m, n)), np.empty((m, n)), np.empty((m, m))
-        be = np.empty(m)
+        m, k = goal.shape[1], codes.shape[0]
+        J, Jb, Mb, be, rem = work
         fkj(par, q[t], x[t], J)
         two_pi = 2.0 * np.pi
         for i in range(m):
@@ -203,10 +202,10 @@ if nb is not None:
             ok, tr = _limited(consts, codes[c], q[t], J, e[t], M[t], D[t, c], U[t, c], Jb, Mb, be)
             xi = _coefficient(e[t], D[t, c], U[t, c], codes[c], tr, h, joint, tiny, tiny_trace)
             XI[t, c] = xi if ok else 0.0
-        _blocks(consts, t, q, e, dist, M, U, XI, obs)
+        _blocks(consts, t, q, e, dist, M, U, XI, obs, rem)
 
-    @nb.njit(cache=True)
-    def _blocks(consts, t, q, e, dist, M, U, XI, obs):
+    @nb.njit(cache=True, inline="always")
+    def _blocks(consts, t, q, e, dist, M, U, XI, obs, rem):
         """The observation blocks without a logarithm, as float64 (see :class:`SelectLayout`)."""
         _, _, _, lower, upper, _, _, rev, lim, _, iu0, iu1, slots = consts[:13]
         m, k = e.shape[1], U.shape[1]
@@ -219,7 +218,6 @@ if nb is not None:
             obs[t, s_diag + i] = M[t, i, i] / trs
         for p in range(iu0.shape[0]):
             obs[t, s_off + p] = M[t, iu0[p], iu1[p]] / trs
-        rem = np.empty(m)
         for c in range(k):
             eu = _dot(e[t], U[t, c])
             un = np.sqrt(_dot(U[t, c], U[t, c]))
@@ -235,10 +233,16 @@ if nb is not None:
             j = lim[p]
             obs[t, s_l + p] = 2.0 * (q[t, j] - lower[j]) / (upper[j] - lower[j]) - 1.0
 
+    @nb.njit(cache=True, inline="always")
+    def _work(n, m):
+        """Work buffers of one task's evaluation: J, J locked, M locked, B e, the remainder."""
+        return np.empty((m, n)), np.empty((m, n)), np.empty((m, m)), np.empty(m), np.empty(m)
+
     @nb.njit((_CONSTS, types.int64[::1], *_STATE, *_CANDIDATES), cache=True)
     def _evaluate_rows(consts, rows, q, goal, x, e, dist, M, D, U, XI, obs):
+        work = _work(q.shape[1], goal.shape[1])
         for r in range(rows.shape[0]):
-            _evaluate(consts, rows[r], q, goal, x, e, dist, M, D, U, XI, obs)
+            _evaluate(consts, rows[r], q, goal, x, e, dist, M, D, U, XI, obs, work)
 
     @nb.njit((_CONSTS, types.int64[::1], _B[::1], *_STATE, *_CANDIDATES, _B[::1]), cache=True)
     def _step(consts, actions, active, q, goal, x, e, dist, M, D, U, XI, obs, uphill):
@@ -246,6 +250,7 @@ if nb is not None:
         lower, upper, limited = consts[3:6]
         n = q.shape[1]
         qn = np.empty(n)
+        work = _work(n, goal.shape[1])
         for t in range(q.shape[0]):
             a = actions[t]
             uphill[t] = _dot(e[t], U[t, a]) <= 0.0
@@ -260,7 +265,7 @@ if nb is not None:
             if not wild:
                 for j in range(n):
                     q[t, j] = qn[j]
-            _evaluate(consts, t, q, goal, x, e, dist, M, D, U, XI, obs)
+            _evaluate(consts, t, q, goal, x, e, dist, M, D, U, XI, obs, work)
 
 
 def supported(robot: Robot, methods: tuple[str, ...]) -> list[str]:
@@ -300,6 +305,7 @@ class SelectKernel:
         spec = kernel_spec(robot)
         assert spec is not None and not supported(robot, methods)
         fkj, par = spec
+        self.m = int(robot.m)
         slots = [
             layout.slices[name].start
             for name in (
@@ -332,6 +338,13 @@ class SelectKernel:
             float(TINY_TRACE),
             float(TINY),
         )
+
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """Compiled ``k(q)`` for ``q (..., n)`` (the resets' goal sampling; equal to the numpy
+        kinematics bit for bit, as the tests check)."""
+        q = np.asarray(q, dtype=float)
+        flat = np.ascontiguousarray(q.reshape(-1, q.shape[-1]))
+        return fk_rows(self.consts[:2], self.consts[2], flat, self.m).reshape(*q.shape[:-1], self.m)
 
     def evaluate(self, rows: np.ndarray, state: tuple, candidates: tuple) -> None:
         """Evaluate tasks ``rows`` in place (``state`` = q, goal, x, e, dist, M;

@@ -110,17 +110,15 @@ class MethodSelectVectorEnv(VectorEnv):
         self, rows: np.ndarray, rngs: list[np.random.Generator], q0: Any, goal: Any
     ) -> tuple[np.ndarray, np.ndarray]:
         """New tasks of ``rows``, drawn as :meth:`MethodSelectEnv.reset` does."""
-        t, robot = self.template, self.robot
+        t, robot, fk = self.template, self.robot, self.core.fk
         qs, goals = np.empty((rows.size, robot.n)), np.empty((rows.size, robot.m))
         for r, i in enumerate(rows):
             qs[r] = robot.random_q(rngs[i]) if q0 is None else q0[i]
-            goals[r] = (
-                goal[i]
-                if goal is not None
-                else sample_goal(
-                    robot, rngs[i], qs[r], robot.fk(qs[r]), t.goal_distance, t.goal_spread
-                )
-            )
+            if goal is not None:
+                goals[r] = goal[i]
+                continue
+            x0 = fk(qs[r])
+            goals[r] = sample_goal(robot, rngs[i], qs[r], x0, t.goal_distance, t.goal_spread, fk=fk)
         return qs, goals
 
     def _info(

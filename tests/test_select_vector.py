@@ -163,3 +163,13 @@ def test_sb3_adapter_equals_dummy_vec_env() -> None:
                 episodes += 1
     assert episodes >= 2 * k
     assert ours.get_attr("robot_name") == ["puma"] * k
+
+
+def test_both_engines_draw_the_same_tasks(robot_name: str) -> None:
+    """The resets sample goals with the kernel's compiled kinematics or the numpy model:
+    the same starts, goals and first observations for every seed."""
+    env_id = SELECT_IDS[robot_name]
+    fast, ref = (gym.make(env_id, engine=e).unwrapped for e in ("numba", "numpy"))
+    for seed in range(25):
+        np.testing.assert_array_equal(fast.reset(seed=seed)[0], ref.reset(seed=seed)[0])
+        np.testing.assert_array_equal(fast.core.goal, ref.core.goal)
