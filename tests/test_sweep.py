@@ -17,6 +17,7 @@ from jacobian_ik.train.sweep import run_sweep
 from jacobian_ik.train.training import TrainConfig
 
 TINY = ["--timesteps", "2048", "--n-envs", "4", "--eval-freq", "1024", "--eval-episodes", "4"]
+TINY += ["--validation-episodes", "10"]
 
 
 def _cli(*argv: str) -> subprocess.CompletedProcess:
@@ -41,6 +42,9 @@ def test_sweep_end_to_end_resumes_and_feeds_evaluate_selector(tmp_path) -> None:
         ("planar3", 0, "done"),
         ("planar3", 1, "done"),
     ]
+    for r in records:  # every seed scored on the same validation tasks
+        assert 0.0 <= r["validation_success"] <= 1.0
+        assert 0 < r["validation_mean_iterations"] <= 200
     for seed in (0, 1):
         run = out / "planar3" / f"seed{seed}"
         config = json.loads((run / "config.json").read_text())
@@ -48,7 +52,9 @@ def test_sweep_end_to_end_resumes_and_feeds_evaluate_selector(tmp_path) -> None:
         assert config["timesteps"] == 2048 and config["command"].startswith("jacobian-ik train")
     again = _cli("sweep", "--robot", "planar3", "--seeds", "2", *TINY, "--out", str(out))
     assert again.returncode == 0, again.stderr
-    assert [r["status"] for r in json.loads((out / "sweep.json").read_text())] == ["skipped"] * 2
+    resumed = json.loads((out / "sweep.json").read_text())
+    assert [r["status"] for r in resumed] == ["skipped"] * 2
+    assert [r["validation_success"] for r in resumed] == [r["validation_success"] for r in records]
     report = tmp_path / "eval.json"
     argv = ["evaluate-selector", "--robot", "planar3", "--model", str(out / "planar3")]
     shown = _cli(*argv, "--episodes", "30", "--json", str(report))

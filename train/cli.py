@@ -272,6 +272,12 @@ def _add_sweep(sub) -> None:
     p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs per trial")
     p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
     p.add_argument("--eval-episodes", type=positive_int, default=200, help="validation episodes")
+    p.add_argument(
+        "--validation-episodes",
+        type=positive_int,
+        default=200,
+        help="common validation tasks each trial's model is scored on (seed 500 000 on)",
+    )
     p.set_defaults(func=_lazy("sweep"))
 
 

@@ -11,11 +11,21 @@ Layout of ``out``: ``<robot>/seed<k>/`` exactly as ``jacobian-ik train --out`` w
 trial) and ``ray/`` (Tune's own experiment state and logs). A trial whose ``config.json`` and
 ``model.zip`` exist with the requested budget is finished: rerunning the same command skips it
 (and so resumes an interrupted sweep). A failed trial is recorded with its error, never dropped.
+
+Each trial also evaluates its model on the same validation tasks (:data:`VALIDATION_SEED`,
+``validation_episodes`` of them; the test tasks of ``evaluate-selector`` start at 1 000 000,
+training's validation env at ``seed + 10 000``): ``validation_success`` and
+``validation_mean_iterations`` compare the seeds on equal terms, which is how the shipped seed
+is chosen (the most successful, then the fewest iterations), never on test tasks.
+
+A local Ray (no ``address``) runs its trials at normal priority (``RAY_worker_niceness=0``
+unless set): Ray's default, nice 15, starves them behind any other CPU-bound process.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -26,7 +36,10 @@ import numpy as np
 from ..models import InvalidInputError
 from .training import TrainConfig
 
-__all__ = ["SweepRecord", "best_validation_score", "run_sweep", "trial_dir"]
+__all__ = ["VALIDATION_SEED", "SweepRecord", "best_validation_score", "run_sweep", "trial_dir"]
+
+#: First seed of the validation tasks every trial is evaluated on.
+VALIDATION_SEED = 500_000
 
 
 @dataclass
@@ -41,6 +54,8 @@ class SweepRecord:
     status: str  # "done", "skipped" (finished by an earlier run) or "error"
     error: str = ""
     path: str = ""
+    validation_success: float | None = None
+    validation_mean_iterations: float | None = None
 
 
 def trial_dir(out: Path, robot: str, seed: int) -> Path:
@@ -67,8 +82,21 @@ def _finished(run: Path, timesteps: int) -> dict[str, Any] | None:
     return config if config.get("timesteps") == timesteps else None
 
 
+def validate(run: Path, episodes: int) -> dict[str, float]:
+    """The run's ``model.zip`` on the common validation tasks: success and mean iterations."""
+    from .selector import evaluate_selector, load_model
+
+    model, config = load_model(run / "model.zip")
+    env_kwargs = config.get("env_kwargs", {})
+    row = evaluate_selector(config["robot"], model, episodes, VALIDATION_SEED, env_kwargs, ())[0]
+    return {
+        "validation_success": row.success,
+        "validation_mean_iterations": row.mean_iterations,
+    }
+
+
 def _trainable(params: dict[str, Any]) -> None:
-    """One Ray Tune trial: train and report (runs in a Ray worker process)."""
+    """One Ray Tune trial: train, validate and report (runs in a Ray worker process)."""
     from ray import tune
 
     from .commands.train import command_line
@@ -80,7 +108,8 @@ def _trainable(params: dict[str, Any]) -> None:
     config.command = command_line(config, out)
     train(config, out, progress_bar=False)
     score = best_validation_score(out)
-    tune.report({"best_score": np.nan if score is None else score, "seconds": config.seconds})
+    metrics = {"best_score": np.nan if score is None else score, "seconds": config.seconds}
+    tune.report({**metrics, **validate(out, int(trial["validation_episodes"]))})
 
 
 def run_sweep(
@@ -91,6 +120,7 @@ def run_sweep(
     address: str | None = None,
     cpus_per_trial: float = 1.0,
     timesteps: dict[str, int] | None = None,
+    validation_episodes: int = 200,
 ) -> list[SweepRecord]:
     """Train ``seeds`` seeds (0 .. seeds-1) of every robot as Ray Tune trials.
 
@@ -102,6 +132,7 @@ def run_sweep(
         address: A Ray cluster to join (``"auto"`` or ``host:port``); None starts Ray here.
         cpus_per_trial: CPUs Ray reserves per trial.
         timesteps: Budget per robot (default: ``template.timesteps`` for every robot).
+        validation_episodes: Common validation tasks per trial (from :data:`VALIDATION_SEED`).
 
     Returns:
         The records (also written to ``out/sweep.json``), robot by robot, seed by seed.
@@ -120,10 +151,17 @@ def run_sweep(
                 records[robot, seed] = SweepRecord(
                     robot, seed, budgets[robot], float(done.get("seconds", 0.0)),
                     best_validation_score(run), "skipped", path=str(run),
+                    **validate(run, validation_episodes),
                 )  # fmt: skip
                 continue
             config = replace(template, robot=robot, seed=seed, timesteps=budgets[robot])
-            todo.append({"config": asdict(config), "out": str(run)})
+            todo.append(
+                {
+                    "config": asdict(config),
+                    "out": str(run),
+                    "validation_episodes": validation_episodes,
+                }
+            )
     if todo:
         records.update(_fit(todo, out, address, cpus_per_trial))
     ordered = [records[robot, seed] for robot in robots for seed in range(seeds)]
@@ -140,6 +178,8 @@ def _fit(
     from ray import tune
 
     if not ray.is_initialized():
+        if address is None:
+            os.environ.setdefault("RAY_worker_niceness", "0")
         ray.init(address=address, include_dashboard=False, log_to_driver=False)
     tuner = tune.Tuner(
         tune.with_resources(_trainable, {"cpu": cpus_per_trial}),
@@ -168,5 +208,7 @@ def _fit(
             status="error" if result.error else "done",
             error="" if not result.error else f"{type(result.error).__name__}: {result.error}",
             path=params["out"],
+            validation_success=metrics.get("validation_success"),
+            validation_mean_iterations=metrics.get("validation_mean_iterations"),
         )
     return records

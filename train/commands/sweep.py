@@ -34,7 +34,8 @@ def _budgets(robots: list[str], timesteps: int | None) -> dict[str, int]:
 
 def sweep_table(records: list[SweepRecord]) -> str:
     """The records as the table ``sweep`` prints."""
-    header = ["robot", "seed", "timesteps", "seconds", "best validation", "status"]
+    header = ["robot", "seed", "timesteps", "seconds", "eval return", "val success %", "val it"]
+    header.append("status")
     cells = [
         [
             r.robot,
@@ -42,6 +43,8 @@ def sweep_table(records: list[SweepRecord]) -> str:
             str(r.timesteps),
             f"{r.seconds:.0f}",
             "-" if r.best_score is None else f"{r.best_score:.2f}",
+            "-" if r.validation_success is None else f"{100 * r.validation_success:.1f}",
+            "-" if r.validation_mean_iterations is None else f"{r.validation_mean_iterations:.1f}",
             r.status if not r.error else f"{r.status}: {r.error[:60]}",
         ]
         for r in records
@@ -60,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
         eval_episodes=int(args.eval_episodes),
     )
     kwargs: dict[str, Any] = {"address": args.address, "cpus_per_trial": args.cpus_per_trial}
+    kwargs["validation_episodes"] = int(args.validation_episodes)
     budgets = _budgets(robots, args.timesteps)
     records = run_sweep(template, robots, args.seeds, args.out, timesteps=budgets, **kwargs)
     print(sweep_table(records))
