@@ -6,6 +6,8 @@ and the selector's batched core all call these functions.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -72,6 +74,6 @@ def action_costs(cost: str, ops: np.ndarray) -> np.ndarray:
     return ops / float(ops.min())
 
 
-def select_reward(progress: float, cost: float, cost_weight: float) -> float:
-    """The selector's reward: ``progress - cost_weight * cost``."""
+def select_reward(progress: Any, cost: Any, cost_weight: float) -> Any:
+    """The selector's reward: ``progress - cost_weight * cost`` (floats or arrays alike)."""
     return progress - cost_weight * cost

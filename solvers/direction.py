@@ -91,7 +91,7 @@ def limited_direction(
         retry = ~ok_b & np.any(np.diagonal(mm[rows], axis1=-2, axis2=-1) == 0.0, axis=-1)
         if retry.any():  # B undefined only because locking left a task row uncontrollable
             sub = rows[retry]
-            lam_r = lam_b[retry] if np.ndim(lam_b) else lam_b
+            lam_r = np.asarray(lam_b)[retry] if np.ndim(lam_b) else lam_b
             ok_b[retry], d[sub], u[sub] = _without_zero_rows(meth, jb[retry], e[sub], alpha, lam_r)
         past_limit[rows] = ok[rows] & ~ok_b
         ok[rows] = ok_b

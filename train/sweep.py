@@ -148,10 +148,12 @@ def run_sweep(
             run = trial_dir(out, robot, seed)
             done = _finished(run, budgets[robot])
             if done is not None:
+                scores = validate(run, validation_episodes)
                 records[robot, seed] = SweepRecord(
                     robot, seed, budgets[robot], float(done.get("seconds", 0.0)),
                     best_validation_score(run), "skipped", path=str(run),
-                    **validate(run, validation_episodes),
+                    validation_success=scores["validation_success"],
+                    validation_mean_iterations=scores["validation_mean_iterations"],
                 )  # fmt: skip
                 continue
             config = replace(template, robot=robot, seed=seed, timesteps=budgets[robot])
@@ -193,8 +195,9 @@ def _fit(
     )
     results = tuner.fit()
     records = {}
-    for result in results:
-        params = result.config["trial"]
+    for index in range(len(results)):
+        result = results[index]
+        params = (result.config or {})["trial"]
         config = params["config"]
         key = (config["robot"], int(config["seed"]))
         metrics = result.metrics or {}

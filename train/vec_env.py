@@ -56,7 +56,7 @@ class SB3VecEnv(VecEnv):
         options = self._options[0] if self._options and self._options[0] else None
         if any(opt != self._options[0] for opt in self._options):
             raise ValueError("SB3VecEnv: per-sub-env reset options differ; give one dict")
-        obs, info = self.venv.reset(seed=seeds, options=options)
+        obs, info = self.venv.reset(seed=seeds, options=options)  # type: ignore[arg-type]
         self.reset_infos = _split(info, self.num_envs)
         self._reset_seeds()
         self._reset_options()
@@ -73,8 +73,8 @@ class SB3VecEnv(VecEnv):
         for i, item in enumerate(infos):
             item["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
         if dones.any():
-            for i in np.flatnonzero(dones):
-                infos[i]["terminal_observation"] = obs[i].copy()
+            for j in np.flatnonzero(dones):
+                infos[j]["terminal_observation"] = obs[j].copy()
             obs, reset_info = self.venv.reset(options={"reset_mask": dones})
             for i, item in enumerate(_split(reset_info, self.num_envs)):
                 if dones[i]:
