@@ -222,8 +222,15 @@ class SelectCore:
             chosen method before the step) and ``ops`` (:func:`iteration_ops`).
         """
         n_tasks = self.q.shape[0]
-        a = np.asarray(actions, dtype=np.int64).reshape(-1)
+        a = np.asarray(actions).reshape(-1)
+        if a.shape != (n_tasks,) or a.dtype.kind not in "iu" or np.any((a < 0) | (a >= self.k)):
+            raise InvalidInputError(
+                f"`actions` must be {n_tasks} integers in [0, {self.k}), got {actions!r}"
+            )
+        a = a.astype(np.int64)
         on = np.ones(n_tasks, dtype=bool) if active is None else np.asarray(active, dtype=bool)
+        if on.shape != (n_tasks,):
+            raise InvalidInputError(f"`active` must have shape ({n_tasks},), got {on.shape}")
         prev = self.dist.copy()
         if self.kernel is not None:
             uphill = self.kernel.step(np.ascontiguousarray(a), on, *self._state())

@@ -173,3 +173,15 @@ def test_both_engines_draw_the_same_tasks(robot_name: str) -> None:
     for seed in range(25):
         np.testing.assert_array_equal(fast.reset(seed=seed)[0], ref.reset(seed=seed)[0])
         np.testing.assert_array_equal(fast.core.goal, ref.core.goal)
+
+
+def test_core_step_refuses_bad_actions_before_anything_moves() -> None:
+    """Out-of-range, float or mis-shaped actions raise (the kernel does no bounds checks)."""
+    fast, _ = _core_pair("puma", "task")
+    q = fast.q.copy()
+    for bad in (np.array([2]), np.array([-1]), np.array([0.0]), np.array([0, 1])):
+        with pytest.raises(InvalidInputError, match="actions"):
+            fast.step(bad)
+    with pytest.raises(InvalidInputError, match="active"):
+        fast.step(np.array([0]), np.array([True, False]))
+    np.testing.assert_array_equal(fast.q, q)

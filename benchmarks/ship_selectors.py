@@ -1,0 +1,61 @@
+"""Choose the shipped selector of each robot from a sweep, on validation tasks only.
+
+Not a test. Run: ``python benchmarks/ship_selectors.py SWEEP_DIR [--dry-run]``.
+
+Reads ``SWEEP_DIR/sweep.json`` (``jacobian-ik sweep``): every trial was scored on the same
+validation tasks (seeds from 500 000; the test tasks of ``evaluate-selector`` start at
+1 000 000). Per robot the seed with the highest validation success, then the fewest mean
+iterations, is copied to ``train/models/<robot>/`` (``model.zip`` and ``config.json``, the
+latter with a ``selection`` entry: the rule, the validation numbers of every seed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def choose(records: list[dict]) -> dict:
+    """The record with the best validation success, then the fewest mean iterations."""
+    done = [r for r in records if r["status"] in ("done", "skipped")]
+    if not done:
+        raise SystemExit("no finished trial")
+    return max(done, key=lambda r: (r["validation_success"], -r["validation_mean_iterations"]))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("sweep", type=Path)
+    parser.add_argument("--dry-run", action="store_true")
+    args = parser.parse_args()
+    records = json.loads((args.sweep / "sweep.json").read_text())
+    for robot in dict.fromkeys(r["robot"] for r in records):
+        mine = [r for r in records if r["robot"] == robot]
+        best = choose(mine)
+        run = args.sweep / robot / f"seed{best['seed']}"
+        config = json.loads((run / "config.json").read_text())
+        config["selection"] = {
+            "rule": "highest validation success, then fewest mean iterations",
+            "validation_seed": 500_000,
+            "chosen_seed": best["seed"],
+            "seeds": [
+                {k: r[k] for k in ("seed", "validation_success", "validation_mean_iterations")}
+                for r in mine
+            ],
+        }
+        print(f"{robot}: seed {best['seed']} ({100 * best['validation_success']:.1f} %, "
+              f"{best['validation_mean_iterations']:.1f} it on validation)")  # fmt: skip
+        if args.dry_run:
+            continue
+        target = ROOT / "train" / "models" / robot
+        target.mkdir(parents=True, exist_ok=True)
+        shutil.copy(run / "model.zip", target / "model.zip")
+        (target / "config.json").write_text(json.dumps(config, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
