@@ -229,12 +229,13 @@ def test_baselines_on_held_out_tasks_match_the_single_env():
         assert out["iterations"][i] == steps
         assert out["success"][i] == term
     rows = evaluate_selector("planar3", None, episodes=20, seed=5)
-    assert [r.policy for r in rows] == ["oracle", *BASELINES]
-    pinv, oracle = rows[-1], rows[0]
-    assert pinv.success == 1.0 and pinv.mean_iterations < rows[1].mean_iterations
+    assert [r.policy for r in rows] == ["oracle", "search", *BASELINES]
+    pinv, oracle, search = rows[-1], rows[0], rows[1]
+    assert pinv.success == 1.0 and pinv.mean_iterations < rows[2].mean_iterations
     pure = [r for r in rows if r.policy in ("transpose", "mlm")]
     assert oracle.success >= max(r.success for r in pure)
     assert oracle.mean_iterations <= min(r.mean_iterations for r in pure)
+    assert search.success >= oracle.success and search.mean_iterations <= oracle.mean_iterations
 
 
 @pytest.mark.slow
@@ -294,7 +295,7 @@ def test_evaluate_selector_cli_json(tmp_path, capsys):
     assert code == 0
     payload = json.loads(out.read_text())
     assert payload["robot"] == "puma"
-    assert [r["policy"] for r in payload["rows"]] == ["agent", "oracle", *BASELINES]
+    assert [r["policy"] for r in payload["rows"]] == ["agent", "oracle", "search", *BASELINES]
     for row in payload["rows"]:
         assert {"success", "mean_iterations", "median_iterations", "flops"} <= set(row)
         assert all(np.isfinite(v) for v in row.values() if isinstance(v, float))

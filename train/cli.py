@@ -21,6 +21,7 @@ from . import __version__
 from .arguments import (
     finite_float,
     model_path,
+    nonnegative_int,
     plot_file,
     positive_float,
     positive_int,
@@ -237,6 +238,12 @@ def _add_evaluate_selector(sub) -> None:
     )
     p.add_argument("--episodes", type=positive_int, default=500, help="held-out tasks (>= 1)")
     _add_seed(p, 1_000_000, "first held-out task seed")
+    p.add_argument(
+        "--beam",
+        type=nonnegative_int,
+        default=64,
+        help="beam width of the search row (the ceiling of any gate; 0 leaves it out)",
+    )
     _add_outputs(p, "write the table as JSON")
     p.set_defaults(func=_lazy("selector"))
 

@@ -23,7 +23,9 @@ Several models (the seeds of a sweep): the ``agent`` row pools every seed's task
 ``scipy.stats.bootstrap`` with the seeds and the tasks resampled independently, 2000
 resamples, seeded) and ``iqm_iterations`` (interquartile mean over seeds x tasks). The ``oracle``
 row is, per task, the better of pure transpose and pure mLM with hindsight (solved if either
-solves; iterations the smaller, failures at the budget). ``agent_only`` / ``other_only`` count
+solves; iterations the smaller, failures at the budget); the ``search`` row is the best
+transpose/mLM sequence a beam search finds per task (:mod:`jacobian_ik.train.search`, beam 64),
+the ceiling of any gate between the two. ``agent_only`` / ``other_only`` count
 the (seed, task) pairs that only the agent / only the best single rule (``compared_with``, the
 most successful of transpose, mLM, paper gate, safeguard) solves.
 """
@@ -41,6 +43,7 @@ import numpy as np
 from ..envs import SELECT_DEFAULTS, GatePolicy, MethodSelectEnv, SelectCore
 from ..envs.defaults import DEFAULT_METHODS
 from ..models import InvalidInputError
+from .search import DEFAULT_BEAM, beam_search
 
 __all__ = [
     "BASELINES",
@@ -283,8 +286,10 @@ def evaluate_selector(
     seed: int = DEFAULT_EVAL_SEED,
     env_kwargs: dict[str, Any] | None = None,
     baselines: tuple[str, ...] = BASELINES,
+    beam: int = DEFAULT_BEAM,
 ) -> list[SelectorRow]:
-    """The agent (if given), the oracle and the baselines on ``episodes`` held-out tasks.
+    """The agent (if given), the oracle, the search ceiling and the baselines on ``episodes``
+    held-out tasks.
 
     Args:
         robot: Robot name.
@@ -294,6 +299,8 @@ def evaluate_selector(
         seed: Task ``i`` is drawn as ``env.reset(seed=seed + i)``.
         env_kwargs: Options of :class:`MethodSelectEnv` (the model's training config).
         baselines: Which baselines to run (``oracle`` needs transpose and mLM).
+        beam: Beam width of the ``search`` row (:func:`jacobian_ik.train.search.beam_search`
+            over transpose and mLM); 0 leaves the row out.
     """
     if int(episodes) < 1:
         raise InvalidInputError(f"`episodes` must be >= 1, got {episodes!r}")
@@ -320,5 +327,7 @@ def evaluate_selector(
         rows.append(_agent_row(agent, flops, outs))
     if "transpose" in outs and "mlm" in outs:
         rows.append(_row("oracle", _oracle(outs["transpose"], outs["mlm"])))
+    if beam > 0:
+        rows.append(_row("search", beam_search(gate_env, tasks, limit, beam)))
     rows += [_row(name, out) for name, out in outs.items()]
     return rows

@@ -142,7 +142,9 @@ def run(args: argparse.Namespace) -> int:
     """The ``evaluate-selector`` subcommand. Returns 0."""
     models, config, paths = _models(args)
     env_kwargs = config.get("env_kwargs", {})
-    rows = evaluate_selector(args.robot, models, int(args.episodes), int(args.seed), env_kwargs)
+    rows = evaluate_selector(
+        args.robot, models, int(args.episodes), int(args.seed), env_kwargs, beam=int(args.beam)
+    )
     path = paths[0] if len(paths) == 1 else f"{len(paths)} models ({paths[0].parent.parent})"
     d = SELECT_DEFAULTS[args.robot]
     title = (
