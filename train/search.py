@@ -25,9 +25,37 @@ __all__ = ["DEFAULT_BEAM", "beam_search"]
 DEFAULT_BEAM = 64
 
 
-def _pure_slots(k: int, beam: int) -> np.ndarray:
-    """Beam slot ``i < k`` always applies method ``i`` (the pure sequences)."""
-    return np.arange(min(k, beam))
+def _keep(d: np.ndarray, k: int, beam: int) -> np.ndarray:
+    """Children to keep ``(r, beam)`` of the children's distances ``d (r, beam * k)``: slot
+    ``i < k`` keeps the child of slot ``i`` by method ``i`` (the pure sequences), the other
+    slots the closest of the remaining children."""
+    pure = np.arange(k) * k + np.arange(k)
+    keep = np.empty((d.shape[0], beam), dtype=int)
+    keep[:, :k] = pure
+    ranking = d.copy()
+    ranking[:, pure] = np.inf  # (kept already)
+    keep[:, k:] = np.argsort(ranking, axis=1, kind="stable")[:, : beam - k]
+    return keep
+
+
+def _children(
+    core: SelectCore, q: np.ndarray, goal: np.ndarray, mlm: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every state of ``q (r, beam, n)`` stepped by every method: distances ``(r, beam * k)``,
+    configurations ``(r, beam * k, n)`` and the step's counts ``(r, beam * k, 3)`` (operations,
+    ascents, mLM steps)."""
+    r, beam, n = q.shape
+    k = core.k
+    core.set_tasks(np.repeat(q, k, axis=1).reshape(-1, n), np.repeat(goal, beam * k, axis=0))
+    prev = core.dist.copy()
+    actions = np.tile(np.arange(k), r * beam)
+    facts = core.step(actions)
+    counts = np.stack([facts["ops"], core.dist > prev, actions == mlm], axis=-1)
+    return (
+        core.dist.reshape(r, beam * k),
+        core.q.reshape(r, beam * k, n),
+        counts.reshape(r, beam * k, 3).astype(float),
+    )
 
 
 def beam_search(
@@ -51,68 +79,37 @@ def beam_search(
         env.robot, env.methods, env.core.h, env.core.step_space, env.tolerance, env.core.alpha
     )
     mlm = env.methods.index("mlm") if "mlm" in env.methods else -1
-    # beam states (tasks, beam): q and the path's counters; all slots start at q0
-    q = np.repeat(q0[:, None, :], beam, axis=1)
-    ops = np.zeros((n_tasks, beam))
-    ascents = np.zeros((n_tasks, beam), dtype=int)
-    mlm_steps = np.zeros((n_tasks, beam), dtype=int)
     core.set_tasks(q0, goal)
-    bd = np.repeat(core.dist[:, None], beam, axis=1)  # the beam states' distances
-    success = core.dist <= env.tolerance
-    iterations = np.zeros(n_tasks, dtype=int)
-    best = {"ops": np.zeros(n_tasks), "ascents": np.zeros(n_tasks, int)}
-    best["mlm"] = np.zeros(n_tasks, int)
-    open_ = ~success
-    pure = _pure_slots(k, beam)
+    # beam states (tasks, beam): q, distance and the path's counts; all slots start at q0
+    q = np.repeat(q0[:, None, :], beam, axis=1)
+    dist = np.repeat(core.dist[:, None], beam, axis=1)
+    counts = np.zeros((n_tasks, beam, 3))
+    iterations = np.full(n_tasks, max_steps)
+    iterations[core.dist <= env.tolerance] = 0
+    best = np.zeros((n_tasks, 3))
     for depth in range(1, max_steps + 1):
-        rows = np.flatnonzero(open_)
+        rows = np.flatnonzero(iterations == max_steps)
         if rows.size == 0:
             break
-        r = rows.size
-        parents_q = q[rows]  # (r, beam, n)
-        child_q = np.repeat(parents_q, k, axis=1).reshape(-1, env.robot.n)
-        child_goal = np.repeat(goal[rows], beam * k, axis=0)
-        actions = np.tile(np.arange(k), r * beam)
-        core.set_tasks(child_q, child_goal)
-        prev = core.dist.copy()
-        facts = core.step(actions)
-        d = core.dist.reshape(r, beam * k)
-        new_q = core.q.reshape(r, beam * k, -1)
-        step_ops = facts["ops"].reshape(r, beam * k)
-        asc = (core.dist > prev).reshape(r, beam * k)
-        parent = np.repeat(np.arange(beam), k)[None, :].repeat(r, axis=0)
-        act = actions.reshape(r, beam * k)
-        # the pure slots: slot i's child by method i; the rest: the best children by distance
-        keep = np.empty((r, beam), dtype=int)
-        keep[:, pure] = pure * k + pure
-        ranking = d.copy()
-        ranking[:, pure * k + pure] = np.inf  # (kept already; the others fill the rest)
-        keep[:, pure.size :] = np.argsort(ranking, axis=1, kind="stable")[:, : beam - pure.size]
-        pick = np.take_along_axis
-        src = pick(parent, keep, axis=1)
-        q[rows] = pick(new_q, keep[..., None], axis=1)
-        ops[rows] = pick(ops[rows], src, axis=1) + pick(step_ops, keep, axis=1)
-        ascents[rows] = pick(ascents[rows], src, axis=1) + pick(asc, keep, axis=1)
-        mlm_steps[rows] = pick(mlm_steps[rows], src, axis=1) + pick(act == mlm, keep, axis=1)
-        kept_d = pick(d, keep, axis=1)
-        bd[rows] = kept_d
-        hit = kept_d <= env.tolerance
+        d, new_q, step = _children(core, q[rows], goal[rows], mlm)
+        keep = _keep(d, k, beam)
+        parent = keep // k
+        q[rows] = np.take_along_axis(new_q, keep[..., None], axis=1)
+        counts[rows] = np.take_along_axis(counts[rows], parent[..., None], axis=1)
+        counts[rows] += np.take_along_axis(step, keep[..., None], axis=1)
+        dist[rows] = np.take_along_axis(d, keep, axis=1)
+        hit = dist[rows] <= env.tolerance
         solved = hit.any(axis=1)
-        for name, arr in (("ops", ops), ("ascents", ascents), ("mlm", mlm_steps)):
-            first = np.argmax(hit, axis=1)
-            best[name][rows[solved]] = arr[rows[solved], first[solved]]
-        success[rows[solved]] = True
-        iterations[rows[solved]] = depth
-        open_[rows[solved]] = False
-    failed = np.flatnonzero(open_)
-    iterations[failed] = max_steps
-    nearest = np.argmin(bd[failed], axis=1)  # the failed tasks' counters: the closest state's
-    for name, arr in (("ops", ops), ("ascents", ascents), ("mlm", mlm_steps)):
-        best[name][failed] = arr[failed, nearest]
+        done = rows[solved]
+        best[done] = counts[done, np.argmax(hit[solved], axis=1)]
+        iterations[done] = depth
+    success = dist.min(axis=1) <= env.tolerance
+    failed = np.flatnonzero(~success)
+    best[failed] = counts[failed, np.argmin(dist[failed], axis=1)]  # the closest state's
     return {
         "success": success,
         "iterations": iterations,
-        "ops": best["ops"],
-        "ascents": best["ascents"],
-        "mlm_steps": best["mlm"],
+        "ops": best[:, 0],
+        "ascents": best[:, 1].astype(int),
+        "mlm_steps": best[:, 2].astype(int),
     }
