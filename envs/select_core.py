@@ -86,6 +86,8 @@ class SelectCore:
         self.alpha = alpha
         self.k = len(self.methods)
         self.layout = SelectLayout(robot, self.k)
+        self._low = self.layout.space.low.astype(np.float64)
+        self._high = self.layout.space.high.astype(np.float64)
         self.ops = np.array([iteration_ops(name, robot.n, robot.m) for name in self.methods])
         #: Reference cost of one iteration (the cheapest method in the set).
         self.ops_ref = float(self.ops.min())
@@ -195,23 +197,19 @@ class SelectCore:
     def observe(self) -> np.ndarray:
         """Observations ``(N, size)`` float32 (see :class:`SelectLayout`)."""
         lay = self.layout
-        n_tasks = self.q.shape[0]
-        obs = self.blocks.copy()
-        dist = np.maximum(self.dist, 1e-300)
-        obs[:, lay.slices["log_error"]] = np.clip(np.log10(dist / self.tolerance), -2.0, 6.0)[
-            :, None
-        ]
+        obs = self.blocks.copy()  # its last_action block is zero
+        log_error = np.log10(np.maximum(self.dist, 1e-300) / self.tolerance)
+        obs[:, lay.slices["log_error"].start] = log_error
         tr = np.trace(self.M, axis1=-2, axis2=-1)
-        obs[:, lay.slices["log_trace"]] = np.clip(np.log10(np.maximum(tr, 1e-8)), -8.0, 8.0)[
-            :, None
-        ]
-        onehot = np.zeros((n_tasks, self.k))
-        started = self.last_action >= 0
-        onehot[np.flatnonzero(started), self.last_action[started]] = 1.0
-        obs[:, lay.slices["last_action"]] = onehot
-        obs[:, lay.slices["last_progress"]] = np.clip(self.last_progress, -1.0, 1.0)[:, None]
-        obs[:, lay.slices["no_progress"]] = (started & (self.last_progress <= 0.0))[:, None]
-        return np.clip(obs, lay.space.low, lay.space.high).astype(np.float32)
+        obs[:, lay.slices["log_trace"].start] = np.log10(np.maximum(tr, 1e-8))
+        started = np.flatnonzero(self.last_action >= 0)
+        obs[started, lay.slices["last_action"].start + self.last_action[started]] = 1.0
+        obs[:, lay.slices["last_progress"].start] = self.last_progress
+        no_progress = (self.last_action >= 0) & (self.last_progress <= 0.0)
+        obs[:, lay.slices["no_progress"].start] = no_progress
+        # every block clipped to its bounds (log_error [-2, 6], log_trace [-8, 8], ...)
+        np.minimum(np.maximum(obs, self._low, out=obs), self._high, out=obs)
+        return obs.astype(np.float32)
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Apply method ``actions[i]`` to task ``i`` (only where ``active``); returns step facts.

@@ -130,8 +130,13 @@ if nb is not None:
                 (q[j] <= lower[j] + lock_atol and d[j] < -push)
                 or (q[j] >= upper[j] - lock_atol and d[j] > push)
             )
-            for i in range(m):
-                Jb[i, j] = 0.0 if lock else J[i, j]
+            if lock and not blocked:  # the first lock: start Jb as a copy of J
+                for jj in range(n):
+                    for i in range(m):
+                        Jb[i, jj] = J[i, jj]
+            if lock:
+                for i in range(m):
+                    Jb[i, j] = 0.0
             blocked = blocked or lock
         return blocked
 

@@ -102,6 +102,7 @@ class MethodSelectVectorEnv(VectorEnv):
             np.tile(home, (num_envs, 1)), self.robot.fk(np.tile(home, (num_envs, 1)))
         )
         self.step_costs, self.cost_weight = t.step_costs(), t.cost_weight
+        self._names = np.array(self.methods, dtype=object)
         self.elapsed = np.zeros(num_envs, dtype=int)
         self._autoreset = np.zeros(num_envs, dtype=bool)
         self._rngs: list[np.random.Generator] | None = None
@@ -134,7 +135,8 @@ class MethodSelectVectorEnv(VectorEnv):
             info[f"_{key}"] = np.ones(k, dtype=bool)
         if stepped is not None and stepped.any():  # (no key at all if none was stepped)
             # the reset sub-envs have none of these: None / 0 / False, as SyncVectorEnv fills
-            info["method"] = np.where(stepped, np.array(self.methods, dtype=object)[a], None)
+            names = self._names[a]
+            info["method"] = names if stepped.all() else np.where(stepped, names, None)
             info["ascended"] = facts["ascended"] & stepped
             info["predicted_ascent"] = facts["predicted_ascent"] & stepped
             info["ops"] = np.where(stepped, facts["ops"], 0)
