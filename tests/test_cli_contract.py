@@ -69,6 +69,14 @@ USAGE_ERRORS: list[tuple[list[str], str]] = [
     (["evaluate-selector", "--seed", "-5"], "--seed"),
     (["evaluate-selector", "--json", "nodir/s.json"], "nodir"),
     (["evaluate-selector", "--plot", f"{AFILE}/s.png"], AFILE),
+    (["evaluate-selector", "--model", "."], "model.zip"),
+    (["evaluate-selector", "--beam", "-1"], "--beam"),
+    (["sweep", "--out", "s", "--seeds", "0"], "--seeds"),
+    (["sweep", "--out", "s", "--robot", "nobot"], "nobot"),
+    (["sweep", "--out", f"{AFILE}/s"], AFILE),
+    (["sweep", "--out", "s", "--cpus-per-trial", "0"], "--cpus-per-trial"),
+    (["sweep", "--out", "s", "--timesteps", "1.5"], "--timesteps"),
+    (["sweep"], "--out"),
 ]
 
 
