@@ -19,6 +19,7 @@ __all__ = [
     "GOAL_MODES",
     "rng_rollback",
     "sample_goal",
+    "sample_goals",
     "task_distance",
     "task_error",
     "wrap_angle",
@@ -75,16 +76,48 @@ def sample_goal(
     Raises:
         RuntimeError: no candidate in ``batch * max_batches`` draws (a range that is too narrow).
     """
+    args = (distance, spread, batch, max_batches, fk)
+    return sample_goals(robot, [rng], q0[None], x0[None], *args)[0]
+
+
+def sample_goals(
+    robot: Robot,
+    rngs: list[np.random.Generator],
+    q0: np.ndarray,
+    x0: np.ndarray,
+    distance: tuple[float, float],
+    spread: float,
+    batch: int = 16,
+    max_batches: int = 1000,
+    fk: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> np.ndarray:
+    """:func:`sample_goal` for ``r`` tasks at once: ``q0 (r, n)``, ``x0 (r, m)``, task ``i``
+    drawing from ``rngs[i]``; goals ``(r, m)``.
+
+    Each task draws exactly what :func:`sample_goal` would (batches of ``batch`` from its own
+    generator until one candidate is in range), but the candidates of all pending tasks go
+    through one kinematics call per round.
+    """
     low, high = distance
     lo = np.where(robot.limited, np.maximum(robot.lower, q0 - spread), q0 - spread)
     hi = np.where(robot.limited, np.minimum(robot.upper, q0 + spread), q0 + spread)
+    goals = np.empty((q0.shape[0], robot.m))
+    pending = np.arange(q0.shape[0])
     for _ in range(max_batches):
-        qg = rng.uniform(lo, hi, size=(batch, robot.n))
-        xg = robot.fk(qg) if fk is None else fk(qg)  # (batch, m)
-        dist = task_distance(x0, xg, robot.angular_task)
-        hit = np.flatnonzero((dist >= low) & (dist <= high))
-        if hit.size:
-            return wrap_task(xg[hit[0]], robot.angular_task)
+        if pending.size == 0:
+            return goals
+        qg = np.stack([rngs[i].uniform(lo[i], hi[i], size=(batch, robot.n)) for i in pending])
+        flat = qg.reshape(-1, robot.n)
+        xg = (robot.fk(flat) if fk is None else fk(flat)).reshape(pending.size, batch, robot.m)
+        dist = task_distance(x0[pending, None, :], xg, robot.angular_task)
+        ok = (dist >= low) & (dist <= high)
+        found = ok.any(axis=1)
+        first = np.argmax(ok, axis=1)
+        rows = np.flatnonzero(found)
+        goals[pending[rows]] = wrap_task(xg[rows, first[rows]], robot.angular_task)
+        pending = pending[~found]
+    if pending.size == 0:
+        return goals
     raise RuntimeError(f"no goal at a distance in {distance} found for {robot.name!r}")
 
 

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError
 from .rewards import select_reward
-from .sampling import sample_goal
+from .sampling import sample_goals
 from .select_core import SelectCore
 from .select_env import RESET_OPTIONS, MethodSelectEnv
 from .validation import (
@@ -112,15 +112,14 @@ class MethodSelectVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray]:
         """New tasks of ``rows``, drawn as :meth:`MethodSelectEnv.reset` does."""
         t, robot, fk = self.template, self.robot, self.core.fk
-        qs, goals = np.empty((rows.size, robot.n)), np.empty((rows.size, robot.m))
+        qs = np.empty((rows.size, robot.n))
         for r, i in enumerate(rows):
             qs[r] = robot.random_q(rngs[i]) if q0 is None else q0[i]
-            if goal is not None:
-                goals[r] = goal[i]
-                continue
-            x0 = fk(qs[r])
-            goals[r] = sample_goal(robot, rngs[i], qs[r], x0, t.goal_distance, t.goal_spread, fk=fk)
-        return qs, goals
+        if goal is not None:
+            return qs, goal[rows].copy()
+        row_rngs = [rngs[i] for i in rows]
+        args = (t.goal_distance, t.goal_spread)
+        return qs, sample_goals(robot, row_rngs, qs, fk(qs), *args, fk=fk)
 
     def _info(
         self, stepped: np.ndarray | None = None, facts: Any = None, a: Any = None
