@@ -231,7 +231,7 @@ class SelectCore:
             raise InvalidInputError(f"`active` must have shape ({n_tasks},), got {on.shape}")
         prev = self.dist.copy()
         if self.kernel is not None:
-            uphill = self.kernel.step(np.ascontiguousarray(a), on, *self._state())
+            uphill = self.kernel.step(a, np.ascontiguousarray(on), *self._state())
         else:
             rows = np.arange(n_tasks)
             uphill = self.predicted_ascent()[rows, a]

@@ -185,3 +185,16 @@ def test_core_step_refuses_bad_actions_before_anything_moves() -> None:
     with pytest.raises(InvalidInputError, match="active"):
         fast.step(np.array([0]), np.array([True, False]))
     np.testing.assert_array_equal(fast.q, q)
+
+
+def test_core_step_takes_strided_actions_and_masks() -> None:
+    """Views (every other entry) are accepted by the compiled engine as by the numpy one."""
+    fast, ref = _core_pair("puma", "task")
+    rng = np.random.default_rng(1)
+    q0 = fast.robot.random_q(rng, 4)
+    goal = fast.robot.fk(fast.robot.random_q(rng, 4))
+    actions, active = np.array([0, 9, 1, 9, 1, 9, 0, 9])[::2], np.ones(8, bool)[::2]
+    for core in (fast, ref):
+        core.set_tasks(q0, goal)
+        core.step(actions, active)
+    np.testing.assert_array_equal(fast.q, ref.q)
