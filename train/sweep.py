@@ -88,7 +88,8 @@ def validate(run: Path, episodes: int) -> dict[str, float]:
 
     model, config = load_model(run / "model.zip")
     env_kwargs = config.get("env_kwargs", {})
-    row = evaluate_selector(config["robot"], model, episodes, VALIDATION_SEED, env_kwargs, ())[0]
+    robot = config["robot"]
+    row = evaluate_selector(robot, model, episodes, VALIDATION_SEED, env_kwargs, (), beam=0)[0]
     return {
         "validation_success": row.success,
         "validation_mean_iterations": row.mean_iterations,
