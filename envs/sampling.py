@@ -12,12 +12,15 @@ from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
+from gymnasium.utils import seeding
 
 from ..models import Robot
 
 __all__ = [
     "GOAL_MODES",
+    "reseeded",
     "rng_rollback",
+    "rngs_rollback",
     "sample_goal",
     "sample_goals",
     "task_distance",
@@ -140,4 +143,30 @@ def rng_rollback(env: Any) -> Iterator[None]:
         env.__dict__.update(saved)
         if gen is not None:
             gen.bit_generator.state = state
+        raise
+
+
+def reseeded(
+    current: list[np.random.Generator] | None, seeds: list[int | None], mask: np.ndarray
+) -> list[np.random.Generator]:
+    """A vector env's sub-env generators after ``reset(seed=...)``: a new list, in which the
+    masked sub-envs given a seed get a new generator and the others keep theirs (``current``
+    None: the first reset, every sub-env gets one)."""
+    if current is None:
+        return [seeding.np_random(s)[0] for s in seeds]
+    return [
+        seeding.np_random(s)[0] if s is not None and mask[i] else rng
+        for i, (s, rng) in enumerate(zip(seeds, current))
+    ]
+
+
+@contextmanager
+def rngs_rollback(rngs: list[np.random.Generator]) -> Iterator[None]:
+    """Put every generator of ``rngs`` back to its state if the block raises."""
+    states = [rng.bit_generator.state for rng in rngs]
+    try:
+        yield
+    except BaseException:
+        for rng, state in zip(rngs, states):
+            rng.bit_generator.state = state
         raise

@@ -5,14 +5,13 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError
 from .rewards import select_reward
-from .sampling import sample_goals
+from .sampling import reseeded, rngs_rollback, sample_goals
 from .select_core import SelectCore
 from .select_env import RESET_OPTIONS, MethodSelectEnv
 from .validation import (
@@ -151,21 +150,10 @@ class MethodSelectVectorEnv(VectorEnv):
         mask = check_mask(opts.get("reset_mask"), self.num_envs)
         seeds = check_seeds(seed, self.num_envs)
         q0, goal = check_task_options(self.robot, self.template.task_high, opts, rows=self.num_envs)
-        if self._rngs is None:
-            rngs = [seeding.np_random(s)[0] for s in seeds]
-        else:
-            rngs = [
-                seeding.np_random(s)[0] if s is not None and mask[i] else rng
-                for i, (s, rng) in enumerate(zip(seeds, self._rngs))
-            ]
-        states = [rng.bit_generator.state for rng in rngs]
+        rngs = reseeded(self._rngs, seeds, mask)
         rows = np.flatnonzero(mask)
-        try:
+        with rngs_rollback(rngs):
             qs, goals = self._draw(rows, rngs, q0, goal)
-        except BaseException:
-            for rng, state in zip(rngs, states):
-                rng.bit_generator.state = state
-            raise
         self._rngs = rngs
         self.core.reset_rows(rows, qs, goals)
         self.elapsed[rows] = 0

@@ -6,7 +6,6 @@ from collections import deque
 from typing import Any, ClassVar
 
 import numpy as np
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import ArrayLike
@@ -14,7 +13,7 @@ from numpy.typing import ArrayLike
 from ..models import InvalidInputError
 from .reach import RESET_OPTIONS, ReachEnv
 from .rewards import distance_reward, goal_reward
-from .sampling import sample_goal, task_distance
+from .sampling import reseeded, rngs_rollback, sample_goal, task_distance
 from .trail import TRAIL_LENGTH
 from .validation import (
     check_action,
@@ -184,32 +183,18 @@ class ReachVectorEnv(VectorEnv):
         q0, goal = check_task_options(robot, self.layout.task_high, opts, rows=k)
         if goal is None and self.goal_mode == "fixed" and np.isnan(self.goal[mask]).any():
             raise InvalidInputError('goal_mode="fixed" needs reset(options={"goal": ...})')
-        rngs = self._next_rngs(seeds, mask)
-        states = [rng.bit_generator.state for rng in rngs]
+        rngs = reseeded(self._rngs, seeds, mask)
         out = (self.q.copy(), self.x.copy(), self.goal.copy())
         rows = np.flatnonzero(mask)
-        try:
+        with rngs_rollback(rngs):
             for j in rows:
                 self._draw_row(int(j), rngs[j], q0, goal, out)
-        except BaseException:
-            for rng, state in zip(rngs, states):
-                rng.bit_generator.state = state
-            raise
         self._rngs = rngs
         self.q, self.x, self.goal = out
         self._start_rows(rows)
         self._autoreset[mask] = False
         obs, info, _ = self._obs_info()
         return obs, info
-
-    def _next_rngs(self, seeds: list[int | None], mask: np.ndarray) -> list[np.random.Generator]:
-        """The generators after seeding (a new list; the env's own is not changed)."""
-        if self._rngs is None:
-            return [seeding.np_random(s)[0] for s in seeds]
-        return [
-            seeding.np_random(s)[0] if s is not None and mask[i] else rng
-            for i, (s, rng) in enumerate(zip(seeds, self._rngs))
-        ]
 
     def step(self, actions: ArrayLike) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict]:
         """Step every sub-environment (resetting those whose episode ended at the last step)."""
