@@ -13,6 +13,13 @@ numpy for both engines (numba's ``log`` differs from numpy's in the last bit).
 Methods: the transpose and mLM (the paper's pair and the default action set), with any step rule
 (task or joint bound, or the full step). Other action sets, the MuJoCo backend and robots without
 compiled kinematics run the numpy core.
+
+The two drivers are compiled without numba's reference counting (``_nrt=False``, a flag of the
+pinned numba): with it, every array value bound inside the task loop (row views, the constant
+arrays of ``consts``, the helpers' arguments after inlining) cost a call into numba's runtime,
+about 75 % of the time (measured: 1.38 us per PUMA task with it, 0.35 us without). Nothing here
+allocates therefore; the work buffers are :class:`SelectKernel`'s, so one kernel must not step
+from two threads at once.
 """
 
 from __future__ import annotations
@@ -54,6 +61,7 @@ if nb is not None:
     )
     _STATE = (_F[:, ::1], _F[:, ::1], _F[:, ::1], _F[:, ::1], _F[::1], _F[:, :, ::1])
     _CANDIDATES = (_F[:, :, ::1], _F[:, :, ::1], _F[:, ::1], _F[:, ::1])
+    _WORK = types.Tuple((_F[:, ::1], _F[:, ::1], _F[:, ::1], _F[::1], _F[::1]))
 
     @nb.njit(cache=True, inline="always")
     def _gram(J, M):
@@ -196,80 +204,83 @@ if nb is not None:
         fkj = as_fkj((fk_c, fk_jit))
         m, k = goal.shape[1], codes.shape[0]
         J, Jb, Mb, be, rem = work
-        fkj(par, q[t], x[t], J)
+        qt, xt, et, Mt, gt = q[t], x[t], e[t], M[t], goal[t]
+        fkj(par, qt, xt, J)
         two_pi = 2.0 * np.pi
         for i in range(m):
-            v = goal[t, i] - x[t, i]
-            e[t, i] = ((v + np.pi) % two_pi) - np.pi if angular[i] else v
-        dist[t] = np.sqrt(_dot(e[t], e[t]))
-        _gram(J, M[t])
+            v = gt[i] - xt[i]
+            et[i] = ((v + np.pi) % two_pi) - np.pi if angular[i] else v
+        dt = np.sqrt(_dot(et, et))
+        dist[t] = dt
+        _gram(J, Mt)
+        Dt, Ut, XIt = D[t], U[t], XI[t]
         for c in range(k):
-            ok, tr = _limited(consts, codes[c], q[t], J, e[t], M[t], D[t, c], U[t, c], Jb, Mb, be)
-            xi = _coefficient(e[t], D[t, c], U[t, c], codes[c], tr, h, joint, tiny, tiny_trace)
-            XI[t, c] = xi if ok else 0.0
-        _blocks(consts, t, q, e, dist, M, U, XI, obs, rem)
+            dc, uc = Dt[c], Ut[c]
+            ok, tr = _limited(consts, codes[c], qt, J, et, Mt, dc, uc, Jb, Mb, be)
+            xi = _coefficient(et, dc, uc, codes[c], tr, h, joint, tiny, tiny_trace)
+            XIt[c] = xi if ok else 0.0
+        _blocks(consts, qt, et, dt, Mt, Ut, XIt, obs[t], rem)
 
     @nb.njit(cache=True, inline="always")
-    def _blocks(consts, t, q, e, dist, M, U, XI, obs, rem):
-        """The observation blocks without a logarithm, as float64 (see :class:`SelectLayout`)."""
+    def _blocks(consts, q, e, dist, M, U, XI, obs, rem):
+        """The observation blocks of one task without a logarithm, as float64 (see
+        :class:`SelectLayout`); every argument is that task's row."""
         _, _, _, lower, upper, _, _, rev, lim, _, iu0, iu1, slots = consts[:13]
-        m, k = e.shape[1], U.shape[1]
-        d0 = max(dist[t], 1e-300)
+        m, k = e.shape[0], U.shape[0]
+        d0 = max(dist, 1e-300)
         s_dir, s_diag, s_off, s_cos, s_rem, s_up, s_c, s_s, s_l = slots[:9]
         for i in range(m):
-            obs[t, s_dir + i] = e[t, i] / d0
-        trs = max(_trace(M[t]), 1e-300)
+            obs[s_dir + i] = e[i] / d0
+        trs = max(_trace(M), 1e-300)
         for i in range(m):
-            obs[t, s_diag + i] = M[t, i, i] / trs
+            obs[s_diag + i] = M[i, i] / trs
         for p in range(iu0.shape[0]):
-            obs[t, s_off + p] = M[t, iu0[p], iu1[p]] / trs
+            obs[s_off + p] = M[iu0[p], iu1[p]] / trs
         for c in range(k):
-            eu = _dot(e[t], U[t, c])
-            un = np.sqrt(_dot(U[t, c], U[t, c]))
-            obs[t, s_cos + c] = eu / max(un * d0, 1e-300) if un > 1e-300 else 0.0
+            uc = U[c]
+            eu = _dot(e, uc)
+            un = np.sqrt(_dot(uc, uc))
+            obs[s_cos + c] = eu / max(un * d0, 1e-300) if un > 1e-300 else 0.0
             for i in range(m):
-                rem[i] = e[t, i] - XI[t, c] * U[t, c, i]
-            obs[t, s_rem + c] = np.sqrt(_dot(rem, rem)) / d0
-            obs[t, s_up + c] = 1.0 if eu <= 0.0 else 0.0
+                rem[i] = e[i] - XI[c] * uc[i]
+            obs[s_rem + c] = np.sqrt(_dot(rem, rem)) / d0
+            obs[s_up + c] = 1.0 if eu <= 0.0 else 0.0
         for p in range(rev.shape[0]):
-            obs[t, s_c + p] = np.cos(q[t, rev[p]])
-            obs[t, s_s + p] = np.sin(q[t, rev[p]])
+            obs[s_c + p] = np.cos(q[rev[p]])
+            obs[s_s + p] = np.sin(q[rev[p]])
         for p in range(lim.shape[0]):
             j = lim[p]
-            obs[t, s_l + p] = 2.0 * (q[t, j] - lower[j]) / (upper[j] - lower[j]) - 1.0
+            obs[s_l + p] = 2.0 * (q[j] - lower[j]) / (upper[j] - lower[j]) - 1.0
 
-    @nb.njit(cache=True, inline="always")
-    def _work(n, m):
-        """Work buffers of one task's evaluation: J, J locked, M locked, B e, the remainder."""
-        return np.empty((m, n)), np.empty((m, n)), np.empty((m, m)), np.empty(m), np.empty(m)
-
-    @nb.njit((_CONSTS, types.int64[::1], *_STATE, *_CANDIDATES), cache=True)
-    def _evaluate_rows(consts, rows, q, goal, x, e, dist, M, D, U, XI, obs):
-        work = _work(q.shape[1], goal.shape[1])
+    @nb.njit((_CONSTS, types.int64[::1], *_STATE, *_CANDIDATES, _WORK), cache=True, _nrt=False)
+    def _evaluate_rows(consts, rows, q, goal, x, e, dist, M, D, U, XI, obs, work):
         for r in range(rows.shape[0]):
             _evaluate(consts, rows[r], q, goal, x, e, dist, M, D, U, XI, obs, work)
 
-    @nb.njit((_CONSTS, types.int64[::1], _B[::1], *_STATE, *_CANDIDATES, _B[::1]), cache=True)
-    def _step(consts, actions, active, q, goal, x, e, dist, M, D, U, XI, obs, uphill):
+    @nb.njit(
+        (_CONSTS, types.int64[::1], _B[::1], *_STATE, *_CANDIDATES, _B[::1], _WORK, _F[::1]),
+        cache=True,
+        _nrt=False,
+    )
+    def _step(consts, actions, active, q, goal, x, e, dist, M, D, U, XI, obs, uphill, work, qn):
         """Apply ``actions`` where ``active``, then evaluate every task (numpy's ``step``)."""
         lower, upper, limited = consts[3:6]
         n = q.shape[1]
-        qn = np.empty(n)
-        work = _work(n, goal.shape[1])
         for t in range(q.shape[0]):
             a = actions[t]
+            qt, Dta = q[t], D[t, a]
             uphill[t] = _dot(e[t], U[t, a]) <= 0.0
             xi = XI[t, a] if active[t] else 0.0
             wild = False
             for j in range(n):
-                v = q[t, j] + (xi * D[t, a, j] if active[t] else 0.0)
+                v = qt[j] + (xi * Dta[j] if active[t] else 0.0)
                 if limited[j]:
                     v = min(max(v, lower[j]), upper[j])
                 qn[j] = v
                 wild = wild or not abs(v) <= MAX_ABS
             if not wild:
                 for j in range(n):
-                    q[t, j] = qn[j]
+                    qt[j] = qn[j]
             _evaluate(consts, t, q, goal, x, e, dist, M, D, U, XI, obs, work)
 
 
@@ -310,7 +321,18 @@ class SelectKernel:
         spec = kernel_spec(robot)
         assert spec is not None and not supported(robot, methods)
         fkj, par = spec
-        self.m = int(robot.m)
+        self.m = m = int(robot.m)
+        n = int(robot.n)
+        #: Work buffers of one task's evaluation (J, J locked, M locked, B e, the remainder)
+        #: and of a step (the new q): allocated once, so that the kernels run without NRT.
+        self._work = (
+            np.empty((m, n)),
+            np.empty((m, n)),
+            np.empty((m, m)),
+            np.empty(m),
+            np.empty(m),
+        )
+        self._buffers = (self._work, np.empty(n))
         slots = [
             layout.slices[name].start
             for name in (
@@ -354,12 +376,13 @@ class SelectKernel:
     def evaluate(self, rows: np.ndarray, state: tuple, candidates: tuple) -> None:
         """Evaluate tasks ``rows`` in place (``state`` = q, goal, x, e, dist, M;
         ``candidates`` = d, u, xi, blocks)."""
-        _evaluate_rows(self.consts, np.ascontiguousarray(rows, np.int64), *state, *candidates)
+        rows = np.ascontiguousarray(rows, np.int64)
+        _evaluate_rows(self.consts, rows, *state, *candidates, self._work)
 
     def step(
         self, actions: np.ndarray, active: np.ndarray, state: tuple, candidates: tuple
     ) -> np.ndarray:
         """Step and evaluate every task in place; returns ``predicted_ascent`` of the actions."""
         uphill = np.empty(actions.shape[0], dtype=bool)
-        _step(self.consts, actions, active, *state, *candidates, uphill)
+        _step(self.consts, actions, active, *state, *candidates, uphill, *self._buffers)
         return uphill
