@@ -58,7 +58,7 @@ def test_robot_choices_are_the_registry() -> None:
             if action.dest == "robot":
                 assert list(action.choices) == list(ROBOTS)
                 seen += 1
-    assert seen == 6  # fk, jacobian, evaluate, train, evaluate-selector, sweep
+    assert seen == 7  # fk, jacobian, evaluate, train, evaluate-selector, distill, sweep
 
 
 def test_models_lists_every_robot_with_the_mjcf_limits(capsys) -> None:

@@ -295,7 +295,8 @@ def test_evaluate_selector_cli_json(tmp_path, capsys):
     assert code == 0
     payload = json.loads(out.read_text())
     assert payload["robot"] == "puma"
-    assert [r["policy"] for r in payload["rows"]] == ["agent", "oracle", "search", *BASELINES]
+    policies = ["agent", "distilled", "oracle", "search", *BASELINES]  # (distilled: shipped)
+    assert [r["policy"] for r in payload["rows"]] == policies
     for row in payload["rows"]:
         assert {"success", "mean_iterations", "median_iterations", "flops"} <= set(row)
         assert all(np.isfinite(v) for v in row.values() if isinstance(v, float))

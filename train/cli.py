@@ -49,6 +49,7 @@ _EXTRAS = {
     **dict.fromkeys(("stable_baselines3", "torch", "tqdm", "rich", "tensorboard"), "train"),
     "ray": "sweep",
     "scipy": "train",
+    "sklearn": "train",
     "matplotlib": "plot",
     "moviepy": "video",
 }
@@ -224,10 +225,8 @@ def _add_train(sub) -> None:
     p.set_defaults(func=_lazy("train"))
 
 
-def _add_evaluate_selector(sub) -> None:
-    p = _add_parser(
-        sub, "evaluate-selector", help="a trained selector vs every baseline on held-out tasks"
-    )
+def _add_robot_and_models(p: argparse.ArgumentParser) -> None:
+    """``--robot`` and ``--model`` of the commands that take trained selectors."""
     _add_robot_option(p)
     p.add_argument(
         "--model",
@@ -236,6 +235,13 @@ def _add_evaluate_selector(sub) -> None:
         default=None,
         help="model.zip files or a sweep's DIR/<robot> of seeds (default: the shipped model)",
     )
+
+
+def _add_evaluate_selector(sub) -> None:
+    p = _add_parser(
+        sub, "evaluate-selector", help="a trained selector vs every baseline on held-out tasks"
+    )
+    _add_robot_and_models(p)
     p.add_argument("--episodes", type=positive_int, default=500, help="held-out tasks (>= 1)")
     _add_seed(p, 1_000_000, "first held-out task seed")
     p.add_argument(
@@ -246,6 +252,26 @@ def _add_evaluate_selector(sub) -> None:
     )
     _add_outputs(p, "write the table as JSON")
     p.set_defaults(func=_lazy("selector"))
+
+
+def _add_distill(sub) -> None:
+    p = _add_parser(
+        sub,
+        "distill",
+        help="fit a small decision tree to a trained selector (writes distilled.json beside it)",
+    )
+    _add_robot_and_models(p)
+    p.add_argument(
+        "--tasks", type=positive_int, default=1000, help="tasks to distil on (seed 200 000 on)"
+    )
+    p.add_argument(
+        "--validation-episodes",
+        type=positive_int,
+        default=500,
+        help="validation tasks that choose the tree (seed 500 000 on)",
+    )
+    p.add_argument("--rounds", type=positive_int, default=3, help="DAgger rounds per tree")
+    p.set_defaults(func=_lazy("distill"))
 
 
 def _add_sweep(sub) -> None:
@@ -299,7 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help=_DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     adders = (_add_kinematics, _add_reproduce, _add_evaluate, _add_train, _add_evaluate_selector)
-    for add in (*adders, _add_sweep):
+    for add in (*adders, _add_distill, _add_sweep):
         add(sub)
     return parser
 

@@ -64,7 +64,8 @@ def beam_search(
     max_steps: int,
     beam: int = DEFAULT_BEAM,
 ) -> dict[str, np.ndarray]:
-    """Per-task arrays of the best sequence found (the keys of ``rollout``'s result).
+    """Per-task arrays of the best sequence found (the keys of ``rollout``'s result, and
+    ``distance``: the closest distance reached).
 
     Args:
         env: A selector env (its robot, action set, step rule and tolerance are used).
@@ -112,4 +113,5 @@ def beam_search(
         "ops": best[:, 0],
         "ascents": best[:, 1].astype(int),
         "mlm_steps": best[:, 2].astype(int),
+        "distance": dist.min(axis=1),
     }

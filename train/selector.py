@@ -25,7 +25,9 @@ resamples, seeded) and ``iqm_iterations`` (interquartile mean over seeds x tasks
 row is, per task, the better of pure transpose and pure mLM with hindsight (solved if either
 solves; iterations the smaller, failures at the budget); the ``search`` row is the best
 transpose/mLM sequence a beam search finds per task (:mod:`jacobian_ik.train.search`, beam 64),
-the ceiling of any gate between the two. ``agent_only`` / ``other_only`` count
+the ceiling of any gate between the two; the ``distilled`` row (given the models' distilled
+gates, :mod:`jacobian_ik.train.distill`) is pooled like the agent's and its
+``network_flops_per_step`` is the tree's decision cost. ``agent_only`` / ``other_only`` count
 the (seed, task) pairs that only the agent / only the best single rule (``compared_with``, the
 most successful of transpose, mLM, paper gate, safeguard) solves.
 """
@@ -248,10 +250,14 @@ def _interval(matrix: np.ndarray) -> tuple[float, float]:
 
 
 def _agent_row(
-    outs: list[dict[str, np.ndarray]], flops: int, baselines: dict[str, dict[str, np.ndarray]]
+    outs: list[dict[str, np.ndarray]],
+    flops: int,
+    baselines: dict[str, dict[str, np.ndarray]],
+    name: str = "agent",
 ) -> SelectorRow:
-    """The agent row: pooled over seeds; intervals and paired counts with several seeds."""
-    row = _row("agent", _pooled(outs), flops)
+    """The agent (or distilled) row: pooled over seeds; intervals and paired counts with
+    several seeds."""
+    row = _row(name, _pooled(outs), flops)
     extra: dict[str, Any] = {"seeds": len(outs)}
     compared = [name for name in COMPARED if name in baselines]
     if compared:
@@ -287,9 +293,10 @@ def evaluate_selector(
     env_kwargs: dict[str, Any] | None = None,
     baselines: tuple[str, ...] = BASELINES,
     beam: int = DEFAULT_BEAM,
+    distilled: list[Any] | None = None,
 ) -> list[SelectorRow]:
-    """The agent (if given), the oracle, the search ceiling and the baselines on ``episodes``
-    held-out tasks.
+    """The agent (if given), its distilled gates (if given), the oracle, the search ceiling and
+    the baselines on ``episodes`` held-out tasks.
 
     Args:
         robot: Robot name.
@@ -301,6 +308,9 @@ def evaluate_selector(
         baselines: Which baselines to run (``oracle`` needs transpose and mLM).
         beam: Beam width of the ``search`` row (:func:`jacobian_ik.train.search.beam_search`
             over transpose and mLM); 0 leaves the row out.
+        distilled: :class:`jacobian_ik.train.distill.DistilledGate` of the models (one per
+            model, or None): a ``distilled`` row, pooled like the agent's, whose
+            ``network_flops_per_step`` is the tree's decision cost (the largest of them).
     """
     if int(episodes) < 1:
         raise InvalidInputError(f"`episodes` must be >= 1, got {episodes!r}")
@@ -325,6 +335,9 @@ def evaluate_selector(
         agent = [rollout(env, m, tasks, limit, "all") for m in models]
         flops = network_flops(models[0]) if hasattr(models[0], "policy") else 0
         rows.append(_agent_row(agent, flops, outs))
+    if distilled:
+        gates = [rollout(env, gate, tasks, limit, "all") for gate in distilled]
+        rows.append(_agent_row(gates, max(g.ops for g in distilled), outs, "distilled"))
     if "transpose" in outs and "mlm" in outs:
         rows.append(_row("oracle", _oracle(outs["transpose"], outs["mlm"])))
     if beam > 0:

@@ -13,7 +13,7 @@ from ...models import InvalidInputError, JacobianIKError
 from ..selector import COMPARED, SelectorRow, evaluate_selector, load_model, shipped_model
 from ..tables import format_table, save_figure
 
-__all__ = ["model_paths", "run", "selector_table"]
+__all__ = ["distilled_gates", "model_paths", "run", "selected_models", "selector_table"]
 
 
 def _ci(value: tuple[float, float] | None, scale: float, digits: int) -> str:
@@ -34,6 +34,7 @@ def selector_table(rows: list[SelectorRow]) -> str:
         "ops/task",
         "ascending %",
         "mLM %",
+        "decision ops",
     ]
     cells = [
         [
@@ -54,6 +55,7 @@ def selector_table(rows: list[SelectorRow]) -> str:
             f"{r.flops:.0f}",
             f"{100 * r.ascending:.2f}",
             f"{100 * r.mlm_share:.1f}",
+            str(r.network_flops_per_step) if r.network_flops_per_step else "",
         ]
         for r in rows
     ]
@@ -124,7 +126,18 @@ def _load(path: Path, robot: str) -> tuple[Any, dict[str, Any]]:
     return model, config
 
 
-def _models(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any], list[Path]]:
+def distilled_gates(paths: list[Path]) -> list[Any] | None:
+    """The distilled gates beside the models (``distilled.json``), or None unless every model
+    has one."""
+    from ..distill import FILE_NAME, load_distilled
+
+    files = [path.with_name(FILE_NAME) for path in paths]
+    if not all(f.is_file() for f in files):
+        return None
+    return [load_distilled(f) for f in files]
+
+
+def selected_models(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any], list[Path]]:
     """The models of ``--model`` (default: the shipped one), the first one's config, paths."""
     if args.robot not in SELECT_DEFAULTS:
         raise InvalidInputError(
@@ -140,10 +153,16 @@ def _models(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any], list[P
 
 def run(args: argparse.Namespace) -> int:
     """The ``evaluate-selector`` subcommand. Returns 0."""
-    models, config, paths = _models(args)
+    models, config, paths = selected_models(args)
     env_kwargs = config.get("env_kwargs", {})
     rows = evaluate_selector(
-        args.robot, models, int(args.episodes), int(args.seed), env_kwargs, beam=int(args.beam)
+        args.robot,
+        models,
+        int(args.episodes),
+        int(args.seed),
+        env_kwargs,
+        beam=int(args.beam),
+        distilled=distilled_gates(paths),
     )
     path = paths[0] if len(paths) == 1 else f"{len(paths)} models ({paths[0].parent.parent})"
     d = SELECT_DEFAULTS[args.robot]

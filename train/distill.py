@@ -1,0 +1,462 @@
+"""A distilled gate: a small decision tree fitted to a trained selector's decisions.
+
+The agent's network costs thousands of flops per step; the IK arithmetic it gates costs about a
+hundred. :func:`distill` fits a depth-limited decision tree (scikit-learn) to the agent's actions
+on a few observation features, DAgger-style: round 0 labels the states the agent visits, every
+further round the states the current tree visits (always with the agent's action), and the tree
+is refitted on everything so far. :class:`DistilledGate` runs the tree with numpy only (no torch,
+no scikit-learn) from a small JSON file shipped beside ``model.zip`` (``distilled.json``).
+
+Cost of a decision (:attr:`DistilledGate.ops`), counted like
+:func:`jacobian_ik.solvers.paper.complexity.iteration_ops` (additions and multiplications, and
+here every comparison too): the worst root-to-leaf path's comparisons plus what its features
+cost beyond the candidates' own computation (:data:`FEATURE_OPS`). A threshold on a monotone
+function of a quantity the candidates compute anyway is a comparison with a precomputed constant:
+``log_error > c`` is ``|e| > tol 10^c``, ``log_trace > c`` is ``tr M > 10^c``, ``uphill`` is the
+sign of ``<e, u>``. A ratio costs the multiplication of the cross-multiplied test
+(``diag_i > c`` is ``M_ii > c tr M``), a cosine two (``<e, u> > c |u| |e|``); the remaining
+distance ``|e - xi u|^2 = |e|^2 - 2 xi <e, u> + xi^2 |u|^2`` six; an off-diagonal entry of M
+(which neither the transpose nor mLM forms) ``2 n`` more; a joint's cos/sin is a transcendental
+and is not offered.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import json
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..envs import MethodSelectEnv, SelectCore, SelectLayout
+from ..models import InvalidInputError
+
+__all__ = [
+    "DISTILL_SEED",
+    "FEATURE_OPS",
+    "FILE_NAME",
+    "DistilledGate",
+    "collect",
+    "decision_budget",
+    "distill",
+    "distill_model",
+    "feature_names",
+    "feature_ops",
+    "load_distilled",
+    "save_distilled",
+]
+
+#: File name of a distilled gate beside its ``model.zip``.
+FILE_NAME = "distilled.json"
+
+#: Extra operations of one threshold test on a feature of each observation block (beyond the
+#: comparison itself); blocks not listed are not offered to the tree.
+FEATURE_OPS: dict[str, int] = {
+    "log_error": 0,
+    "log_trace": 0,
+    "uphill": 0,
+    "last_action": 0,
+    "no_progress": 0,
+    "limited": 0,
+    "diag": 1,
+    "direction": 1,
+    "last_progress": 1,
+    "cosine": 2,
+    "remaining": 6,
+}
+
+
+def feature_names(layout: SelectLayout, methods: tuple[str, ...]) -> tuple[str, ...]:
+    """A readable name per observation index: ``cosine[mlm]``, ``diag[1]``, ``log_error``."""
+    per_method = ("cosine", "remaining", "uphill", "last_action")
+    out = []
+    for name, sl in layout.slices.items():
+        size = sl.stop - sl.start
+        for i in range(size):
+            label = methods[i] if name in per_method else str(i)
+            out.append(name if size == 1 and name not in per_method else f"{name}[{label}]")
+    return tuple(out)
+
+
+def feature_ops(layout: SelectLayout, n: int) -> np.ndarray:
+    """Extra operations of a test on each observation index (``-1``: not offered)."""
+    ops = np.full(layout.size, -1)
+    for name, sl in layout.slices.items():
+        if name in FEATURE_OPS:
+            ops[sl] = FEATURE_OPS[name]
+        elif name == "offdiag":
+            ops[sl] = 2 * n + 1
+    return ops
+
+
+@dataclass(frozen=True)
+class DistilledGate:
+    """A decision tree over observation features (arrays as scikit-learn's ``tree_``).
+
+    ``feature[i]`` / ``threshold[i]``: node ``i``'s test ``obs[feature] <= threshold`` (go to
+    ``left[i]``, else ``right[i]``); a leaf has ``feature[i] == -1`` and acts ``action[i]``.
+    """
+
+    feature: np.ndarray
+    threshold: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    action: np.ndarray
+    names: tuple[str, ...]
+    ops: int
+
+    def predict(self, obs: Any, deterministic: bool = True) -> tuple[np.ndarray, None]:
+        """Actions of a batch of observations ``(N, size)`` (or one ``(size,)``), as SB3."""
+        x = np.asarray(obs, dtype=np.float32)
+        flat = x.reshape(-1, x.shape[-1])
+        node = np.zeros(flat.shape[0], dtype=np.int64)
+        for _ in range(self.feature.size):
+            f = self.feature[node]
+            inner = f >= 0
+            if not inner.any():
+                break
+            value = flat[np.arange(flat.shape[0]), np.maximum(f, 0)]
+            go = np.where(value <= self.threshold[node], self.left[node], self.right[node])
+            node = np.where(inner, go, node)
+        actions = self.action[node]
+        return (actions.reshape(x.shape[:-1]) if x.ndim > 1 else actions[0]), None
+
+    def rules(self) -> list[str]:
+        """The tree as readable rules, one per leaf (``feature <= t and ... -> action``)."""
+        out: list[str] = []
+
+        def walk(i: int, path: list[str]) -> None:
+            if self.feature[i] < 0:
+                out.append(" and ".join(path or ["always"]) + f" -> {self.action[i]}")
+                return
+            name, t = self.names[self.feature[i]], float(self.threshold[i])
+            walk(int(self.left[i]), [*path, f"{name} <= {t:.4g}"])
+            walk(int(self.right[i]), [*path, f"{name} > {t:.4g}"])
+
+        walk(0, [])
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "kind": "decision_tree",
+            "feature": self.feature.tolist(),
+            "threshold": [float(t) for t in self.threshold],
+            "left": self.left.tolist(),
+            "right": self.right.tolist(),
+            "action": self.action.tolist(),
+            "names": list(self.names),
+            "ops": int(self.ops),
+            "rules": self.rules(),
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> DistilledGate:
+        try:
+            arrays = {k: np.asarray(data[k], dtype=np.int64) for k in ("feature", "left", "right")}
+            return cls(
+                threshold=np.asarray(data["threshold"], dtype=np.float32),
+                action=np.asarray(data["action"], dtype=np.int64),
+                names=tuple(data["names"]),
+                ops=int(data["ops"]),
+                **arrays,
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InvalidInputError(f"not a distilled gate ({exc})") from exc
+
+
+def _path_ops(feature: np.ndarray, left: np.ndarray, right: np.ndarray, cost: np.ndarray) -> int:
+    """Worst root-to-leaf cost: one per comparison plus each distinct feature's extra ops."""
+
+    def walk(i: int, used: frozenset[int]) -> int:
+        f = int(feature[i])
+        if f < 0:
+            return 0
+        extra = 0 if f in used else int(cost[f])
+        sub = max(walk(int(left[i]), used | {f}), walk(int(right[i]), used | {f}))
+        return 1 + extra + sub
+
+    return walk(0, frozenset())
+
+
+def _pruned(
+    feature: np.ndarray, threshold: np.ndarray, left: np.ndarray, right: np.ndarray,
+    action: np.ndarray, low: np.ndarray | None = None, high: np.ndarray | None = None,
+) -> tuple[np.ndarray, ...]:  # fmt: skip
+    """The same decisions, compacted (preorder), without the tests whose two sides act alike
+    and without the tests whose outcome the path to them already fixes: the earlier tests on
+    the same feature, and the features' bounds ``low`` <= obs <= ``high`` when given."""
+    nodes: list[list[Any]] = []  # [feature, threshold, left, right, action]
+    size = int(feature.max(initial=-1)) + 1 if low is None else low.size
+    # obs > lo and obs <= hi along the path (obs >= low is obs > the float below low)
+    lo0 = np.full(size, -np.inf) if low is None else np.nextafter(low.astype(float), -np.inf)
+    hi0 = np.full(size, np.inf) if high is None else high.astype(float)
+
+    def walk(i: int, lo: np.ndarray, hi: np.ndarray) -> int:
+        while feature[i] >= 0 and (
+            threshold[i] >= hi[feature[i]] or threshold[i] <= lo[feature[i]]
+        ):
+            i = int(left[i] if threshold[i] >= hi[feature[i]] else right[i])
+        at = len(nodes)
+        nodes.append([-1, 0.0, -1, -1, int(action[i])])
+        f = int(feature[i])
+        if f < 0:
+            return at
+        hi_left, lo_right = hi.copy(), lo.copy()
+        hi_left[f], lo_right[f] = float(threshold[i]), float(threshold[i])
+        a_at, b_at = walk(int(left[i]), lo, hi_left), walk(int(right[i]), lo_right, hi)
+        a, b = nodes[a_at], nodes[b_at]
+        if a[0] < 0 and b[0] < 0 and a[4] == b[4]:
+            del nodes[a_at:]  # both sides are the same leaf: this node is that leaf
+            nodes[at][4] = a[4]
+            return at
+        nodes[at] = [f, float(threshold[i]), a_at, b_at, a[4]]
+        return at
+
+    walk(0, lo0, hi0)
+    cols = list(zip(*nodes))
+    return (
+        np.asarray(cols[0], dtype=np.int64),
+        np.asarray(cols[1], dtype=np.float32),
+        np.asarray(cols[2], dtype=np.int64),
+        np.asarray(cols[3], dtype=np.int64),
+        np.asarray(cols[4], dtype=np.int64),
+    )
+
+
+def _fit_tree(obs: np.ndarray, actions: np.ndarray, allowed: np.ndarray, depth: int, names: Any,
+              cost: np.ndarray, weight: np.ndarray | None = None,
+              balanced: bool = False) -> DistilledGate:  # fmt: skip
+    from sklearn.tree import DecisionTreeClassifier
+
+    tree = DecisionTreeClassifier(
+        max_depth=depth,
+        random_state=0,
+        min_samples_leaf=20,
+        class_weight="balanced" if balanced else None,
+    )
+    tree.fit(obs[:, allowed], actions, sample_weight=weight)
+    t = tree.tree_
+    feature = np.where(t.feature >= 0, allowed[np.maximum(t.feature, 0)], -1).astype(np.int64)
+    action = tree.classes_[np.argmax(t.value[:, 0, :], axis=1)].astype(np.int64)
+    left, right = t.children_left.astype(np.int64), t.children_right.astype(np.int64)
+    threshold = t.threshold.astype(np.float32)
+    feature, threshold, left, right, action = _pruned(feature, threshold, left, right, action)
+    return DistilledGate(
+        feature, threshold, left, right, action, names, _path_ops(feature, left, right, cost)
+    )
+
+
+def collect(
+    env: MethodSelectEnv, policy: Any, tasks: tuple[np.ndarray, np.ndarray], max_steps: int
+) -> np.ndarray:
+    """The observations ``policy`` meets on ``tasks`` (before each of its steps), ``(N, size)``."""
+    c = env.core
+    core = SelectCore(env.robot, env.methods, c.h, c.step_space, env.tolerance, c.alpha)
+    core.set_tasks(*tasks)
+    done = core.dist <= env.tolerance
+    seen = []
+    for _ in range(max_steps):
+        if done.all():
+            break
+        obs = core.observe()
+        seen.append(obs[~done])
+        actions = np.asarray(policy.predict(obs, deterministic=True)[0]).reshape(-1)
+        core.step(actions, ~done)
+        done |= core.dist <= env.tolerance
+    return np.concatenate(seen)
+
+
+def _dagger(
+    env: MethodSelectEnv, agent: Any, tasks: Any, max_steps: int, fit: Any, rounds: int,
+    start: tuple[np.ndarray, tuple[np.ndarray, np.ndarray]],
+) -> DistilledGate:  # fmt: skip
+    """``rounds`` fits, each adding the states the previous tree visits, labelled by the agent."""
+    states, (labels, weights) = start
+    gate = fit(states, labels, weight=weights)
+    for _ in range(rounds - 1):
+        new = collect(env, gate, tasks, max_steps)
+        more, more_w = _act(agent, new)
+        states = np.concatenate([states, new])
+        labels, weights = np.concatenate([labels, more]), np.concatenate([weights, more_w])
+        gate = fit(states, labels, weight=weights)
+    return gate
+
+
+def _act(policy: Any, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The agent's actions at ``obs`` and how sure it is of each: ``2 |p - 1/2|`` of its
+    greedy action's probability ``p`` (an SB3 policy with two actions; else all ones), so
+    that the states where the agent hardly cares weigh little."""
+    actions = np.asarray(policy.predict(obs, deterministic=True)[0]).reshape(-1).astype(np.int64)
+    weights = np.ones(actions.shape[0])
+    net = getattr(policy, "policy", None)
+    if net is not None and hasattr(net, "get_distribution"):
+        import torch
+
+        with torch.no_grad():
+            dist = net.get_distribution(torch.as_tensor(obs, dtype=torch.float32))
+            probs = dist.distribution.probs.numpy()
+        if probs.shape[1] == 2:
+            weights = np.abs(probs[:, 1] - probs[:, 0]) + 1e-3
+    return actions, weights
+
+
+def distill(
+    env: MethodSelectEnv,
+    agent: Any,
+    tasks: tuple[np.ndarray, np.ndarray],
+    validation: tuple[np.ndarray, np.ndarray],
+    max_steps: int,
+    max_ops: int,
+    depths: tuple[int, ...] = (1, 2, 3, 4),
+    rounds: int = 3,
+) -> tuple[DistilledGate, list[dict[str, Any]]]:
+    """The distilled gate of ``agent`` whose decision costs at most ``max_ops``.
+
+    Candidates: every tree depth in ``depths`` times every bound on the features' extra cost
+    (only the features of extra cost ``<= c`` offered) times the class weights (as labelled, or
+    balanced, which moves the thresholds where the agent chooses one method rarely), each
+    fitted by :func:`_dagger` on ``tasks``; the candidate kept is the one with the fewest mean
+    iterations on the ``validation`` tasks (failures counted at the budget, so this weighs
+    success too), then the most solved, then the fewest ops. Returns it and every candidate's
+    record.
+    """
+    cost = feature_ops(env.core.layout, env.robot.n)
+    names = feature_names(env.core.layout, env.methods)
+    start_states = collect(env, agent, tasks, max_steps)
+    start = (start_states, _act(agent, start_states))
+    found: list[tuple[tuple[float, float, int], DistilledGate, dict[str, Any]]] = []
+    bounds = sorted({int(c) for c in cost if 0 <= c <= max_ops - 1})
+    for bound, depth, balanced in itertools.product(bounds, depths, (False, True)):
+        allowed = np.flatnonzero((cost >= 0) & (cost <= bound))
+        fit = functools.partial(
+            _fit_tree, allowed=allowed, depth=depth, names=names, cost=cost, balanced=balanced
+        )
+        gate = _dagger(env, agent, tasks, max_steps, fit, rounds, start)
+        if gate.ops <= max_ops:
+            record = {"feature_cost": bound, "depth": depth, "balanced": balanced}
+            found.append(_scored(env, gate, validation, max_steps, {**record, "refined": False}))
+    if not found:
+        raise InvalidInputError(f"no tree fits in {max_ops} operations")
+    found.sort(key=lambda item: item[0])
+    for _, gate, record in found[:REFINED]:
+        tuned = _refine(env, gate, start_states, tasks, max_steps, cost)
+        found.append(_scored(env, tuned, validation, max_steps, {**record, "refined": True}))
+    best = min(found, key=lambda item: item[0])
+    return best[1], [record for _, _, record in found]
+
+
+def _scored(
+    env: MethodSelectEnv, gate: DistilledGate, tasks: Any, max_steps: int, record: dict[str, Any]
+) -> tuple[tuple[float, float, int], DistilledGate, dict[str, Any]]:
+    """(ranking key, gate, record with its validation outcome)."""
+    from .selector import rollout
+
+    out = rollout(env, gate, tasks, max_steps, "all")
+    success, its = float(out["success"].mean()), float(out["iterations"].mean())
+    record = {**record, "ops": gate.ops, "success": success, "mean_iterations": its}
+    return (its, -success, gate.ops), gate, record
+
+
+#: How many of the best candidates get their thresholds refined (:func:`_refine`).
+REFINED = 3
+
+
+def _refine(
+    env: MethodSelectEnv,
+    gate: DistilledGate,
+    states: np.ndarray,
+    tasks: Any,
+    max_steps: int,
+    cost: np.ndarray,
+) -> DistilledGate:
+    """The tree with each test's threshold (root first) moved to the one of 19 quantiles of its
+    feature over ``states`` (or kept) that gives the fewest mean iterations on ``tasks``.
+
+    The agent's decisions fix the tree's shape and features; where a threshold's Gini optimum
+    and the task outcome disagree (a flat split that the agent's labels leave undetermined),
+    the outcome decides. The decisions stay a tree of the same cost."""
+    from .selector import rollout
+
+    def score(g: DistilledGate) -> float:
+        return float(rollout(env, g, tasks, max_steps, "all")["iterations"].mean())
+
+    best, best_score = gate, score(gate)
+    for node in np.flatnonzero(gate.feature >= 0):
+        values = np.quantile(states[:, gate.feature[node]], np.linspace(0.05, 0.95, 19))
+        for value in np.unique(values.astype(np.float32)):
+            threshold = best.threshold.copy()
+            threshold[node] = value
+            trial = replace(best, threshold=threshold)
+            trial_score = score(trial)
+            if trial_score < best_score:
+                best, best_score = trial, trial_score
+    space = env.core.layout.space
+    return _simplified(best, space.low, space.high, cost)
+
+
+def _simplified(
+    gate: DistilledGate, low: np.ndarray, high: np.ndarray, cost: np.ndarray
+) -> DistilledGate:
+    """``gate`` without the tests that no observation can fail (threshold at or above the
+    feature's upper bound) or pass (below its lower bound), pruned and recounted; the
+    decisions stay."""
+    arrays = _pruned(gate.feature, gate.threshold, gate.left, gate.right, gate.action, low, high)
+    feature, threshold, left, right, action = arrays
+    ops = _path_ops(feature, left, right, cost)
+    return replace(gate, feature=feature, threshold=threshold, left=left, right=right,
+                   action=action, ops=ops)  # fmt: skip
+
+
+#: First seed of the tasks a gate is distilled on (far from the validation seed, 500 000, and
+#: the held-out seeds of ``evaluate-selector``, from 1 000 000).
+DISTILL_SEED = 200_000
+
+
+def decision_budget(env: MethodSelectEnv) -> int:
+    """The largest decision cost allowed: 10 % of one transpose iteration (the cheapest
+    candidate's :func:`jacobian_ik.solvers.paper.complexity.iteration_ops`), rounded down."""
+    from ..solvers.paper.complexity import iteration_ops
+
+    return iteration_ops("transpose", env.robot.n, env.robot.m) // 10
+
+
+def distill_model(
+    robot: str,
+    agent: Any,
+    env_kwargs: dict[str, Any] | None = None,
+    tasks: int = 1000,
+    validation: int = 500,
+    rounds: int = 3,
+) -> tuple[DistilledGate, list[dict[str, Any]]]:
+    """:func:`distill` with the package's task seeds and :func:`decision_budget` (torch
+    single-threaded, as in training: its threads starve next to another busy process)."""
+    import torch
+
+    torch.set_num_threads(1)
+    from ..envs import SELECT_DEFAULTS
+    from .selector import held_out_tasks
+    from .sweep import VALIDATION_SEED
+
+    env = MethodSelectEnv(**dict(env_kwargs or {}, robot=robot))
+    limit = int(SELECT_DEFAULTS[robot].max_episode_steps)
+    train_tasks = held_out_tasks(env, tasks, DISTILL_SEED)
+    val_tasks = held_out_tasks(env, validation, VALIDATION_SEED)
+    return distill(env, agent, train_tasks, val_tasks, limit, decision_budget(env), rounds=rounds)
+
+
+def save_distilled(gate: DistilledGate, path: str | Path, extra: dict[str, Any]) -> Path:
+    """Write ``gate`` (and ``extra``: how it was made) as JSON; returns the path."""
+    path = Path(path)
+    path.write_text(json.dumps({**gate.to_json(), **extra}, indent=2) + "\n")
+    return path
+
+
+def load_distilled(path: str | Path) -> DistilledGate:
+    """A distilled gate from its JSON file."""
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"no distilled gate at {path}")
+    return DistilledGate.from_json(json.loads(path.read_text()))
