@@ -329,21 +329,17 @@ if nb is not None:
                 return LIMIT
         return STALLED
 
-    @nb.njit(cache=True)
-    def _solve_one(fkj, par, q, goal, limits, options):
+    @nb.njit(cache=True, inline="always")
+    def _solve_one(fkj, par, q, goal, limits, options, work):
         """Solve one task in place (q); returns (iterations, status, error).
 
-        ``limits`` is :data:`LIMITS`, ``options`` :data:`OPTIONS`.
+        ``limits`` is :data:`LIMITS`, ``options`` :data:`OPTIONS`, ``work`` one thread's
+        buffers (:func:`_work_buffers`; nothing is allocated per task).
         """
         lower, upper, limited = limits
         tol, max_iter, patience, adaptive, damping, lm, joint_limits, backtrack = options[:8]
         scale, lock_atol, at_limit_atol, halvings, tiny, stall_rtol, push_rtol = options[8:]
-        n, m = q.shape[0], goal.shape[0]
-        x, J, e = np.empty(m), np.empty((m, n)), np.empty(m)
-        qn, xn, Jn, en = np.empty(n), np.empty(m), np.empty((m, n)), np.empty(m)
-        M, A, B = np.empty((m, m)), np.empty((m, m)), np.empty((m, m))
-        be, d, u = np.empty(m), np.empty(n), np.empty(m)
-        cols = np.ones(n, dtype=np.bool_)
+        x, J, e, qn, xn, Jn, en, M, A, B, be, d, u, cols, _ = work
         fkj(par, q, x, J)
         err = _norm_err(goal, x, e)
         if err <= tol:
@@ -389,33 +385,77 @@ if nb is not None:
                 return iterations, _stuck_status(q, lower, upper, limited, at_limit_atol), err
         return iterations, status, err
 
-    @nb.njit(_DRIVER, cache=True)
-    def _solve_serial(fk_address, par, q, goal, limits, options, it, st, er):
-        fkj = as_fkj(fk_address)
-        for t in range(q.shape[0]):
-            it[t], st[t], er[t] = _solve_one(fkj, par, q[t], goal[t], limits, options)
+    #: Numba type of one thread's buffers (:func:`_work_buffers`), a leading thread axis.
+    WORK = types.Tuple(
+        (
+            *(_F[:, ::1], _F[:, :, ::1], _F[:, ::1], _F[:, ::1], _F[:, ::1], _F[:, :, ::1]),
+            *(_F[:, ::1], _F[:, :, ::1], _F[:, :, ::1], _F[:, :, ::1], _F[:, ::1], _F[:, ::1]),
+            *(_F[:, ::1], types.boolean[:, ::1], _F[:, ::1]),
+        )
+    )
 
-    @nb.njit(_DRIVER, cache=True, parallel=True)
-    def _solve_parallel(fk_address, par, q, goal, limits, options, it, st, er):
+    @nb.njit(cache=True, inline="always")
+    def _thread_work(work, k):
+        """Thread ``k``'s buffers (row ``k`` of every array of ``work``)."""
+        x, J, e, qn, xn, Jn, en, M, A, B, be, d, u, cols, qt = work
+        return (
+            x[k], J[k], e[k], qn[k], xn[k], Jn[k], en[k], M[k], A[k], B[k], be[k], d[k], u[k],
+            cols[k], qt[k],
+        )  # fmt: skip
+
+    # The drivers run without numba's reference counting (``_nrt=False``): with it, every
+    # array value bound inside the iteration loop (row views, the buffers, the limits) costs a
+    # call into numba's runtime, several times the arithmetic of a small arm's iteration
+    # (measured on the selector's kernel: 1.38 -> 0.35 us per PUMA step). Nothing in them may
+    # allocate, hence the per-thread buffers.
+    @nb.njit((*_DRIVER, WORK), cache=True, _nrt=False)
+    def _solve_serial(fk_address, par, q, goal, limits, options, it, st, er, work):
+        fkj = as_fkj(fk_address)
+        w = _thread_work(work, 0)
+        for t in range(q.shape[0]):
+            it[t], st[t], er[t] = _solve_one(fkj, par, q[t], goal[t], limits, options, w)
+
+    @nb.njit((*_DRIVER, WORK), cache=True, parallel=True, _nrt=False)
+    def _solve_parallel(fk_address, par, q, goal, limits, options, it, st, er, work):
         fkj = as_fkj(fk_address)
         for t in nb.prange(q.shape[0]):
-            it[t], st[t], er[t] = _solve_one(fkj, par, q[t], goal[t], limits, options)
+            w = _thread_work(work, nb.get_thread_id())
+            it[t], st[t], er[t] = _solve_one(fkj, par, q[t], goal[t], limits, options, w)
 
-    @nb.njit((_F[:, :, ::1], *_DRIVER), cache=True, parallel=True)
-    def _restarts(starts, fk_address, par, q, goal, limits, options, it, st, er):
+    @nb.njit((_F[:, :, ::1], *_DRIVER, WORK), cache=True, parallel=True, _nrt=False)
+    def _restarts(starts, fk_address, par, q, goal, limits, options, it, st, er, work):
         """Task t from ``starts[t, 0]``, ``starts[t, 1]``, ... until one converges; ``q``,
         ``it``, ``st``, ``er`` hold the kept attempt (in: the first one's) and :func:`keeps`
         chooses (:mod:`.restarts`)."""
         fkj = as_fkj(fk_address)
+        n = q.shape[1]
         for t in nb.prange(starts.shape[0]):
+            w = _thread_work(work, nb.get_thread_id())
+            qt = w[14]
             for r in range(starts.shape[1]):
-                qt = starts[t, r].copy()
-                i, s, e = _solve_one(fkj, par, qt, goal[t], limits, options)
+                for j in range(n):
+                    qt[j] = starts[t, r, j]
+                i, s, e = _solve_one(fkj, par, qt, goal[t], limits, options, w)
                 it[t] += i
                 if keeps_compiled(s, e, er[t]):
-                    q[t], st[t], er[t] = qt, s, e
+                    for j in range(n):
+                        q[t, j] = qt[j]
+                    st[t], er[t] = s, e
                 if s == CONVERGED:
                     break
+
+
+def _work_buffers(robot: Robot, threads: int) -> tuple[np.ndarray, ...]:
+    """Work buffers of ``threads`` threads (leading axis), in the order of ``WORK``."""
+    n, m = int(robot.n), int(robot.m)
+
+    def f(*shape: int) -> np.ndarray:
+        return np.zeros((threads, *shape))
+
+    return (
+        f(m), f(m, n), f(m), f(n), f(m), f(m, n), f(m), f(m, m), f(m, m), f(m, m), f(m), f(n),
+        f(m), np.ones((threads, n), dtype=bool), f(n),
+    )  # fmt: skip
 
 
 @contextmanager
@@ -463,11 +503,12 @@ def solve_kernel(
     args, q = _kernel_args(robot, q, goal, options)
     n_tasks = q.shape[0]
     out = (np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks))
-    if n_tasks < PARALLEL_MIN:
-        _solve_serial(*args, *out)
+    threads = nb.get_num_threads()
+    if n_tasks < PARALLEL_MIN or threads == 1:
+        _solve_serial(*args, *out, _work_buffers(robot, 1))
     else:
         with _chunks():
-            _solve_parallel(*args, *out)
+            _solve_parallel(*args, *out, _work_buffers(robot, threads))
     return (q, *out)
 
 
@@ -494,6 +535,7 @@ def restart_kernel(
     args, q = _kernel_args(robot, kept[0], goal, options)
     it, st = (np.array(a, dtype=np.int64) for a in kept[1:3])
     er = np.array(kept[3], dtype=float)
+    work = _work_buffers(robot, nb.get_num_threads())
     with _chunks():
-        _restarts(np.ascontiguousarray(starts, dtype=float), *args, it, st, er)
+        _restarts(np.ascontiguousarray(starts, dtype=float), *args, it, st, er, work)
     return q, it, st, er
