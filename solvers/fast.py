@@ -16,6 +16,8 @@ the restart policy (starts, which attempt is kept) is :mod:`.restarts`', for bot
 
 from __future__ import annotations
 
+import time
+from collections import deque
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING
@@ -34,6 +36,8 @@ if TYPE_CHECKING:
 __all__ = [
     "AVAILABLE",
     "KERNEL_METHODS",
+    "PACES",
+    "Pace",
     "kernel_spec",
     "restart_kernel",
     "solve_kernel",
@@ -48,6 +52,9 @@ CHUNK = 4
 
 #: Tasks below this count run serially (thread start-up costs more than it saves).
 PARALLEL_MIN = 64
+
+#: Rows between two threads' work buffers (:func:`_work_buffers`): 64 bytes at least.
+PAD = 64
 
 
 def unsupported(opts: SolveOptions) -> list[str]:
@@ -396,8 +403,9 @@ if nb is not None:
 
     @nb.njit(cache=True, inline="always")
     def _thread_work(work, k):
-        """Thread ``k``'s buffers (row ``k`` of every array of ``work``)."""
+        """Thread ``k``'s buffers (row ``k * PAD`` of every array of ``work``)."""
         x, J, e, qn, xn, Jn, en, M, A, B, be, d, u, cols, qt = work
+        k = k * PAD
         return (
             x[k], J[k], e[k], qn[k], xn[k], Jn[k], en[k], M[k], A[k], B[k], be[k], d[k], u[k],
             cols[k], qt[k],
@@ -422,39 +430,106 @@ if nb is not None:
             w = _thread_work(work, nb.get_thread_id())
             it[t], st[t], er[t] = _solve_one(fkj, par, q[t], goal[t], limits, options, w)
 
-    @nb.njit((_F[:, :, ::1], *_DRIVER, WORK), cache=True, parallel=True, _nrt=False)
-    def _restarts(starts, fk_address, par, q, goal, limits, options, it, st, er, work):
+    @nb.njit(cache=True, inline="always")
+    def _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w):
         """Task t from ``starts[t, 0]``, ``starts[t, 1]``, ... until one converges; ``q``,
         ``it``, ``st``, ``er`` hold the kept attempt (in: the first one's) and :func:`keeps`
         chooses (:mod:`.restarts`)."""
-        fkj = as_fkj(fk_address)
         n = q.shape[1]
+        qt = w[14]
+        for r in range(starts.shape[1]):
+            for j in range(n):
+                qt[j] = starts[t, r, j]
+            i, s, e = _solve_one(fkj, par, qt, goal[t], limits, options, w)
+            it[t] += i
+            if keeps_compiled(s, e, er[t]):
+                for j in range(n):
+                    q[t, j] = qt[j]
+                st[t], er[t] = s, e
+            if s == CONVERGED:
+                break
+
+    @nb.njit((_F[:, :, ::1], *_DRIVER, WORK), cache=True, _nrt=False)
+    def _restarts_serial(starts, fk_address, par, q, goal, limits, options, it, st, er, work):
+        fkj = as_fkj(fk_address)
+        w = _thread_work(work, 0)
+        for t in range(starts.shape[0]):
+            _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w)
+
+    @nb.njit((_F[:, :, ::1], *_DRIVER, WORK), cache=True, parallel=True, _nrt=False)
+    def _restarts_parallel(starts, fk_address, par, q, goal, limits, options, it, st, er, work):
+        fkj = as_fkj(fk_address)
         for t in nb.prange(starts.shape[0]):
             w = _thread_work(work, nb.get_thread_id())
-            qt = w[14]
-            for r in range(starts.shape[1]):
-                for j in range(n):
-                    qt[j] = starts[t, r, j]
-                i, s, e = _solve_one(fkj, par, qt, goal[t], limits, options, w)
-                it[t] += i
-                if keeps_compiled(s, e, er[t]):
-                    for j in range(n):
-                        q[t, j] = qt[j]
-                    st[t], er[t] = s, e
-                if s == CONVERGED:
-                    break
+            _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w)
+
+
+class Pace:
+    """Which driver, serial or parallel, is faster on this machine now (the thread policy).
+
+    Two threads on two cores halve a batch's time on a quiet machine, but next to another
+    CPU-bound process a parallel call waits for whichever thread the OS has descheduled (a
+    time slice is milliseconds, as long as a whole call), and two threads ran at about half the
+    speed of one. So each kind of call keeps the seconds per iteration of its last ``WINDOW``
+    serial and parallel calls and takes the driver with the lower median; every ``PROBE``-th
+    call tries the other one, so that a change of load is noticed (a median, so one noisy call
+    does not decide). The drivers give the same results bit for bit (tested), so the choice
+    changes only the time. Batches under ``PARALLEL_MIN`` tasks, or
+    ``numba.set_num_threads(1)``, always run serially.
+    """
+
+    #: Every PROBE-th eligible call runs the driver that is not the current choice.
+    PROBE = 8
+
+    #: Calls per driver whose median decides.
+    WINDOW = 3
+
+    def __init__(self) -> None:
+        self.times: dict[str, deque[float]] = {
+            mode: deque(maxlen=self.WINDOW) for mode in ("serial", "parallel")
+        }
+        self.seen = {"serial": 0, "parallel": 0}
+        self.calls = 0
+
+    def choose(self, n_tasks: int, threads: int) -> str:
+        """``"serial"`` or ``"parallel"`` for a batch of ``n_tasks`` with ``threads`` threads."""
+        if n_tasks < PARALLEL_MIN or threads == 1:
+            return "serial"
+        self.calls += 1
+        for mode in ("parallel", "serial"):  # fill both windows first
+            if len(self.times[mode]) < self.WINDOW:
+                return mode
+        serial, parallel = (float(np.median(self.times[m])) for m in ("serial", "parallel"))
+        best = "parallel" if parallel <= serial else "serial"
+        if self.calls % self.PROBE == 0:
+            return "serial" if best == "parallel" else "parallel"
+        return best
+
+    def record(self, mode: str, seconds: float, iterations: int) -> None:
+        """Add a call's wall time over the iterations it ran to ``mode``'s window (not the
+        first call of a mode: it starts the threads)."""
+        self.seen[mode] += 1
+        if self.seen[mode] > 1:
+            self.times[mode].append(seconds / max(int(iterations), 1))
+
+
+#: The thread policy of each entry point (solve_kernel, restart_kernel).
+PACES = {"solve": Pace(), "restarts": Pace()}
 
 
 def _work_buffers(robot: Robot, threads: int) -> tuple[np.ndarray, ...]:
-    """Work buffers of ``threads`` threads (leading axis), in the order of ``WORK``."""
+    """Work buffers of ``threads`` threads, in the order of ``WORK``: thread ``k`` uses row
+    ``k * PAD`` of each, so no two threads write to one cache line (rows are at least 8 bytes,
+    ``PAD`` rows at least 64 apart; sharing a line made two threads slower than one)."""
     n, m = int(robot.n), int(robot.m)
+    rows = threads * PAD
 
     def f(*shape: int) -> np.ndarray:
-        return np.zeros((threads, *shape))
+        return np.zeros((rows, *shape))
 
     return (
         f(m), f(m, n), f(m), f(n), f(m), f(m, n), f(m), f(m, m), f(m, m), f(m, m), f(m), f(n),
-        f(m), np.ones((threads, n), dtype=bool), f(n),
+        f(m), np.ones((rows, n), dtype=bool), f(n),
     )  # fmt: skip
 
 
@@ -503,12 +578,17 @@ def solve_kernel(
     args, q = _kernel_args(robot, q, goal, options)
     n_tasks = q.shape[0]
     out = (np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks))
+    pace = PACES["solve"]
     threads = nb.get_num_threads()
-    if n_tasks < PARALLEL_MIN or threads == 1:
+    mode = pace.choose(n_tasks, threads)
+    start = time.perf_counter()
+    if mode == "serial":
         _solve_serial(*args, *out, _work_buffers(robot, 1))
     else:
         with _chunks():
             _solve_parallel(*args, *out, _work_buffers(robot, threads))
+    if n_tasks >= PARALLEL_MIN and threads > 1:
+        pace.record(mode, time.perf_counter() - start, int(out[0].sum()))
     return (q, *out)
 
 
@@ -535,7 +615,15 @@ def restart_kernel(
     args, q = _kernel_args(robot, kept[0], goal, options)
     it, st = (np.array(a, dtype=np.int64) for a in kept[1:3])
     er = np.array(kept[3], dtype=float)
-    work = _work_buffers(robot, nb.get_num_threads())
-    with _chunks():
-        _restarts(np.ascontiguousarray(starts, dtype=float), *args, it, st, er, work)
+    starts = np.ascontiguousarray(starts, dtype=float)
+    pace, threads, before = PACES["restarts"], nb.get_num_threads(), int(it.sum())
+    mode = pace.choose(starts.shape[0], threads)
+    start = time.perf_counter()
+    if mode == "serial":
+        _restarts_serial(starts, *args, it, st, er, _work_buffers(robot, 1))
+    else:
+        with _chunks():
+            _restarts_parallel(starts, *args, it, st, er, _work_buffers(robot, threads))
+    if starts.shape[0] >= PARALLEL_MIN and threads > 1:
+        pace.record(mode, time.perf_counter() - start, int(it.sum()) - before)
     return q, it, st, er

@@ -278,3 +278,49 @@ def test_restarts_numpy_and_compiled_try_the_same_starts():
     np.testing.assert_array_equal(out.status, ref.status)
     np.testing.assert_allclose(out.q[ref.converged], ref.q[ref.converged], atol=1e-6)
     np.testing.assert_array_equal(out.iterations, ref.iterations)
+
+
+def test_thread_count_changes_nothing_but_the_driver():
+    """``numba.set_num_threads(1)`` runs the serial driver (one thread's buffers), two threads
+    the parallel one (a buffer per thread): the same results bit for bit, restarts included,
+    on a batch large enough for the parallel path."""
+    import numba
+
+    robot = load("puma")
+    q0, goal = _tasks(robot, 3 * fast.PARALLEL_MIN, seed=5)
+    before = numba.get_num_threads()
+    out = {}
+    try:
+        for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+            numba.set_num_threads(threads)
+            out[threads] = solve(robot, q0, goal, tol=1e-6, restarts=4, seed=3, engine="numba")
+    finally:
+        numba.set_num_threads(before)
+    one = out[1]
+    assert one.converged.mean() > 0.9
+    for res in out.values():
+        np.testing.assert_array_equal(res.q, one.q)
+        np.testing.assert_array_equal(res.iterations, one.iterations)
+        np.testing.assert_array_equal(res.status, one.status)
+
+
+def test_pace_takes_the_faster_driver_and_probes_the_other():
+    """Each driver's window filled first (a driver's first call is not counted), then the one
+    with the lower median seconds per iteration, the other every PROBE-th call; small batches
+    and one thread are always serial."""
+    pace, window = fast.Pace(), fast.Pace.WINDOW
+    assert pace.choose(fast.PARALLEL_MIN - 1, 2) == "serial"
+    assert pace.choose(10_000, 1) == "serial"
+    modes = []
+    for _ in range(2 * window + 2):
+        mode = pace.choose(10_000, 2)
+        modes.append(mode)
+        pace.record(mode, {"parallel": 2.0, "serial": 1.0}[mode], 1000)
+    assert modes == ["parallel"] * (window + 1) + ["serial"] * (window + 1)
+    chosen = [pace.choose(10_000, 2) for _ in range(2 * fast.Pace.PROBE)]
+    assert chosen.count("parallel") == 2 and chosen.count("serial") == len(chosen) - 2
+    pace.record("parallel", 0.5, 1000)  # one fast call does not decide (the median does)
+    assert pace.choose(10_000, 2) == "serial"
+    for _ in range(window):  # the load goes away: parallel becomes the faster one
+        pace.record("parallel", 0.1, 1000)
+    assert pace.choose(10_000, 2) == "parallel"
