@@ -60,7 +60,11 @@ TINY = 1e-300
 STALL_RTOL = 1e-2
 
 #: Patience of a restart attempt (a random start that stops progressing is cheaper to replace).
-RESTART_PATIENCE = 10
+#: 3 (was 10): on 10 000 random reachable tasks of each robot (seed 123; not the benchmark's
+#: tasks) ``restarts=20`` still solves 100 % with 3, 4, 5 or 10, and the PUMA's mean iterations
+#: over all attempts fall from 18.5 (10) to 15.6 (5), 14.9 (4) and 14.2 (3); an attempt stuck
+#: at a limit improves by far less than 1 % per iteration, so three are enough to tell.
+RESTART_PATIENCE = 3
 
 #: The numeric rules in the order the kernel unpacks them.
 KERNEL_RULES = (

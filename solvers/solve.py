@@ -138,7 +138,7 @@ def solve(
             method that ends at a joint limit usually needs another arm branch, and only a new
             start finds it. ``iterations`` then counts all attempts. With restarts every attempt
             (the first one too, unless ``patience`` is given) gives up after
-            ``rules.RESTART_PATIENCE`` (10) iterations without 1 % progress: a start that stops
+            ``rules.RESTART_PATIENCE`` (3) iterations without 1 % progress: a start that stops
             progressing is cheaper to replace than to wait on.
         seed: Seed of the restart configurations.
         engine: ``"auto"`` (the compiled kernel of :mod:`jacobian_ik.solvers.fast` where it
