@@ -522,7 +522,7 @@ def _work_buffers(robot: Robot, threads: int) -> tuple[np.ndarray, ...]:
     ``k * PAD`` of each, so no two threads write to one cache line (rows are at least 8 bytes,
     ``PAD`` rows at least 64 apart; sharing a line made two threads slower than one)."""
     n, m = int(robot.n), int(robot.m)
-    rows = threads * PAD
+    rows = threads * PAD if threads > 1 else 1  # (one thread: row 0 only)
 
     def f(*shape: int) -> np.ndarray:
         return np.zeros((rows, *shape))
