@@ -23,8 +23,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing as mp
+import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -33,13 +34,10 @@ import numpy as np
 import jacobian_ik.envs
 from jacobian_ik.envs import SELECT_IDS
 
+sys.path.insert(0, str(Path(__file__).parent))
+from load import competing
+
 gym.register_envs(jacobian_ik.envs)
-
-
-def _busy(stop: Any) -> None:
-    x = 0
-    while not stop.is_set():
-        x += 1
 
 
 def single_rate(env: gym.Env, actions: list, seconds: float) -> float:
@@ -128,11 +126,7 @@ def main() -> None:
     parser.add_argument("--load", type=int, default=0, choices=(0, 1))
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
-    stop = mp.Event()
-    busy = [mp.Process(target=_busy, args=(stop,)) for _ in range(args.load)]
-    for p in busy:
-        p.start()
-    try:
+    with competing(args.load):
         ppo_rate(args.robot, 2048, True)  # warm-up: caches, imports
         envs = [env_round(args.robot, args.seconds) for _ in range(args.repeats)]
         ppo = [
@@ -140,10 +134,6 @@ def main() -> None:
              "native": ppo_rate(args.robot, args.ppo_steps, True)}
             for _ in range(args.ppo_repeats)
         ]  # fmt: skip
-    finally:
-        stop.set()
-        for p in busy:
-            p.join()
     result = {
         "robot": args.robot,
         "load": args.load,

@@ -4,8 +4,10 @@ The agent's network costs thousands of flops per step; the IK arithmetic it gate
 hundred. :func:`distill` fits a depth-limited decision tree (scikit-learn) to the agent's actions
 on a few observation features, DAgger-style: round 0 labels the states the agent visits, every
 further round the states the current tree visits (always with the agent's action), and the tree
-is refitted on everything so far. :class:`DistilledGate` runs the tree with numpy only (no torch,
-no scikit-learn) from a small JSON file shipped beside ``model.zip`` (``distilled.json``).
+is refitted on everything so far; the best candidates (on validation tasks) then have their
+thresholds refined on the distillation tasks (:func:`_refine`), and the validation tasks choose.
+:class:`DistilledGate` runs the tree with numpy only (no torch, no scikit-learn) from a small JSON
+file shipped beside ``model.zip`` (``distilled.json``).
 
 Cost of a decision (:attr:`DistilledGate.ops`), counted like
 :func:`jacobian_ik.solvers.paper.complexity.iteration_ops` (additions and multiplications, and
@@ -377,7 +379,8 @@ def _refine(
 
     The agent's decisions fix the tree's shape and features; where a threshold's Gini optimum
     and the task outcome disagree (a flat split that the agent's labels leave undetermined),
-    the outcome decides. The decisions stay a tree of the same cost."""
+    the outcome decides. The result is a tree of the same shape or, simplified, a smaller one
+    (never a costlier one)."""
     from .selector import rollout
 
     def score(g: DistilledGate) -> float:
