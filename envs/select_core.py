@@ -81,6 +81,7 @@ class SelectCore:
         self.meths = [get_method(name) for name in self.methods]
         check_step(step, step_space)
         check_choice("engine", engine, ENGINES)
+        self.engine = engine
         self.h, self.step_space = step, step_space
         self.tolerance = tolerance
         self.alpha = alpha
@@ -101,6 +102,14 @@ class SelectCore:
             else SelectKernel(robot, self.methods, step, step_space, self.layout, LIMIT_ATOL)
         )
         self.set_tasks(robot.home[None], robot.fk(robot.home[None]))
+
+    def like(self) -> SelectCore:
+        """A new core with this one's robot, action set, step rule, tolerance, alpha and engine
+        (its own tasks and buffers: the batch rollouts, the search and the vector env)."""
+        return SelectCore(
+            self.robot, self.methods, self.h, self.step_space, self.tolerance, self.alpha,
+            self.engine,
+        )  # fmt: skip
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """``k(q)``: the kernel's compiled kinematics where it runs, else the robot's."""

@@ -12,7 +12,6 @@ from numpy.typing import ArrayLike
 from ..models import InvalidInputError
 from .rewards import select_reward
 from .sampling import reseeded, rngs_rollback, sample_goals
-from .select_core import SelectCore
 from .select_env import RESET_OPTIONS, MethodSelectEnv
 from .validation import (
     check_indices,
@@ -91,10 +90,7 @@ class MethodSelectVectorEnv(VectorEnv):
         self.single_action_space = t.action_space
         self.observation_space = batch_space(t.observation_space, num_envs)
         self.action_space = batch_space(t.action_space, num_envs)
-        c = t.core
-        self.core = SelectCore(
-            t.robot, t.methods, c.h, c.step_space, t.tolerance, c.alpha, engine=t.engine
-        )
+        self.core = t.core.like()
         self.layout = self.core.layout
         home = self.robot.home
         self.core.set_tasks(

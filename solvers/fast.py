@@ -491,9 +491,14 @@ class Pace:
         self.seen = {"serial": 0, "parallel": 0}
         self.calls = 0
 
+    @staticmethod
+    def eligible(n_tasks: int, threads: int) -> bool:
+        """Whether a batch may run in parallel at all (else it is always serial, untimed)."""
+        return n_tasks >= PARALLEL_MIN and threads > 1
+
     def choose(self, n_tasks: int, threads: int) -> str:
         """``"serial"`` or ``"parallel"`` for a batch of ``n_tasks`` with ``threads`` threads."""
-        if n_tasks < PARALLEL_MIN or threads == 1:
+        if not self.eligible(n_tasks, threads):
             return "serial"
         self.calls += 1
         for mode in ("parallel", "serial"):  # fill both windows first
@@ -561,6 +566,24 @@ def _kernel_args(
     return (address(fkj), par, q, goal, limits, options), q
 
 
+def _paced(
+    name: str, robot: Robot, n_tasks: int, drivers: tuple, args: tuple, iterations: np.ndarray
+) -> None:
+    """Run ``drivers`` = (serial, parallel) on ``args`` (plus the work buffers) as the thread
+    policy ``PACES[name]`` chooses, and tell it the time per iteration (the increase of the
+    ``iterations`` array in place)."""
+    pace, threads = PACES[name], nb.get_num_threads()
+    mode = pace.choose(n_tasks, threads)
+    before, start = int(iterations.sum()), time.perf_counter()
+    if mode == "serial":
+        drivers[0](*args, _work_buffers(robot, 1))
+    else:
+        with _chunks():
+            drivers[1](*args, _work_buffers(robot, threads))
+    if Pace.eligible(n_tasks, threads):
+        pace.record(mode, time.perf_counter() - start, int(iterations.sum()) - before)
+
+
 def solve_kernel(
     robot: Robot, q: np.ndarray, goal: np.ndarray, options: tuple
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -577,18 +600,8 @@ def solve_kernel(
     """
     args, q = _kernel_args(robot, q, goal, options)
     n_tasks = q.shape[0]
-    out = (np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks))
-    pace = PACES["solve"]
-    threads = nb.get_num_threads()
-    mode = pace.choose(n_tasks, threads)
-    start = time.perf_counter()
-    if mode == "serial":
-        _solve_serial(*args, *out, _work_buffers(robot, 1))
-    else:
-        with _chunks():
-            _solve_parallel(*args, *out, _work_buffers(robot, threads))
-    if n_tasks >= PARALLEL_MIN and threads > 1:
-        pace.record(mode, time.perf_counter() - start, int(out[0].sum()))
+    out = (np.zeros(n_tasks, dtype=np.int64), np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks))
+    _paced("solve", robot, n_tasks, (_solve_serial, _solve_parallel), (*args, *out), out[0])
     return (q, *out)
 
 
@@ -616,14 +629,6 @@ def restart_kernel(
     it, st = (np.array(a, dtype=np.int64) for a in kept[1:3])
     er = np.array(kept[3], dtype=float)
     starts = np.ascontiguousarray(starts, dtype=float)
-    pace, threads, before = PACES["restarts"], nb.get_num_threads(), int(it.sum())
-    mode = pace.choose(starts.shape[0], threads)
-    start = time.perf_counter()
-    if mode == "serial":
-        _restarts_serial(starts, *args, it, st, er, _work_buffers(robot, 1))
-    else:
-        with _chunks():
-            _restarts_parallel(starts, *args, it, st, er, _work_buffers(robot, threads))
-    if starts.shape[0] >= PARALLEL_MIN and threads > 1:
-        pace.record(mode, time.perf_counter() - start, int(it.sum()) - before)
+    drivers = (_restarts_serial, _restarts_parallel)
+    _paced("restarts", robot, starts.shape[0], drivers, (starts, *args, it, st, er), it)
     return q, it, st, er

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from ..envs import MethodSelectEnv, SelectCore, SelectLayout
+from ..envs import MethodSelectEnv, SelectLayout
 from ..models import InvalidInputError
 
 __all__ = [
@@ -255,19 +255,10 @@ def collect(
     env: MethodSelectEnv, policy: Any, tasks: tuple[np.ndarray, np.ndarray], max_steps: int
 ) -> np.ndarray:
     """The observations ``policy`` meets on ``tasks`` (before each of its steps), ``(N, size)``."""
-    c = env.core
-    core = SelectCore(env.robot, env.methods, c.h, c.step_space, env.tolerance, c.alpha)
-    core.set_tasks(*tasks)
-    done = core.dist <= env.tolerance
-    seen = []
-    for _ in range(max_steps):
-        if done.all():
-            break
-        obs = core.observe()
-        seen.append(obs[~done])
-        actions = np.asarray(policy.predict(obs, deterministic=True)[0]).reshape(-1)
-        core.step(actions, ~done)
-        done |= core.dist <= env.tolerance
+    from .selector import rollout
+
+    seen: list[np.ndarray] = []
+    rollout(env, policy, tasks, max_steps, seen=seen)
     return np.concatenate(seen)
 
 

@@ -76,9 +76,7 @@ def beam_search(
     q0, goal = tasks
     n_tasks, k = q0.shape[0], len(env.methods)
     beam = max(int(beam), k)
-    core = SelectCore(
-        env.robot, env.methods, env.core.h, env.core.step_space, env.tolerance, env.core.alpha
-    )
+    core = env.core.like()
     mlm = env.methods.index("mlm") if "mlm" in env.methods else -1
     core.set_tasks(q0, goal)
     # beam states (tasks, beam): q, distance and the path's counts; all slots start at q0

@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from ..envs import SELECT_DEFAULTS, GatePolicy, MethodSelectEnv, SelectCore
+from ..envs import SELECT_DEFAULTS, GatePolicy, MethodSelectEnv
 from ..envs.defaults import DEFAULT_METHODS
 from ..models import InvalidInputError
 from .search import DEFAULT_BEAM, beam_search
@@ -110,6 +110,7 @@ def rollout(
     tasks: tuple[np.ndarray, np.ndarray],
     max_steps: int,
     evaluates: str = "chosen",
+    seen: list[np.ndarray] | None = None,
 ) -> dict[str, np.ndarray]:
     """Run ``policy`` on every task in lockstep; per-task arrays.
 
@@ -120,13 +121,13 @@ def rollout(
         max_steps: Iteration budget.
         evaluates: What the policy computes per step: ``"chosen"`` (the chosen method),
             ``"all"`` (every candidate) or ``"safeguard"`` (mLM, plus the transpose when taken).
+        seen: If a list, the observations of the unfinished tasks before each step are
+            appended to it (the states the policy visits).
 
     Returns:
         ``success``, ``iterations``, ``ops``, ``ascents`` and ``mlm_steps``.
     """
-    core = SelectCore(
-        env.robot, env.methods, env.core.h, env.core.step_space, env.tolerance, env.core.alpha
-    )
+    core = env.core.like()
     core.set_tasks(*tasks)
     n_tasks = core.q.shape[0]
     done = core.dist <= env.tolerance
@@ -140,7 +141,10 @@ def rollout(
         if done.all():
             break
         active = ~done
-        actions = np.asarray(policy.predict(core.observe(), deterministic=True)[0]).reshape(-1)
+        obs = core.observe()
+        if seen is not None:
+            seen.append(obs[active])
+        actions = np.asarray(policy.predict(obs, deterministic=True)[0]).reshape(-1)
         facts = core.step(actions, active)
         if evaluates == "all":
             step_ops = np.full(n_tasks, all_ops)
