@@ -1,7 +1,8 @@
 """Batched ``solve(..., restarts=20)`` against rtb's default ``ik_LM``, alternating, repeated.
 
 Not a test. Run: ``python benchmarks/bench_solve.py [--rounds 5] [--tasks 1000] [--load 0|1]
-[--json FILE]`` (rtb comes with the ``bench`` extra).
+[--json FILE]`` (rtb comes with the ``bench`` extra); ``benchmarks/peers.py`` runs it quiet and
+with one competing process and prints issue 14's targets.
 
 The tasks and the success check are ``benchmarks/peers.py``'s (PUMA positional, 1000 seeded
 tasks, ``|e| <= 1e-6`` m and the joints within their limits, checked with our FK). One round
@@ -83,28 +84,80 @@ def _summary(rounds: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def _targets(summary: dict[str, Any], rounds: list[dict[str, Any]], load_: int) -> list[str]:
-    two, one = summary["two_threads_vs_rtb"], summary["one_thread_vs_rtb"]
-    ours_it = float(np.mean([r["ours2"]["mean_iterations"] for r in rounds]))
-    rtb_it = float(np.mean([r["rtb"]["mean_iterations"] for r in rounds]))
-    last = rounds[-1]
-    lines = [
-        f"two threads >= 20x rtb (median) and >= 12x every round: median {two['median']:.1f}x,"
-        f" min {two['min']:.1f}x -> {'met' if two['median'] >= 20 and two['min'] >= 12 else 'no'}",
-        f"one thread >= 10x rtb: median {one['median']:.1f}x -> "
-        f"{'met' if one['median'] >= 10 else 'no'}",
-        f"mean iterations <= rtb's (rtb: the mean over its runs): {ours_it:.3f} vs "
-        f"{rtb_it:.3f} -> {'met' if ours_it <= rtb_it else 'no'}",
-        f"success >= rtb's: {100 * last['ours2']['success']:.1f} vs "
-        f"{100 * last['rtb']['success']:.1f} %",
-    ]
-    if load_:
-        t = summary["two_vs_one_thread"]
+def targets(
+    quiet: dict[str, Any] | None, loaded: dict[str, Any] | None, reproduce_s: float | None
+) -> list[str]:
+    """Issue 14's targets from a quiet and a loaded :func:`run` (either may be None) and the
+    warm ``reproduce`` wall time, each line ending ``-> met`` or ``-> no``."""
+    lines = []
+    if quiet is not None:
+        two, one = quiet["summary"]["two_threads_vs_rtb"], quiet["summary"]["one_thread_vs_rtb"]
+        rounds = quiet["rounds"]
+        ours_it = float(np.mean([r["ours2"]["mean_iterations"] for r in rounds]))
+        rtb_it = float(np.mean([r["rtb"]["mean_iterations"] for r in rounds]))
+        ours_ok = min(r["ours2"]["success"] for r in rounds)
+        rtb_ok = min(r["rtb"]["success"] for r in rounds)
+        met = two["median"] >= 20 and two["min"] >= 12 and ours_ok >= rtb_ok
+        lines += [
+            f"two threads >= 20x rtb (median) and >= 12x every round, success >= rtb's: median"
+            f" {two['median']:.1f}x, min {two['min']:.1f}x, success {100 * ours_ok:.1f} vs "
+            f"{100 * rtb_ok:.1f} % -> {'met' if met else 'no'}",
+            f"one thread >= 10x rtb: median {one['median']:.1f}x -> "
+            f"{'met' if one['median'] >= 10 else 'no'}",
+            f"mean iterations <= rtb's (rtb: the mean over its runs): {ours_it:.3f} vs "
+            f"{rtb_it:.3f} -> {'met' if ours_it <= rtb_it else 'no'}",
+        ]
+    if loaded is not None:
+        t = loaded["summary"]["two_vs_one_thread"]
         lines.append(
             f"with a competing process two threads >= 0.9x one: median {t['median']:.2f}x, "
             f"min {t['min']:.2f}x -> {'met' if t['min'] >= 0.9 else 'no'}"
         )
+    if reproduce_s is not None:
+        lines.append(
+            f"jacobian-ik reproduce (all tables and figures, warm) <= 10 s: {reproduce_s:.1f} s"
+            f" -> {'met' if reproduce_s <= 10 else 'no'}"
+        )
     return lines
+
+
+def run(robot: Any, q0: np.ndarray, goal: np.ndarray, rounds: int, load_: int) -> dict[str, Any]:
+    """The alternating protocol (module docstring) with ``load_`` competing processes:
+    ``{"load", "rounds": [{"ours1", "ours2", "rtb"}, ...], "summary"}``."""
+    variant = next(v for v in peers.rtb_variants(robot) if v.name == "rtb ik_LM default restarts")
+    threads_before = numba.get_num_threads()
+    try:
+        with competing(load_):
+            for threads in (1, 2):  # warm-up: JIT, caches, both drivers seen by the policy
+                numba.set_num_threads(threads)
+                for _ in range(WARMUP_CALLS):
+                    solve(robot, q0, goal, tol=peers.TOL, restarts=RESTARTS, seed=0)
+            variant.solve_one(q0[0], goal[0])
+            done = [
+                {
+                    "ours1": ours(robot, q0, goal, 1),
+                    "ours2": ours(robot, q0, goal, 2),
+                    "rtb": rtb(robot, q0, goal, variant),
+                }
+                for _ in range(rounds)
+            ]
+    finally:
+        numba.set_num_threads(threads_before)
+    return {"load": load_, "rounds": done, "summary": _summary(done)}
+
+
+def print_run(result: dict[str, Any], tasks: int) -> None:
+    """Each round's solves/s and the ratios' median and minimum."""
+    rounds, summary = result["rounds"], result["summary"]
+    print(f"PUMA positional, {tasks} tasks, restarts={RESTARTS} vs rtb ik_LM defaults, "
+          f"{result['load']} competing process(es), {len(rounds)} alternating rounds")  # fmt: skip
+    for i, r in enumerate(rounds):
+        print(
+            f"  round {i}: ours 1 thread {r['ours1']['solves_per_s']:>9,.0f}/s, 2 threads "
+            f"{r['ours2']['solves_per_s']:>9,.0f}/s, rtb {r['rtb']['solves_per_s']:>7,.0f}/s"
+        )
+    for key in ("one_thread_vs_rtb", "two_threads_vs_rtb", "two_vs_one_thread"):
+        print(f"  {key}: median {summary[key]['median']:.2f}x, min {summary[key]['min']:.2f}x")
 
 
 def main() -> None:
@@ -117,38 +170,14 @@ def main() -> None:
     args = parser.parse_args()
     robot = load("puma")
     q0, goal = peers.make_tasks(robot, args.tasks, args.seed)
-    variant = next(v for v in peers.rtb_variants(robot) if v.name == "rtb ik_LM default restarts")
-    with competing(args.load):
-        for threads in (1, 2):  # warm-up: JIT, caches, both drivers seen by the thread policy
-            numba.set_num_threads(threads)
-            for _ in range(WARMUP_CALLS):
-                solve(robot, q0, goal, tol=peers.TOL, restarts=RESTARTS, seed=0)
-        variant.solve_one(q0[0], goal[0])
-        rounds = []
-        for _ in range(args.rounds):
-            rounds.append(
-                {
-                    "ours1": ours(robot, q0, goal, 1),
-                    "ours2": ours(robot, q0, goal, 2),
-                    "rtb": rtb(robot, q0, goal, variant),
-                }
-            )
-    summary = _summary(rounds)
-    print(f"PUMA positional, {args.tasks} tasks, restarts={RESTARTS} vs rtb ik_LM defaults, "
-          f"load {args.load}, {args.rounds} alternating rounds")  # fmt: skip
-    for i, r in enumerate(rounds):
-        print(
-            f"  round {i}: ours 1 thread {r['ours1']['solves_per_s']:>9,.0f}/s, 2 threads "
-            f"{r['ours2']['solves_per_s']:>9,.0f}/s, rtb {r['rtb']['solves_per_s']:>7,.0f}/s"
-        )
-    for key in ("one_thread_vs_rtb", "two_threads_vs_rtb", "two_vs_one_thread"):
-        print(f"  {key}: median {summary[key]['median']:.2f}x, min {summary[key]['min']:.2f}x")
+    result = run(robot, q0, goal, args.rounds, args.load)
+    print_run(result, args.tasks)
     print("Targets (issue 14)")
-    for line in _targets(summary, rounds, args.load):
+    quiet, loaded = (None, result) if args.load else (result, None)
+    for line in targets(quiet, loaded, None):
         print("  " + line)
     if args.json:
-        Path(args.json).write_text(json.dumps({"args": vars(args), "rounds": rounds,
-                                               "summary": summary}, indent=2))  # fmt: skip
+        Path(args.json).write_text(json.dumps({"args": vars(args), **result}, indent=2))
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ Not a test. Run in a venv with the peers installed (roboticstoolbox-python, pin,
 daqp, imageio for Reacher-v5; the ``bench`` extra where pyproject has it)::
 
     python benchmarks/peers.py [--tasks 1000] [--seed 0] [--json out.json] [--skip PEER ...]
-                               [--env-seconds 1.0] [--reproduce]
+                               [--env-seconds 1.0] [--rounds 5] [--no-reproduce]
 
 Protocol
 --------
@@ -39,8 +39,14 @@ Protocol
 * Envs: steps/s of ``jacobian_ik/Reach-Puma-v0`` (single env through ``gym.make``, and the native
   vector env at 1, 64 and 1024 envs) next to Gymnasium's ``Reacher-v5``, using the functions of
   ``benchmarks/bench_envs.py``.
-* ``--reproduce``: wall time of ``jacobian-ik reproduce --no-figures`` in a subprocess and the
-  Table 5 ratios it measured.
+* Issue 14's protocol (``benchmarks/bench_solve.py``; ``--rounds``, 0 skips it): ``--rounds``
+  alternating rounds of ours with one thread (median of 15 batched calls with
+  ``restarts=20``), ours with two (median of 15) and rtb's default ``ik_LM`` (median of 3 runs
+  over all tasks), quiet and then next to one competing busy loop; the ratios' median and
+  minimum over the rounds, and whether each of issue 14's targets is met.
+* ``reproduce`` (``--no-reproduce`` skips it): wall time of ``jacobian-ik reproduce`` (all
+  tables and figures) in a subprocess, run twice (the second is the warm time), and the Table 5
+  ratios it measured.
 
 Absolute numbers depend on the machine and on its load (the load average is printed); compare
 rows of one run.
@@ -519,20 +525,25 @@ def env_rows(seconds: float) -> list[dict[str, Any]]:
 
 # ------------------------------------------------------------------------------ reproduce
 def reproduce_timing(seed: int) -> dict[str, Any]:
-    """Wall time of ``jacobian-ik reproduce --no-figures`` and its Table 5 ratios."""
+    """Wall time of ``jacobian-ik reproduce`` (all tables and figures) in a subprocess, run
+    twice: the first run fills numba's cache if it is cold, the second is the warm time
+    (issue 14's target); its Table 5 ratios."""
     exe = Path(sys.executable).with_name("jacobian-ik")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "jacobian_ik.train.cli"]
+    result: dict[str, Any] = {"command": " ".join([*cmd, "reproduce"]), "runs_s": []}
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "reproduce.json"
-        argv = [*cmd, "reproduce", "--no-figures", "--seed", str(seed), "--json", str(out)]
-        t0 = time.perf_counter()
-        proc = subprocess.run(argv, cwd=tmp, capture_output=True, text=True, check=False)
-        seconds = time.perf_counter() - t0
-        result: dict[str, Any] = {"command": " ".join(argv[:3]), "seconds": seconds}
-        result["returncode"] = proc.returncode
-        if proc.returncode != 0:
-            result["stderr"] = proc.stderr[-2000:]
-        elif out.exists():
+        argv = [*cmd, "reproduce", "--seed", str(seed), "--json", str(out), "--out", "figures"]
+        for _ in range(2):
+            t0 = time.perf_counter()
+            proc = subprocess.run(argv, cwd=tmp, capture_output=True, text=True, check=False)
+            result["runs_s"].append(time.perf_counter() - t0)
+            result["returncode"] = proc.returncode
+            if proc.returncode != 0:
+                result["stderr"] = proc.stderr[-2000:]
+                break
+        result["seconds"] = result["runs_s"][-1]
+        if proc.returncode == 0 and out.exists():
             result["table5"] = json.loads(out.read_text()).get("table5")
     return result
 
@@ -632,6 +643,38 @@ def target_lines(rows: list[Row]) -> list[str]:
     return out
 
 
+def print_envs(seconds: float) -> list[dict[str, Any]]:
+    """Measure and print the env throughput rows; returns them."""
+    print(f"\nEnv throughput (random actions, {seconds:g} s each)")
+    envs = env_rows(seconds)
+    for e in envs:
+        label = f"{e['env']:<28}{e['mode']:<12}"
+        if "error" in e:
+            print(f"  {label}unavailable: {e['error']}")
+        else:
+            ratio = e.get("ratio_to_reacher")
+            tail = f"   {ratio:7.2f}x Reacher-v5" if ratio is not None else ""
+            print(f"  {label}{e['steps_per_s']:>12,.0f} steps/s{tail}")
+    return envs
+
+
+def print_reproduce(seed: int) -> dict[str, Any]:
+    """Time ``jacobian-ik reproduce`` (:func:`reproduce_timing`) and print it; returns it."""
+    print("\nRunning jacobian-ik reproduce (tables and figures), twice ...", flush=True)
+    repro = reproduce_timing(seed)
+    runs = ", ".join(f"{t:.1f}" for t in repro["runs_s"])
+    print(f"  wall time {runs} s (exit code {repro['returncode']})")
+    for t in repro.get("table5") or []:
+        print(
+            f"  Table 5 {t['method']:<10} m={t['m']}  ratio to pinv {t['ratio_to_pinv']:6.2f}"
+            f"  batched {t['batched_ratio_to_pinv']:6.2f}"
+            f"  paper {t['paper_ratio_to_pinv']:6.2f}"
+        )
+    if "stderr" in repro:
+        print(repro["stderr"])
+    return repro
+
+
 def main() -> None:
     """Parse the options, run everything, print the tables and optionally write JSON."""
     parser = argparse.ArgumentParser(
@@ -645,7 +688,17 @@ def main() -> None:
     )
     parser.add_argument("--env-seconds", type=float, default=1.0, help="time per env rate")
     parser.add_argument(
-        "--reproduce", action="store_true", help="also time `jacobian-ik reproduce --no-figures`"
+        "--reproduce",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="time `jacobian-ik reproduce` (all tables and figures, twice: cold-or-warm, warm)",
+    )
+    parser.add_argument(
+        "--rounds",
+        type=int,
+        default=5,
+        help="alternating rounds of issue 14's protocol (benchmarks/bench_solve.py), quiet and "
+        "with one competing process; 0 skips it",
     )
     args = parser.parse_args()
     skip = set(args.skip)
@@ -680,32 +733,25 @@ def main() -> None:
         for line in targets:
             print("  " + line)
 
-    envs: list[dict[str, Any]] = []
-    if "envs" not in skip:
-        print(f"\nEnv throughput (random actions, {args.env_seconds:g} s each)")
-        envs = env_rows(args.env_seconds)
-        for e in envs:
-            label = f"{e['env']:<28}{e['mode']:<12}"
-            if "error" in e:
-                print(f"  {label}unavailable: {e['error']}")
-            else:
-                ratio = e.get("ratio_to_reacher")
-                tail = f"   {ratio:7.2f}x Reacher-v5" if ratio is not None else ""
-                print(f"  {label}{e['steps_per_s']:>12,.0f} steps/s{tail}")
+    alternating = {}
+    if args.rounds > 0 and "rtb" not in skip:
+        import bench_solve  # the protocol (it imports this module for the tasks and checks)
 
-    repro: dict[str, Any] | None = None
-    if args.reproduce:
-        print("\nRunning jacobian-ik reproduce --no-figures ...", flush=True)
-        repro = reproduce_timing(args.seed)
-        print(f"  wall time {repro['seconds']:.1f} s (exit code {repro['returncode']})")
-        for t in repro.get("table5") or []:
-            print(
-                f"  Table 5 {t['method']:<10} m={t['m']}  ratio to pinv {t['ratio_to_pinv']:6.2f}"
-                f"  batched {t['batched_ratio_to_pinv']:6.2f}"
-                f"  paper {t['paper_ratio_to_pinv']:6.2f}"
-            )
-        if "stderr" in repro:
-            print(repro["stderr"])
+        for load_ in (0, 1):
+            print()
+            alternating[load_] = bench_solve.run(robot, q0, goal, args.rounds, load_)
+            bench_solve.print_run(alternating[load_], args.tasks)
+
+    envs = [] if "envs" in skip else print_envs(args.env_seconds)
+    repro = print_reproduce(args.seed) if args.reproduce else None
+
+    if alternating or repro is not None:
+        import bench_solve
+
+        warm = repro["seconds"] if repro is not None and repro["returncode"] == 0 else None
+        print("\nTargets (issue 14)")
+        for line in bench_solve.targets(alternating.get(0), alternating.get(1), warm):
+            print("  " + line)
 
     runtime = time.perf_counter() - t_start
     load_end = os.getloadavg()
@@ -728,6 +774,7 @@ def main() -> None:
             },
             "solvers": [asdict(r) for r in rows],
             "envs": envs,
+            "alternating": {f"load{k}": v for k, v in alternating.items()},
             "reproduce": repro,
         }
         text = json.dumps(_finite(doc), indent=2, allow_nan=False)

@@ -26,7 +26,15 @@ import numpy as np
 
 from .robot import Robot
 
-__all__ = ["AVAILABLE", "FKJ_ADDRESS", "FKJ_SIG", "FKJ_TYPE", "address", "kernel_spec"]
+__all__ = [
+    "AVAILABLE",
+    "FKJ_ADDRESS",
+    "FKJ_SIG",
+    "FKJ_TYPE",
+    "address",
+    "fast_fk",
+    "kernel_spec",
+]
 
 try:  # numba is a regular dependency, but the numpy paths must keep working without it
     import numba as nb
@@ -112,3 +120,16 @@ if nb is not None:
         for i in range(k):
             fkj(par, q[i], out[i], jac)
         return out
+
+
+def fast_fk(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """k(q) ``(..., m)`` through the compiled kinematics where the robot has them (several
+    times faster on large batches: the numpy models also build J), else ``robot.fk``; the two
+    agree bit for bit (tested)."""
+    spec = kernel_spec(robot)
+    if spec is None:
+        return robot.fk(q)
+    q = robot.check_q(q)
+    flat = np.ascontiguousarray(q.reshape(-1, robot.n), dtype=np.float64)
+    x = fk_rows(address(spec[0]), spec[1], flat, int(robot.m))
+    return x.reshape(*q.shape[:-1], robot.m)

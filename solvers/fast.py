@@ -1,13 +1,14 @@
-"""Compiled (numba) kernel of :func:`jacobian_ik.solvers.solve`'s damped least-squares path.
+"""Compiled (numba) kernel of :func:`jacobian_ik.solvers.solve`.
 
 The numpy loop in :mod:`.loop` is the reference: this module repeats its algorithm line for line
-(Levenberg or Levenberg-Marquardt with error-scaled or fixed damping, the full step
-``xi = min(scale, xi*)``, backtracking, joint-limit clipping with the active set, patience, the
-same statuses) for a robot's compiled kinematics (:mod:`jacobian_ik.models.compiled`), one task
-per loop iteration. The rules (tolerances, halvings, guards) arrive in the option tuple built by
+(every method of :data:`KERNEL_METHODS` through :mod:`.kernel_methods`, error-scaled or fixed
+damping, the full step ``xi = min(scale, xi*)`` or a step bounded in joint or task space,
+backtracking, joint-limit clipping with the active set, patience, the same statuses, recorded
+paths) for a robot's compiled kinematics (:mod:`jacobian_ik.models.compiled`), one task per loop
+iteration. The rules (tolerances, halvings, guards) arrive in the option tuple built by
 :meth:`SolveOptions.kernel_tuple`, the status codes are :mod:`.rules`'. The tests compare both
 engines task by task over the option grid; differences are rounding only (a 2x2/3x3 adjugate
-inverse here, LAPACK there).
+inverse and plain matrix products here, LAPACK and BLAS there).
 
 ``solve()`` uses this path automatically (``engine="auto"``) when numba is installed, the robot
 has compiled kinematics and the options are ones the kernel supports (:func:`unsupported`);
@@ -27,6 +28,7 @@ import numpy as np
 from ..models import Robot
 from ..models.checks import MAX_ABS
 from ..models.compiled import AVAILABLE, kernel_spec, nb
+from .kernel_methods import METHOD_CODES
 from .restarts import keeps_compiled
 from .rules import CONVERGED, LIMIT, MAX_ITER, SINGULAR, STALLED
 
@@ -44,8 +46,13 @@ __all__ = [
     "unsupported",
 ]
 
-#: Methods the kernel runs (both have the constant full-step scale 1 of :meth:`Method.scale`).
-KERNEL_METHODS = ("levenberg", "lm")
+#: Methods the kernel runs (every method but ``adjoint``, an eigen-decomposition).
+KERNEL_METHODS = METHOD_CODES
+
+#: The largest recorded paths the kernel keeps (``record=True``: ``max_iter + 1`` rows of q and
+#: k(q) per task, allocated up front); a larger recording runs the numpy loop, which grows its
+#: lists only as long as the tasks run.
+RECORD_MAX_BYTES = 1 << 28
 
 #: Tasks per chunk handed to a thread by the parallel loop.
 CHUNK = 4
@@ -57,17 +64,18 @@ PARALLEL_MIN = 64
 PAD = 64
 
 
-def unsupported(opts: SolveOptions) -> list[str]:
-    """The options given in ``opts`` that the kernel does not support (empty if none)."""
+def unsupported(opts: SolveOptions, n_tasks: int = 1, width: int = 0) -> list[str]:
+    """The options given in ``opts`` that the kernel does not support (empty if none), for
+    ``n_tasks`` tasks of ``width = n + m`` coordinates (the recording's size)."""
     found = []
     if opts.method not in KERNEL_METHODS:
         found.append(f"method={opts.method!r}")
-    if opts.step is not None:
-        found.append(f"step={opts.step!r}")
+    if opts.alpha == "a5" and opts.meth.uses_alpha:
+        found.append("alpha='a5'")
     if opts.fallback is not None:
         found.append(f"fallback={opts.fallback!r}")
-    if opts.record:
-        found.append("record=True")
+    if opts.record and n_tasks * (opts.max_iter + 1) * width * 8 > RECORD_MAX_BYTES:
+        found.append(f"record=True with {n_tasks} x {opts.max_iter + 1} rows")
     return found
 
 
@@ -75,6 +83,7 @@ if nb is not None:
     from numba import types
 
     from ..models.compiled import FKJ_ADDRESS, as_fkj
+    from .kernel_methods import direction, full_scale
 
     _F = types.float64
     _RO_VECTOR = types.Array(_F, 1, "C", readonly=True)
@@ -84,17 +93,22 @@ if nb is not None:
         (_RO_VECTOR, _RO_VECTOR, types.Array(types.boolean, 1, "C", readonly=True))
     )
 
-    #: Numba type of :meth:`SolveOptions.kernel_tuple`; its last five items are
-    #: ``rules.KERNEL_RULES`` ``(lock_atol, at_limit_atol, halvings, tiny, stall_rtol,
-    #: lock_push_rtol)``. (Flat:
-    #: a parallel loop cannot take a nested tuple.)
+    #: Numba type of :meth:`SolveOptions.kernel_tuple` (flat: a parallel loop cannot take a
+    #: nested tuple): ``(tol, max_iter, patience, adaptive, damping, code, joint_limits,
+    #: backtrack, alpha value, alpha by_trace, step, joint step)``, then ``rules.KERNEL_RULES``
+    #: ``(lock_atol, at_limit_atol, halvings, tiny, stall_rtol, lock_push_rtol)`` and the
+    #: methods' guards ``(SINGULAR_RTOL, TINY_TRACE)``.
     OPTIONS = types.Tuple(
         (
-            *(_F, types.int64, types.int64, types.boolean, _F),
-            *(types.boolean, types.boolean, types.boolean, _F),
-            *(_F, _F, types.int64, _F, _F, _F),
+            *(_F, types.int64, types.int64, types.boolean, _F, types.int64),
+            *(types.boolean, types.boolean, _F, types.boolean, _F, types.boolean),
+            *(_F, _F, types.int64, _F, _F, _F, _F, _F),
         )
     )
+
+    #: Numba type of the recorded paths ``(q (N, T + 1, n), x (N, T + 1, m))``: (N, 0, .)
+    #: arrays when nothing is recorded.
+    PATHS = types.Tuple((_F[:, :, ::1], _F[:, :, ::1]))
 
     _DRIVER = (
         FKJ_ADDRESS,
@@ -107,152 +121,6 @@ if nb is not None:
         types.int64[::1],
         _F[::1],
     )
-
-    @nb.njit(cache=True, inline="always")
-    def _gram(J, cols, M):
-        """M = J J^T over the columns ``cols``."""
-        m, n = J.shape
-        for i in range(m):
-            for k in range(i, m):
-                s = 0.0
-                for j in range(n):
-                    if cols[j]:
-                        s += J[i, j] * J[k, j]
-                M[i, k] = s
-                M[k, i] = s
-
-    @nb.njit(cache=True, inline="always")
-    def _inverse3(A, B):
-        """B = A^-1 (symmetric 3x3, adjugate); False unless det > 0."""
-        a0, a1, a2 = A[0, 0], A[0, 1], A[0, 2]
-        a4, a5, a8 = A[1, 1], A[1, 2], A[2, 2]
-        c0 = a4 * a8 - a5 * a5
-        c1 = a2 * a5 - a1 * a8
-        c2 = a1 * a5 - a2 * a4
-        det = a0 * c0 + a1 * c1 + a2 * c2
-        if not det > 0.0:
-            return False
-        inv = 1.0 / det
-        B[0, 0] = c0 * inv
-        B[0, 1] = B[1, 0] = c1 * inv
-        B[0, 2] = B[2, 0] = c2 * inv
-        B[1, 1] = (a0 * a8 - a2 * a2) * inv
-        B[1, 2] = B[2, 1] = (a1 * a2 - a0 * a5) * inv
-        B[2, 2] = (a0 * a4 - a1 * a1) * inv
-        return True
-
-    @nb.njit(cache=True, inline="always")
-    def _inverse2(A, B):
-        """B = A^-1 (2x2, adjugate); False unless det > 0."""
-        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
-        if not det > 0.0:
-            return False
-        inv = 1.0 / det
-        B[0, 0] = A[1, 1] * inv
-        B[1, 1] = A[0, 0] * inv
-        B[0, 1] = -A[0, 1] * inv
-        B[1, 0] = -A[1, 0] * inv
-        return True
-
-    @nb.njit(cache=True, inline="always")
-    def _pivot(A, B, c):
-        """Swap the row with the largest ``|A[r, c]|`` (r >= c) into row c; returns
-        (pivot magnitude, -1 if rows were swapped else 1)."""
-        m = A.shape[0]
-        piv = c
-        big = abs(A[c, c])
-        for r in range(c + 1, m):
-            if abs(A[r, c]) > big:
-                big = abs(A[r, c])
-                piv = r
-        if piv == c or big == 0.0:
-            return big, 1.0
-        for k in range(m):
-            A[c, k], A[piv, k] = A[piv, k], A[c, k]
-            B[c, k], B[piv, k] = B[piv, k], B[c, k]
-        return big, -1.0
-
-    @nb.njit(cache=True, inline="always")
-    def _gauss_jordan(A, B):
-        """B = A^-1 by Gauss-Jordan with partial pivoting (A destroyed); False unless det > 0."""
-        m = A.shape[0]
-        for i in range(m):
-            for k in range(m):
-                B[i, k] = 1.0 if i == k else 0.0
-        det = 1.0
-        for c in range(m):
-            big, sign = _pivot(A, B, c)
-            if big == 0.0:
-                return False
-            pv = A[c, c]
-            det *= sign * pv
-            for k in range(m):
-                A[c, k] /= pv
-                B[c, k] /= pv
-            for r in range(m):
-                f = A[r, c]
-                if r != c and f != 0.0:
-                    for k in range(m):
-                        A[r, k] -= f * A[c, k]
-                        B[r, k] -= f * B[c, k]
-        return det > 0.0
-
-    @nb.njit(cache=True, inline="always")
-    def _fill(M):
-        """The mean of the nonzero diagonal entries of M (the numpy engine's fill of the rows a
-        lock leaves without joints)."""
-        tr, free = 0.0, 0
-        for i in range(M.shape[0]):
-            tr += M[i, i]
-            free += M[i, i] != 0.0
-        return tr / max(free, 1)
-
-    @nb.njit(cache=True, inline="always")
-    def _direction(J, e, lam, lm, cols, M, A, B, be, d, u, drop):
-        """d = J^T B e, u = M B e with B = (M + lam A)^-1 over the columns ``cols``; ok flag.
-
-        ``M``, ``A``, ``B`` (m, m), ``be`` (m,) are work buffers (no allocation per call; arrays,
-        not a tuple of them, which would cost reference counting per call). A is I (Levenberg)
-        or diag(M) (``lm``). ``ok`` is ``det > 0`` and a finite ``B e``, as the numpy mask.
-        With ``drop`` (after locking), a zero row of J over ``cols`` is dropped: the mean of the
-        other diagonal entries on its diagonal, which neither d nor u sees (as
-        :func:`.direction._without_zero_rows`).
-        """
-        m, n = J.shape
-        _gram(J, cols, M)
-        fill = _fill(M) if drop else 0.0
-        for i in range(m):
-            for k in range(m):
-                A[i, k] = M[i, k]
-            mii = fill if drop and M[i, i] == 0.0 else M[i, i]
-            A[i, i] = mii + lam * (mii if lm else 1.0)
-        if m == 3:
-            ok = _inverse3(A, B)
-        elif m == 2:
-            ok = _inverse2(A, B)
-        else:
-            ok = _gauss_jordan(A, B)
-        if not ok:
-            return False
-        for i in range(m):
-            s = 0.0
-            for k in range(m):
-                s += B[i, k] * e[k]
-            if not np.isfinite(s):
-                return False
-            be[i] = s
-        for j in range(n):
-            s = 0.0
-            if cols[j]:
-                for i in range(m):
-                    s += J[i, j] * be[i]
-            d[j] = s
-        for i in range(m):
-            s = 0.0
-            for k in range(m):
-                s += M[i, k] * be[k]
-            u[i] = s
-        return True
 
     @nb.njit(cache=True, inline="always")
     def _lock(q, d, lower, upper, limited, atol, push_rtol, cols):
@@ -299,14 +167,26 @@ if nb is not None:
         return _norm_err(goal, xn, en)
 
     @nb.njit(cache=True, inline="always")
-    def _full_step(e, u, scale, tiny):
-        """``xi = min(scale, xi*)`` with ``xi* = <e, u> / |u|^2`` (0 where the method ascends)."""
+    def _coefficient(e, d, u, scale, h, joint, tiny):
+        """xi of :func:`jacobian_ik.solvers.step_coefficient`: ``min(scale, xi*)`` for the full
+        step (``h < 0``), else ``min(h / |v|, xi*)`` with v = d (``joint``) or u; ``xi* =
+        <e, u> / |u|^2``, 0 where the method ascends."""
         eu = 0.0
         uu = 0.0
         for i in range(e.shape[0]):
             eu += e[i] * u[i]
             uu += u[i] * u[i]
-        return min(scale, eu / uu) if (eu > 0.0 and uu > tiny) else 0.0
+        xs = eu / max(uu, tiny) if (eu > 0.0 and uu > tiny) else 0.0
+        if h < 0.0:
+            return min(scale, xs)
+        vv = 0.0
+        if joint:
+            for j in range(d.shape[0]):
+                vv += d[j] * d[j]
+        else:
+            vv = uu
+        length = np.sqrt(vv)
+        return min(h / max(length, tiny) if length > tiny else 0.0, xs)
 
     @nb.njit(cache=True, inline="always")
     def _accept(q, x, e, J, qn, xn, en, Jn):
@@ -337,33 +217,76 @@ if nb is not None:
         return STALLED
 
     @nb.njit(cache=True, inline="always")
-    def _solve_one(fkj, par, q, goal, limits, options, work):
-        """Solve one task in place (q); returns (iterations, status, error).
+    def _record(path, p, q, x):
+        """Row ``p`` of the recorded path (nothing when the path has no rows)."""
+        pq, px = path
+        if pq.shape[0] > 0:
+            for j in range(q.shape[0]):
+                pq[p, j] = q[j]
+            for i in range(x.shape[0]):
+                px[p, i] = x[i]
+
+    @nb.njit(cache=True, inline="always")
+    def _step_direction(q, J, e, err, limits, options, work):
+        """The method's direction at q with the joints at a limit locked: (ok, past a limit,
+        xi) as the numpy loop's ``_direction`` and ``step_coefficient``."""
+        lower, upper, limited = limits
+        adaptive, damping, code, joint_limits = options[3], options[4], options[5], options[6]
+        value, by_trace, h, joint = options[8], options[9], options[10], options[11]
+        lock_atol, tiny, push_rtol = options[12], options[15], options[17]
+        rtol, tiny_trace = options[18], options[19]
+        _, _, _, _, _, _, _, M, A, B, be, d, u, cols, _, F, T = work
+        lam = max(0.5 * err * err, tiny) if adaptive else damping
+        meth, buffers, guards = (
+            (code, value, by_trace),
+            (M, F, A, B, T, be, d, u),
+            (rtol, tiny_trace),
+        )
+        cols[:] = True
+        ok, past = False, False
+        for attempt in range(2):  # one call site of direction (each inlined copy compiles)
+            locked = attempt == 1
+            if locked and not (
+                joint_limits and _lock(q, d, lower, upper, limited, lock_atol, push_rtol, cols)
+            ):
+                break
+            ok_now = direction(J, e, lam, meth, cols, locked, buffers, guards)
+            past = locked and ok and not ok_now  # B defined before locking but not after
+            ok = ok_now
+        if not ok:
+            return False, past, 0.0
+        scale = full_scale(code, M, value, by_trace, tiny_trace)
+        return True, past, _coefficient(e, d, u, scale, h, joint, tiny)
+
+    # Not inlined: the four drivers call one compiled copy (inlined, each driver compiled its
+    # own, minutes on a cold cache); without reference counting, as the drivers.
+    @nb.njit(cache=True, _nrt=False)
+    def _solve_one(fkj, par, q, goal, limits, options, work, path):
+        """Solve one task in place (q); returns (iterations, status, error, passes).
 
         ``limits`` is :data:`LIMITS`, ``options`` :data:`OPTIONS`, ``work`` one thread's
-        buffers (:func:`_work_buffers`; nothing is allocated per task).
+        buffers (:func:`_work_buffers`; nothing is allocated per task), ``path`` this task's
+        rows of :data:`PATHS`: row p gets q and k(q) after the p-th pass of the loop (as the
+        numpy loop records every lockstep iteration, moving or not).
         """
         lower, upper, limited = limits
-        tol, max_iter, patience, adaptive, damping, lm, joint_limits, backtrack = options[:8]
-        scale, lock_atol, at_limit_atol, halvings, tiny, stall_rtol, push_rtol = options[8:]
-        x, J, e, qn, xn, Jn, en, M, A, B, be, d, u, cols, _ = work
+        tol, max_iter, patience = options[0], options[1], options[2]
+        joint_limits, backtrack = options[6], options[7]
+        at_limit_atol, halvings, stall_rtol = options[13], options[14], options[16]
+        x, J, e, qn, xn, Jn, en = work[:7]
+        d = work[11]
         fkj(par, q, x, J)
         err = _norm_err(goal, x, e)
+        _record(path, 0, q, x)
         if err <= tol:
-            return 0, CONVERGED, err
+            return 0, CONVERGED, err, 0
         iterations, best, since, status = 0, err, 0, MAX_ITER
-        for _ in range(max_iter):
-            lam = max(0.5 * err * err, tiny) if adaptive else damping
-            cols[:] = True
-            ok = _direction(J, e, lam, lm, cols, M, A, B, be, d, u, False)
-            if joint_limits and _lock(q, d, lower, upper, limited, lock_atol, push_rtol, cols):
-                ok_b = _direction(J, e, lam, lm, cols, M, A, B, be, d, u, True)
-                if ok and not ok_b:  # B defined before locking but not after: past a limit
-                    status = LIMIT
-                ok = ok_b
+        for p in range(1, max_iter + 1):
+            ok, past, xi = _step_direction(q, J, e, err, limits, options, work)
+            status = LIMIT if past else status
             if not ok:
-                return iterations, (LIMIT if status == LIMIT else SINGULAR), err
-            xi = _full_step(e, u, scale, tiny)
+                _record(path, p, q, x)
+                return iterations, (LIMIT if status == LIMIT else SINGULAR), err, p
             err_new = _trial(
                 fkj, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en
             )
@@ -381,66 +304,79 @@ if nb is not None:
                 _accept(q, x, e, J, qn, xn, en, Jn)
                 err = err_new
                 iterations += 1
+            _record(path, p, q, x)
             improved = err < best * (1.0 - stall_rtol)
             best = err if improved else best
             since = 0 if improved else since + 1
             if err <= tol:
-                return iterations, CONVERGED, err
+                return iterations, CONVERGED, err, p
             if not moved or since >= patience:
                 if not joint_limits:
-                    return iterations, STALLED, err
-                return iterations, _stuck_status(q, lower, upper, limited, at_limit_atol), err
-        return iterations, status, err
+                    return iterations, STALLED, err, p
+                return iterations, _stuck_status(q, lower, upper, limited, at_limit_atol), err, p
+        return iterations, status, err, max_iter
 
     #: Numba type of one thread's buffers (:func:`_work_buffers`), a leading thread axis.
     WORK = types.Tuple(
         (
             *(_F[:, ::1], _F[:, :, ::1], _F[:, ::1], _F[:, ::1], _F[:, ::1], _F[:, :, ::1]),
             *(_F[:, ::1], _F[:, :, ::1], _F[:, :, ::1], _F[:, :, ::1], _F[:, ::1], _F[:, ::1]),
-            *(_F[:, ::1], types.boolean[:, ::1], _F[:, ::1]),
+            *(_F[:, ::1], types.boolean[:, ::1], _F[:, ::1], _F[:, :, ::1], _F[:, :, ::1]),
         )
     )
 
     @nb.njit(cache=True, inline="always")
     def _thread_work(work, k):
         """Thread ``k``'s buffers (row ``k * PAD`` of every array of ``work``)."""
-        x, J, e, qn, xn, Jn, en, M, A, B, be, d, u, cols, qt = work
+        x, J, e, qn, xn, Jn, en, M, A, B, be, d, u, cols, qt, F, T = work
         k = k * PAD
         return (
             x[k], J[k], e[k], qn[k], xn[k], Jn[k], en[k], M[k], A[k], B[k], be[k], d[k], u[k],
-            cols[k], qt[k],
+            cols[k], qt[k], F[k], T[k],
         )  # fmt: skip
+
+    @nb.njit(cache=True, inline="always")
+    def _task_path(paths, t):
+        """Task t's rows of the recorded paths (no rows when nothing is recorded)."""
+        pq, px = paths
+        return pq[t], px[t]
 
     # The drivers run without numba's reference counting (``_nrt=False``): with it, every
     # array value bound inside the iteration loop (row views, the buffers, the limits) costs a
     # call into numba's runtime, several times the arithmetic of a small arm's iteration
     # (measured on the selector's kernel: 1.38 -> 0.35 us per PUMA step). Nothing in them may
     # allocate, hence the per-thread buffers.
-    @nb.njit((*_DRIVER, WORK), cache=True, _nrt=False)
-    def _solve_serial(fk_address, par, q, goal, limits, options, it, st, er, work):
+    @nb.njit((*_DRIVER, types.int64[::1], PATHS, WORK), cache=True, _nrt=False)
+    def _solve_serial(fk_address, par, q, goal, limits, options, it, st, er, ps, paths, work):
         fkj = as_fkj(fk_address)
         w = _thread_work(work, 0)
         for t in range(q.shape[0]):
-            it[t], st[t], er[t] = _solve_one(fkj, par, q[t], goal[t], limits, options, w)
+            path = _task_path(paths, t)
+            it[t], st[t], er[t], ps[t] = _solve_one(
+                fkj, par, q[t], goal[t], limits, options, w, path
+            )
 
-    @nb.njit((*_DRIVER, WORK), cache=True, parallel=True, _nrt=False)
-    def _solve_parallel(fk_address, par, q, goal, limits, options, it, st, er, work):
+    @nb.njit((*_DRIVER, types.int64[::1], PATHS, WORK), cache=True, parallel=True, _nrt=False)
+    def _solve_parallel(fk_address, par, q, goal, limits, options, it, st, er, ps, paths, work):
         fkj = as_fkj(fk_address)
         for t in nb.prange(q.shape[0]):
             w = _thread_work(work, nb.get_thread_id())
-            it[t], st[t], er[t] = _solve_one(fkj, par, q[t], goal[t], limits, options, w)
+            path = _task_path(paths, t)
+            it[t], st[t], er[t], ps[t] = _solve_one(
+                fkj, par, q[t], goal[t], limits, options, w, path
+            )
 
     @nb.njit(cache=True, inline="always")
-    def _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w):
+    def _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w, path):
         """Task t from ``starts[t, 0]``, ``starts[t, 1]``, ... until one converges; ``q``,
         ``it``, ``st``, ``er`` hold the kept attempt (in: the first one's) and :func:`keeps`
-        chooses (:mod:`.restarts`)."""
+        chooses (:mod:`.restarts`). ``path`` is empty (restarts record nothing)."""
         n = q.shape[1]
         qt = w[14]
         for r in range(starts.shape[1]):
             for j in range(n):
                 qt[j] = starts[t, r, j]
-            i, s, e = _solve_one(fkj, par, qt, goal[t], limits, options, w)
+            i, s, e, _ = _solve_one(fkj, par, qt, goal[t], limits, options, w, path)
             it[t] += i
             if keeps_compiled(s, e, er[t]):
                 for j in range(n):
@@ -449,19 +385,25 @@ if nb is not None:
             if s == CONVERGED:
                 break
 
-    @nb.njit((_F[:, :, ::1], *_DRIVER, WORK), cache=True, _nrt=False)
-    def _restarts_serial(starts, fk_address, par, q, goal, limits, options, it, st, er, work):
+    @nb.njit((_F[:, :, ::1], *_DRIVER, PATHS, WORK), cache=True, _nrt=False)
+    def _restarts_serial(
+        starts, fk_address, par, q, goal, limits, options, it, st, er, paths, work
+    ):
         fkj = as_fkj(fk_address)
         w = _thread_work(work, 0)
         for t in range(starts.shape[0]):
-            _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w)
+            path = _task_path(paths, t)
+            _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w, path)
 
-    @nb.njit((_F[:, :, ::1], *_DRIVER, WORK), cache=True, parallel=True, _nrt=False)
-    def _restarts_parallel(starts, fk_address, par, q, goal, limits, options, it, st, er, work):
+    @nb.njit((_F[:, :, ::1], *_DRIVER, PATHS, WORK), cache=True, parallel=True, _nrt=False)
+    def _restarts_parallel(
+        starts, fk_address, par, q, goal, limits, options, it, st, er, paths, work
+    ):
         fkj = as_fkj(fk_address)
         for t in nb.prange(starts.shape[0]):
             w = _thread_work(work, nb.get_thread_id())
-            _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w)
+            path = _task_path(paths, t)
+            _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w, path)
 
 
 class Pace:
@@ -534,8 +476,13 @@ def _work_buffers(robot: Robot, threads: int) -> tuple[np.ndarray, ...]:
 
     return (
         f(m), f(m, n), f(m), f(n), f(m), f(m, n), f(m), f(m, m), f(m, m), f(m, m), f(m), f(n),
-        f(m), np.ones((rows, n), dtype=bool), f(n),
+        f(m), np.ones((rows, n), dtype=bool), f(n), f(m, m), f(m, m),
     )  # fmt: skip
+
+
+def _no_paths(robot: Robot, n_tasks: int) -> tuple[np.ndarray, np.ndarray]:
+    """The empty recording (:data:`PATHS` with no rows per task, no memory)."""
+    return np.zeros((n_tasks, 0, int(robot.n))), np.zeros((n_tasks, 0, int(robot.m)))
 
 
 @contextmanager
@@ -585,8 +532,8 @@ def _paced(
 
 
 def solve_kernel(
-    robot: Robot, q: np.ndarray, goal: np.ndarray, options: tuple
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    robot: Robot, q: np.ndarray, goal: np.ndarray, options: tuple, record: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple | None]:
     """Run the compiled solver on ``q (N, n)`` (modified in place) and ``goal (N, m)``.
 
     Args:
@@ -594,15 +541,29 @@ def solve_kernel(
         q: Start configurations ``(N, n)``.
         goal: Goals ``(N, m)``.
         options: :meth:`SolveOptions.kernel_tuple`.
+        record: Keep the paths.
 
     Returns:
-        ``q``, iterations ``(N,)``, status codes ``(N,)`` and final errors ``(N,)``.
+        ``q``, iterations ``(N,)``, status codes ``(N,)``, final errors ``(N,)`` and, with
+        ``record``, the lockstep trajectories ``(q (T + 1, N, n), k(q) (T + 1, N, m))`` of the
+        numpy loop (a task that finished repeats its final row), else None.
     """
     args, q = _kernel_args(robot, q, goal, options)
-    n_tasks = q.shape[0]
+    n_tasks, rows = q.shape[0], options[1] + 1
     out = (np.zeros(n_tasks, dtype=np.int64), np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks))
-    _paced("solve", robot, n_tasks, (_solve_serial, _solve_parallel), (*args, *out), out[0])
-    return (q, *out)
+    passes = np.zeros(n_tasks, dtype=np.int64)
+    if record:
+        paths = (np.zeros((n_tasks, rows, robot.n)), np.zeros((n_tasks, rows, robot.m)))
+    else:
+        paths = _no_paths(robot, n_tasks)
+    drivers = (_solve_serial, _solve_parallel)
+    _paced("solve", robot, n_tasks, drivers, (*args, *out, passes, paths), out[0])
+    if not record:
+        return (q, *out, None)
+    steps = int(passes.max(initial=0)) + 1
+    at = np.minimum(np.arange(steps)[:, None], passes[None, :])  # (T + 1, N)
+    tasks = np.arange(n_tasks)[None, :]
+    return (q, *out, (paths[0][tasks, at], paths[1][tasks, at]))
 
 
 def restart_kernel(
@@ -630,5 +591,6 @@ def restart_kernel(
     er = np.array(kept[3], dtype=float)
     starts = np.ascontiguousarray(starts, dtype=float)
     drivers = (_restarts_serial, _restarts_parallel)
-    _paced("restarts", robot, starts.shape[0], drivers, (starts, *args, it, st, er), it)
+    args = (starts, *args, it, st, er, _no_paths(robot, starts.shape[0]))
+    _paced("restarts", robot, starts.shape[0], drivers, args, it)
     return q, it, st, er

@@ -31,6 +31,7 @@ __all__ = [
     "Method",
     "SingularMatrixError",
     "adaptive_damping",
+    "alpha_numerator",
     "alpha_value",
     "check_manipulability",
     "get_method",
@@ -101,6 +102,12 @@ def _safe_inv(M: np.ndarray, ok: np.ndarray) -> np.ndarray:
     return np.where(ok[..., None, None], np.linalg.inv(safe), 0.0)
 
 
+def alpha_numerator(alpha: str, m: int) -> float:
+    """The numerator of the trace-based alphas of eq 21 (``alpha = numerator / tr M``):
+    ``"a1"`` 2, ``"a2"`` 2m, ``"a3"`` m + 1, ``"a4"`` (m + 1) / 2 (``"a5"`` is not trace-based)."""
+    return {"a1": 2.0, "a2": 2.0 * m, "a3": m + 1.0, "a4": (m + 1.0) / 2.0}[alpha]
+
+
 def alpha_value(alpha: str | float, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The coefficient alpha of eq 21 for each M, and a mask of where it is defined.
 
@@ -123,7 +130,7 @@ def alpha_value(alpha: str | float, M: np.ndarray) -> tuple[np.ndarray, np.ndarr
             num = 2.0
         else:
             denom = _trace(M)
-            num = {"a1": 2.0, "a2": 2.0 * m, "a3": m + 1.0, "a4": (m + 1.0) / 2.0}[alpha]
+            num = alpha_numerator(alpha, m)
         ok = denom > TINY_TRACE
         return np.where(ok, num / np.where(ok, denom, 1.0), 0.0), ok
     value = float(alpha)

@@ -4,15 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cache
 from typing import Any
-
-import numpy as np
 
 from ..models import InvalidInputError
 from ..models.checks import check_bool, check_int, check_positive
 from . import rules
-from .methods import ALPHAS, Method, get_method
+from .methods import ALPHAS, SINGULAR_RTOL, TINY_TRACE, Method, get_method
 from .step import check_step
 
 __all__ = ["DEFAULT_METHOD", "ENGINES", "SolveOptions"]
@@ -54,14 +51,6 @@ def _seed(seed: Any) -> int | None:
     if seed is None:
         return None
     return _count("seed", seed, 0)
-
-
-@cache
-def _constant_scale(method: str) -> float:
-    """The full-step scale of a method whose scale does not depend on M (levenberg, lm: 1)."""
-    meth = get_method(method)
-    assert type(meth).scale is Method.scale, f"{method!r}'s scale depends on M"
-    return float(meth.scale(np.eye(1)))
 
 
 def _patience(patience: int | None, bounded: int, restarts: int) -> int:
@@ -214,23 +203,32 @@ class SolveOptions:
         """Patience of the restart attempts."""
         return min(self.patience, rules.RESTART_PATIENCE)
 
-    def kernel_tuple(self, patience: int, joint_limits: bool) -> tuple:
+    def kernel_tuple(self, patience: int, joint_limits: bool, m: int) -> tuple:
         """The compiled kernel's typed option tuple (see :data:`jacobian_ik.solvers.fast.OPTIONS`).
 
-        ``(tol, max_iter, patience, adaptive, damping, lm, joint_limits, backtrack, scale,
-        *rules.KERNEL_RULES)``. ``scale`` is the method's full-step scale: the kernel runs
-        Levenberg and LM only, whose :meth:`Method.scale` is the constant 1 (their ``B``
-        itself approximates ``M^-1``), read from the method rather than retyped.
+        ``(tol, max_iter, patience, adaptive, damping, code, joint_limits, backtrack, alpha
+        value, alpha by_trace, step, joint step, *rules.KERNEL_RULES, SINGULAR_RTOL,
+        TINY_TRACE)``: ``code`` is the method's index in :data:`.kernel_methods.METHOD_CODES`,
+        alpha is :func:`.kernel_methods.alpha_spec` (for a method without alpha: a1's, unused),
+        ``step`` is -1 for the full step; ``m`` is the task dimension (alpha a2 is 2m / tr M).
         """
+        from .kernel_methods import METHOD_CODES, alpha_spec
+
+        value, by_trace = alpha_spec(self.alpha if self.meth.uses_alpha else "a1", m)
         return (
             self.tol,
             self.max_iter,
             int(patience),
             self.adaptive,
             1.0 if self.adaptive else float(self.damping),
-            self.method == "lm",
+            METHOD_CODES.index(self.method),
             bool(joint_limits),
             self.backtrack,
-            _constant_scale(self.method),
+            value,
+            by_trace,
+            -1.0 if self.step is None else float(self.step),
+            self.step_space == "joint",
             *rules.KERNEL_RULES,
+            float(SINGULAR_RTOL),
+            float(TINY_TRACE),
         )

@@ -142,10 +142,11 @@ def solve(
             progressing is cheaper to replace than to wait on.
         seed: Seed of the restart configurations.
         engine: ``"auto"`` (the compiled kernel of :mod:`jacobian_ik.solvers.fast` where it
-            applies: numba installed, compiled kinematics for the robot, ``levenberg``/``lm``,
-            the full step, no fallback, no recording; numpy otherwise), ``"numpy"`` (the
-            reference implementation) or ``"numba"`` (raise, naming the options the kernel
-            does not support, where it does not apply).
+            applies: numba installed, compiled kinematics for the robot, any method but
+            ``adjoint``, alpha other than ``"a5"``, no fallback, a recording of at most
+            ``fast.RECORD_MAX_BYTES``; numpy otherwise), ``"numpy"`` (the reference
+            implementation) or ``"numba"`` (raise, naming the options the kernel does not
+            support, where it does not apply).
 
     All arguments are validated once into a :class:`SolveOptions` (:meth:`SolveOptions.create`).
 
@@ -171,8 +172,8 @@ def solve(
         seed=seed,
         engine=engine,
     )
-    compiled = _use_kernel(robot, opts)
     q, xf, lead = _tasks(robot, q0, goal)
+    compiled = _use_kernel(robot, opts, q.shape[0])
     limits = opts.joint_limits and bool(robot.limited.any())
     q = _check_start(robot, q, limits)
     if compiled:
@@ -184,11 +185,11 @@ def solve(
     return _result(robot, best, lead, time.perf_counter() - t_start)
 
 
-def _use_kernel(robot: Robot, opts: SolveOptions) -> bool:
+def _use_kernel(robot: Robot, opts: SolveOptions, n_tasks: int) -> bool:
     """True where the compiled kernel runs; raises for ``engine="numba"`` where it cannot."""
     if opts.engine == "numpy":
         return False
-    blockers = fast.unsupported(opts)
+    blockers = fast.unsupported(opts, n_tasks, robot.n + robot.m)
     if not fast.AVAILABLE:
         blockers.append("no numba (not installed, or JACOBIAN_IK_DISABLE_NUMBA set)")
     elif fast.kernel_spec(robot) is None:
@@ -196,8 +197,9 @@ def _use_kernel(robot: Robot, opts: SolveOptions) -> bool:
     if opts.engine == "numba" and blockers:
         raise InvalidInputError(
             f"engine='numba' cannot run: {'; '.join(blockers)} (the kernel runs "
-            f"{'/'.join(fast.KERNEL_METHODS)} with compiled kinematics, the full step "
-            "(step=None), no fallback and record=False; engine='auto' falls back to numpy)"
+            f"{'/'.join(fast.KERNEL_METHODS)} with compiled kinematics, alpha a1-a4 or a "
+            "number, no fallback, and records up to fast.RECORD_MAX_BYTES; engine='auto' "
+            "falls back to numpy)"
         )
     return not blockers
 
@@ -278,9 +280,12 @@ def _kernel_attempt(robot: Robot, opts: SolveOptions, joint_limits: bool) -> Att
     """One attempt of the compiled kernel (:func:`.fast.solve_kernel`)."""
 
     def attempt(q: np.ndarray, goals: np.ndarray, patience: int) -> Attempt:
-        options = opts.kernel_tuple(patience, joint_limits)
-        q, iterations, codes, error = fast.solve_kernel(robot, q, goals, options)
-        return Attempt(q, iterations, codes, error, np.zeros(q.shape[0], dtype=int))
+        options = opts.kernel_tuple(patience, joint_limits, robot.m)
+        q, iterations, codes, error, paths = fast.solve_kernel(
+            robot, q, goals, options, opts.record
+        )
+        traj = (None, None) if paths is None else (list(paths[0]), list(paths[1]))
+        return Attempt(q, iterations, codes, error, np.zeros(q.shape[0], dtype=int), *traj)
 
     return attempt
 
@@ -291,7 +296,7 @@ def _kernel_restarts(robot: Robot, opts: SolveOptions, joint_limits: bool) -> Re
     def run(
         starts: np.ndarray, goals: np.ndarray, patience: int, best: Attempt, rows: np.ndarray
     ) -> None:
-        options = opts.kernel_tuple(patience, joint_limits)
+        options = opts.kernel_tuple(patience, joint_limits, robot.m)
         kept = (best.q[rows], best.iterations[rows], best.status[rows], best.error[rows])
         q, iterations, codes, error = fast.restart_kernel(robot, starts, goals, options, kept)
         best.q[rows], best.iterations[rows] = q, iterations

@@ -98,16 +98,88 @@ def test_fixed_damping_and_single_task():
     assert one.status == solve(robot, q0[0], goal[0], tol=1e-6, damping=0.01, engine="numpy").status
 
 
+#: The methods the kernel runs besides Levenberg/LM (the grid above), crossed with the step rules
+#: (full, bounded in task and in joint space) and the limits; the approximations cycle over the
+#: alphas. Patience and max_iter are set: a bounded step's defaults (20 000, 200 000) would make
+#: the numpy reference crawl.
+STEP_GRID = [
+    dict(
+        method=method,
+        step=None if rule is None else 0.02,
+        step_space="task" if rule is None else rule,
+        joint_limits=limits,
+        alpha=("a1", "a2", "a3", "a4", 0.01)[i % 5] if method.startswith("approx") else None,
+        patience=30,
+        max_iter=300,
+    )
+    for i, (method, rule, limits) in enumerate(
+        itertools.product(
+            ("pinv", "transpose", "mlm", "approx1", "approx2"),
+            (None, "task", "joint"),
+            (True, False),
+        )
+    )
+]
+
+#: Methods whose B needs neither an inverse nor a matrix product: both engines do the same
+#: arithmetic in the same order, so they agree bit for bit.
+BIT_EXACT = ("transpose", "mlm", "approx1")
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_engines_agree_over_the_methods_and_step_rules(name: str):
+    """pinv, transpose, mLM and the approximations, full and bounded steps, with and without
+    limits: the kernel equals the numpy loop bit for bit (q, iterations, status, error) for the
+    methods without an inverse; for pinv and approx2 (an adjugate and plain products here,
+    LAPACK and BLAS there) the statuses agree on at least 99 % of the tasks and the converged
+    tasks reach the tolerance on both."""
+    robot = load(name)
+    q0, goal = _tasks(robot, 100, seed=4)
+    differ = total = 0
+    for opts in STEP_GRID:
+        ref = solve(robot, q0, goal, tol=1e-4, engine="numpy", **opts)
+        out = solve(robot, q0, goal, tol=1e-4, engine="numba", **opts)
+        if opts["method"] in BIT_EXACT:
+            for field in ("q", "iterations", "status", "error"):
+                np.testing.assert_array_equal(getattr(out, field), getattr(ref, field), str(opts))
+        differ += int(np.sum(out.status != ref.status))
+        total += out.status.size
+        assert np.all(out.error[out.converged] <= 1e-4)
+        assert np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.error))
+        if opts["joint_limits"]:
+            assert np.all(robot.within_limits(out.q, atol=1e-12))
+    assert differ <= 0.01 * total, (differ, total)
+
+
+@pytest.mark.parametrize("method", ["transpose", "approx2"])
+def test_kernel_records_the_numpy_loops_trajectories(method: str):
+    """``record=True`` on the kernel gives the numpy loop's lockstep trajectories: one row per
+    iteration of the slowest task, a finished task repeating its last row (bit for bit for the
+    transpose, to rounding for approx2)."""
+    robot = load("planar4")
+    q0, goal = _tasks(robot, 7, seed=2)
+    kwargs = dict(step=0.01, step_space="joint", tol=1e-3, max_iter=400, patience=50, record=True)
+    ref = solve(robot, q0, goal, method, engine="numpy", **kwargs)
+    out = solve(robot, q0, goal, method, engine="numba", **kwargs)
+    assert out.trajectory.shape == ref.trajectory.shape
+    assert out.task_trajectory.shape == ref.task_trajectory.shape
+    np.testing.assert_array_equal(out.iterations, ref.iterations)
+    atol = 0.0 if method == "transpose" else 1e-9
+    np.testing.assert_allclose(out.trajectory, ref.trajectory, rtol=0, atol=atol)
+    np.testing.assert_allclose(out.task_trajectory, ref.task_trajectory, rtol=0, atol=atol)
+    np.testing.assert_allclose(out.task_trajectory[:, -1], robot.fk(out.q), atol=1e-12)
+
+
 @pytest.mark.parametrize(
     ("options", "named"),
     [
-        (dict(method="mlm"), ["method='mlm'"]),
-        (dict(step=0.01), ["step=0.01"]),
+        (dict(method="adjoint"), ["method='adjoint'"]),
+        (dict(method="approx1", alpha="a5"), ["alpha='a5'"]),
         (dict(fallback="transpose"), ["fallback='transpose'"]),
-        (dict(record=True), ["record=True"]),
+        (dict(record=True, max_iter=2_000_000), ["record=True with 20 x 2000001 rows"]),
         (
-            dict(method="pinv", step=0.05, record=True),
-            ["method='pinv'", "step=0.05", "record=True"],
+            dict(method="adjoint", fallback="transpose"),
+            ["method='adjoint'", "fallback='transpose'"],
         ),
     ],
 )
@@ -116,7 +188,7 @@ def test_unsupported_options_fall_back_or_raise_naming_them(options, named):
     with engine="auto" the same call runs the numpy reference (bit-identical result)."""
     robot = load("puma")
     q0, goal = _tasks(robot, 20, seed=5)
-    kwargs = dict(max_iter=300, **options)
+    kwargs = {"max_iter": 300, **options}
     with pytest.raises(InvalidInputError, match="engine") as info:
         solve(robot, q0, goal, engine="numba", **kwargs)
     given = str(info.value).split(" (the kernel")[0].split("cannot run: ")[1]
@@ -176,13 +248,21 @@ def test_compiled_kinematics_match_the_numpy_models(name: str, rng):
     assert kernel_spec(load(name, backend="mujoco")) is None
 
 
-def test_kernel_tuple_carries_the_rules_and_the_method_scale():
-    """The kernel's option tuple ends with the rules of ``rules.py`` and holds the method's
-    full-step scale (1 for levenberg/lm), so the kernel retypes no constant."""
+def test_kernel_tuple_carries_the_rules_the_method_and_alpha():
+    """The kernel's option tuple holds the rules of ``rules.py`` and the methods' guards, the
+    method's code, alpha as numerator over tr M (a1..a4, for the task dimension) or a number,
+    and the step bound (-1: full step), so the kernel retypes no constant."""
+    from jacobian_ik.solvers.kernel_methods import METHOD_CODES
+    from jacobian_ik.solvers.methods import SINGULAR_RTOL, TINY_TRACE
+
     opts = SolveOptions.create("lm", damping=0.2)
-    tup = opts.kernel_tuple(opts.patience, True)
-    assert tup[-len(rules.KERNEL_RULES) :] == rules.KERNEL_RULES
-    assert tup[8] == 1.0 and tup[4] == 0.2 and tup[5] is True
+    tup = opts.kernel_tuple(opts.patience, True, 3)
+    assert tup[12:18] == rules.KERNEL_RULES and tup[18:] == (SINGULAR_RTOL, TINY_TRACE)
+    assert tup[4] == 0.2 and METHOD_CODES[tup[5]] == "lm" and tup[10] == -1.0
+    approx = SolveOptions.create("approx2", alpha="a2", step=0.01, step_space="joint")
+    tup = approx.kernel_tuple(approx.patience, True, 3)
+    assert tup[8:12] == (6.0, True, 0.01, True)  # a2 = 2m / tr M
+    assert SolveOptions.create("approx1", alpha=0.3).kernel_tuple(5, True, 2)[8:10] == (0.3, False)
     assert rules.STATUSES[rules.LIMIT] == "limit" and rules.CONVERGED == 0
 
 

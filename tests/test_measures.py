@@ -8,6 +8,7 @@ import pytest
 from jacobian_ik.models import load
 from jacobian_ik.solvers import get_method
 from jacobian_ik.solvers.paper.measures import (
+    Eq15Grid,
     angle_15,
     angle_stats,
     descent_check,
@@ -69,3 +70,28 @@ def test_task_angle_predicts_actual_descent_and_eq15_does_not(robot_name: str, r
         a15 = np.rad2deg(angle_15(M[:, None], b[:, None], e))
         disagreements += int(np.sum(((a15 < 90) != descends) & clear))
     assert disagreements > 0
+
+
+@pytest.mark.parametrize("method", ["pinv", "mlm", "approx2"])
+def test_eq15_grid_is_angle_15_and_task_angle_bit_for_bit(method: str, rng) -> None:
+    """The grid's shortcuts (the reference computed once, B e by configuration) give exactly
+    eq 15's broadcast formula, and the task angle to rounding; descent_check with k(q), J(q)
+    given equals it without."""
+    robot = load("puma")
+    q = robot.random_q(rng, 40)
+    jac = robot.jacobian(q)
+    M = jac @ np.swapaxes(jac, -1, -2)
+    e = goal_offsets("puma")[::7]
+    b, _ = get_method(method).matrix(M)
+    grid = Eq15Grid(M, e)
+    np.testing.assert_array_equal(grid.angles(b), angle_15(M[:, None], b[:, None], e[None]))
+    # M (B e) in two products, not one three-operand einsum: the same to rounding (an angle near
+    # 0 is arccos of a cosine near 1, where 1e-16 becomes 2e-8 rad)
+    np.testing.assert_allclose(
+        grid.task_angles(b), task_angle(M[:, None], b[:, None], e[None]), rtol=0, atol=1e-6
+    )
+    e_all = np.broadcast_to(e, (q.shape[0], *e.shape))
+    np.testing.assert_array_equal(
+        descent_check(robot, q, e_all, b, at_q=robot.fk_jacobian(q)),
+        descent_check(robot, q, e_all, b),
+    )

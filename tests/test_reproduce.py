@@ -89,6 +89,19 @@ def test_table6_iterations_match_the_paper(reproduced) -> None:
         assert abs(row["iterations"] - paper) / paper * 100 <= ITER_TOL[row["task"]], row
 
 
+def test_table6_on_the_kernel_counts_as_the_numpy_loop(reproduced) -> None:
+    """The compiled kernel (the default engine) counts Tasks 2 and 3 exactly as the numpy
+    reference loop does, every method (Task 1 is Task 2's arm, 2.5x longer)."""
+    from jacobian_ik.solvers.paper.reproduce import TASK_READINGS, table6
+
+    data, _ = reproduced
+    ref, _ = table6({t: TASK_READINGS[t] for t in (2, 3)}, engine="numpy")
+    ours = {(r["task"], r["method"]): r for r in data["table6"]}
+    assert len(ref) == 10
+    for row in ref:
+        assert ours[row["task"], row["method"]]["iterations"] == row["iterations"], row
+
+
 def test_figures_are_written(reproduced) -> None:
     """Figs 1-4 exist as non-trivial PNG files."""
     _, figs = reproduced

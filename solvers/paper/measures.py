@@ -20,9 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...models import ROBOTS, InvalidInputError, Robot, spec
+from ...models.compiled import fast_fk
 
 __all__ = [
     "AngleStats",
+    "Eq15Grid",
     "angle_15",
     "angle_between",
     "angle_stats",
@@ -33,9 +35,10 @@ __all__ = [
 ]
 
 
-def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Angle [rad] between vectors ``a`` and ``b`` along the last axis; pi/2 if either is 0."""
-    na = np.linalg.norm(a, axis=-1)
+def angle_between(a: np.ndarray, b: np.ndarray, na: np.ndarray | None = None) -> np.ndarray:
+    """Angle [rad] between vectors ``a`` and ``b`` along the last axis; pi/2 if either is 0.
+    ``na`` is ``|a|`` if already known."""
+    na = np.linalg.norm(a, axis=-1) if na is None else na
     nb = np.linalg.norm(b, axis=-1)
     dot = np.einsum("...i,...i->...", a, b)
     ok = (na > 0) & (nb > 0)
@@ -51,6 +54,33 @@ def angle_15(M: np.ndarray, B: np.ndarray, e: np.ndarray) -> np.ndarray:
     x_ref = np.linalg.solve(M, e[..., None])[..., 0]
     x_met = np.einsum("...ij,...j->...i", B, e)
     return angle_between(x_ref, x_met)
+
+
+class Eq15Grid:
+    """Eq 15 over a grid of configurations x goal offsets, for many methods.
+
+    ``M (C, m, m)`` and ``e (G, m)``: the reference ``x_ref = M^-1 e`` (eq 14) of every pair and
+    its norm are computed once; :meth:`angles` then needs only ``B e`` per method: the same
+    arithmetic as :func:`angle_15` on the broadcast arrays, bit for bit (tested), at a fraction
+    of the time (``jacobian-ik reproduce`` evaluates twelve rows on 1000 x 1296 pairs).
+    :meth:`task_angles` is :func:`task_angle` to rounding (two products instead of one).
+    """
+
+    def __init__(self, M: np.ndarray, e: np.ndarray) -> None:
+        self.M = M
+        self.e = e
+        self.x_ref = np.linalg.solve(M[:, None], e[None, ..., None])[..., 0]
+        self.ref_norm = np.linalg.norm(self.x_ref, axis=-1)
+
+    def angles(self, B: np.ndarray) -> np.ndarray:
+        """Eq 15 angles [rad] ``(C, G)`` of the method matrices ``B (C, m, m)``."""
+        x_met = np.einsum("cij,gj->cgi", B, self.e)
+        return angle_between(self.x_ref, x_met, self.ref_norm)
+
+    def task_angles(self, B: np.ndarray) -> np.ndarray:
+        """:func:`task_angle` [rad] ``(C, G)`` of the method matrices ``B (C, m, m)``."""
+        u = np.einsum("cij,cgj->cgi", self.M, np.einsum("cjk,gk->cgj", B, self.e))
+        return angle_between(np.broadcast_to(self.e, u.shape), u)
 
 
 def task_angle(M: np.ndarray, B: np.ndarray, e: np.ndarray) -> np.ndarray:
@@ -146,21 +176,28 @@ def random_nonsingular(
 
 
 def descent_check(
-    robot: Robot, q: np.ndarray, e_dir: np.ndarray, B: np.ndarray, h: float = 1e-7
+    robot: Robot,
+    q: np.ndarray,
+    e_dir: np.ndarray,
+    B: np.ndarray,
+    h: float = 1e-7,
+    at_q: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Whether an actual tiny step of the method shortens the distance to the goal.
 
     For each configuration ``q`` ``(N, n)``, unit-scale goal offset ``e_dir`` ``(N, G, m)``
     and method matrix ``B`` ``(N, m, m)``: the goal is ``x_f = k(q) + e``, the step is
     ``dq = h J^T B e / |J^T B e|``, and the result is True where
-    ``|x_f - k(q + dq)| < |x_f - k(q)|`` — shape ``(N, G)``.
+    ``|x_f - k(q + dq)| < |x_f - k(q)|`` — shape ``(N, G)``. ``at_q`` is ``(k(q), J(q))`` if
+    already known (several methods at the same configurations).
     """
-    x, jac = robot.fk_jacobian(q)
-    d = np.einsum("nji,njk,ngk->ngi", jac, B, e_dir)  # J^T B e  (N, G, n)
+    x, jac = robot.fk_jacobian(q) if at_q is None else at_q
+    be = np.einsum("njk,ngk->ngj", B, e_dir)
+    d = np.einsum("nji,ngj->ngi", jac, be)  # J^T B e  (N, G, n)
     norm = np.linalg.norm(d, axis=-1, keepdims=True)
     d = np.where(norm > 0, d / np.where(norm > 0, norm, 1.0), 0.0)
     q_new = q[:, None, :] + h * d
-    x_new = robot.fk(q_new)
+    x_new = fast_fk(robot, q_new)
     goal = x[:, None, :] + e_dir
     before = np.linalg.norm(goal - x[:, None, :], axis=-1)
     after = np.linalg.norm(goal - x_new, axis=-1)

@@ -18,12 +18,11 @@ from ..methods import get_method
 from ..solve import solve
 from .complexity import counted_ops, formula17
 from .measures import (
-    angle_15,
+    Eq15Grid,
     angle_stats,
     descent_check,
     goal_offsets,
     random_nonsingular,
-    task_angle,
 )
 from .paper_data import STATS_ROWS, TABLE1, TABLE5
 
@@ -110,18 +109,26 @@ def _setup(table: int, reading: StatsReading, seed: int):
 def eq15_angles(table: int, reading: StatsReading, seed: int) -> dict[str, np.ndarray]:
     """Eq 15 angles [deg] per row label, shape (configs, goals)."""
     _, _, mm, offsets = _setup(table, reading, seed)
+    grid = Eq15Grid(mm, offsets)
     out = {}
     for label, method, alpha in STATS_ROWS:
         b, _ = get_method(method).matrix(mm, alpha=alpha or "a1")
-        out[label] = np.rad2deg(angle_15(mm[:, None], b[:, None], offsets[None]))
+        out[label] = np.rad2deg(grid.angles(b))
     return out
 
 
-def stats_table(table: int, seed: int = 0, reading: StatsReading | None = None) -> list[dict]:
-    """Rows of Table 2, 3 or 4: method label, e_max, e_mean, sigma, pct_over_90 [deg, %]."""
+def stats_table(
+    table: int,
+    seed: int = 0,
+    reading: StatsReading | None = None,
+    angles: dict[str, np.ndarray] | None = None,
+) -> list[dict]:
+    """Rows of Table 2, 3 or 4: method label, e_max, e_mean, sigma, pct_over_90 [deg, %].
+    ``angles`` are :func:`eq15_angles` of the same table, reading and seed if already known."""
     reading = reading or STATS_READINGS[table]
     rows = []
-    for label, ang in eq15_angles(table, reading, seed).items():
+    angles = eq15_angles(table, reading, seed) if angles is None else angles
+    for label, ang in angles.items():
         if reading.aggregate == "pooled":
             st = angle_stats(ang).as_dict()
         else:
@@ -139,12 +146,13 @@ def descent_study(table: int, seed: int = 0, configs: int = 200) -> list[dict]:
     reading = replace(STATS_READINGS[table], configs=configs)
     robot, q, mm, offsets = _setup(table, reading, seed)
     e = np.broadcast_to(offsets, (q.shape[0], *offsets.shape))
+    at_q, grid = robot.fk_jacobian(q), Eq15Grid(mm, offsets)
     rows = []
     for label, method, alpha in STATS_ROWS:
         b, _ = get_method(method).matrix(mm, alpha=alpha or "a1")
-        ascends = ~descent_check(robot, q, e, b)
-        a15 = np.rad2deg(angle_15(mm[:, None], b[:, None], offsets[None])) > 90
-        ta = np.rad2deg(task_angle(mm[:, None], b[:, None], offsets[None])) > 90
+        ascends = ~descent_check(robot, q, e, b, at_q=at_q)
+        a15 = np.rad2deg(grid.angles(b)) > 90
+        ta = np.rad2deg(grid.task_angles(b)) > 90
         rows.append(
             {
                 "method": label,
@@ -240,8 +248,14 @@ def task_setup(task: int) -> tuple[Any, np.ndarray, np.ndarray]:
     return robot, q0, x
 
 
-def table6(readings: dict[int, TaskReading] | None = None) -> tuple[list[dict], dict]:
-    """Iterations and seconds of Tasks 1-3 for the five methods, and their task trajectories."""
+def table6(
+    readings: dict[int, TaskReading] | None = None, engine: str = "auto"
+) -> tuple[list[dict], dict]:
+    """Iterations and seconds of Tasks 1-3 for the five methods, and their task trajectories.
+
+    ``engine`` is :func:`solve`'s: the compiled kernel by default (~0.1 s for all fifteen runs,
+    ~13 s on the numpy loop), with the same iteration counts (tested).
+    """
     readings = readings or TASK_READINGS
     rows, paths = [], {}
     for task, reading in readings.items():
@@ -259,6 +273,7 @@ def table6(readings: dict[int, TaskReading] | None = None) -> tuple[list[dict], 
                 joint_limits=reading.joint_limits,
                 record=True,
                 backtrack=False,
+                engine=engine,
             )
             rows.append(
                 {

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -137,27 +138,50 @@ def _print_table6(rows: list[dict]) -> float:
 
 
 # ---------------------------------------------------------------- the command
-def _stats_tables(tables: set[int], seed: int, result: dict[str, Any]) -> None:
+def _stats_job(table: int, seed: int) -> tuple[list[dict], list[dict], dict]:
+    """Table 2, 3 or 4: its rows, its descent check and its eq 15 angles."""
+    angles = paper.eq15_angles(table, paper.STATS_READINGS[table], seed)
+    rows = paper.stats_table(table, seed=seed, angles=angles)
+    return rows, paper.descent_study(table, seed=seed), angles
+
+
+def _computed(tables: set[int], seed: int) -> dict[int, Any]:
+    """Tables 2-4 (with their descent checks) and Table 6, computed on two threads (numpy's
+    array loops release the GIL: 1.7x on this 2-core machine). Table 5 is not among them: it
+    times calls and runs alone; nor are the figures (matplotlib holds the GIL: on a third
+    thread they only slowed the tables)."""
+    jobs: dict[int, Future] = {}
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        for t in (3, 4, 2):  # the two large tables first
+            if t in tables:
+                jobs[t] = pool.submit(_stats_job, t, seed)
+        if 6 in tables:
+            jobs[6] = pool.submit(paper.table6)
+        return {key: job.result() for key, job in jobs.items()}
+
+
+def _print_stats_tables(done: dict, result: dict[str, Any]) -> None:
     """Tables 2-4 and their descent checks, printed and recorded in ``result``."""
     for t in (2, 3, 4):
-        if t in tables:
-            rows = paper.stats_table(t, seed=seed)
+        if t in done:
+            rows, descent, _ = done[t]
             _print_stats(t, rows)
             result[f"table{t}"] = rows
-            descent = paper.descent_study(t, seed=seed)
             _print_descent(t, descent)
             result.setdefault("descent", {})[paper.TABLE_ROBOT[t]] = descent
 
 
-def _figures(out: Path, seed: int, paths: dict | None) -> None:
-    """Figs 1-4 from Table 3's angles and Table 6's trajectories (computed if not yet)."""
+def _figures(out: Path, seed: int, done: dict[int, Any]) -> list[Path]:
+    """Figs 1-4 from Table 3's angles and Table 6's trajectories (computed here if those
+    tables were not asked for); returns the files written."""
     from ...solvers.paper.figures import write_figures
 
-    angles = paper.eq15_angles(3, paper.STATS_READINGS[3], seed)
-    if paths is None:
-        paths = paper.table6()[1]
-    written = write_figures(out, angles=angles, paths=paths)
-    print(f"\nfigures: {', '.join(str(p) for p in written)}")
+    if 3 in done:
+        angles = done[3][2]
+    else:
+        angles = paper.eq15_angles(3, paper.STATS_READINGS[3], seed)
+    paths = done[6][1] if 6 in done else paper.table6()[1]
+    return write_figures(out, angles=angles, paths=paths)
 
 
 def _figures_dir(args: argparse.Namespace) -> Path | None:
@@ -178,16 +202,18 @@ def run(args: argparse.Namespace) -> int:
         t1 = paper.table1()
         _print_table1(t1)
         result.update(_table1_record(t1))
-    _stats_tables(tables, args.seed, result)
-    if 5 in tables:
-        result["table5"] = paper.table5(seed=args.seed)
-        _print_table5(result["table5"])
-    paths = None
+    table5 = paper.table5(seed=args.seed) if 5 in tables else None  # timed alone, first
+    done = _computed(tables, args.seed)
+    _print_stats_tables(done, result)
+    if table5 is not None:
+        result["table5"] = table5
+        _print_table5(table5)
     if 6 in tables:
-        result["table6"], paths = paper.table6()
+        result["table6"] = done[6][0]
         _print_table6(result["table6"])
     if out is not None:
-        _figures(out, args.seed, paths)
+        written = _figures(out, args.seed, done)
+        print(f"\nfigures: {', '.join(str(p) for p in written)}")
     result["seconds"] = time.perf_counter() - t_start
     result["readings"] = paper.default_readings()
     if args.json_path:

@@ -1,0 +1,302 @@
+"""Compiled (numba) arithmetic of the paper's methods for the solver kernel (:mod:`.fast`).
+
+:mod:`.methods` is the reference: every method maps ``M = J J^T`` to the ``B`` of eq 16 with the
+same definedness masks (a relative determinant test for pinv, positive diagonal entries for mLM,
+a positive trace for alpha), and :func:`direction` forms ``d = J^T B e`` and ``u = M B e`` over
+the free joints as :func:`jacobian_ik.solvers.limited_direction` does, including its fill of the
+task rows a lock leaves without joints. Every sum runs in index order, as the numpy helpers of
+:mod:`.direction`; the inverses are the 2x2/3x3 adjugate or Gauss-Jordan (LAPACK in numpy) and
+``approx2``'s products plain loops (BLAS in numpy), so those differ in the last bits.
+
+Methods are passed by code (their index in :data:`METHOD_CODES`); ``adjoint`` (an eigen-
+decomposition) and ``alpha="a5"`` (the largest eigenvalue) are left to numpy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.compiled import nb
+
+__all__ = ["METHOD_CODES", "alpha_spec"]
+
+#: The methods the kernel runs; a method's code is its index here.
+METHOD_CODES = ("levenberg", "lm", "pinv", "transpose", "mlm", "approx1", "approx2")
+LEVENBERG, LM, PINV, TRANSPOSE, MLM, APPROX1, APPROX2 = range(len(METHOD_CODES))
+
+
+def alpha_spec(alpha: str | float, m: int) -> tuple[float, bool]:
+    """``(value, by_trace)``: alpha is ``value / tr M`` when ``by_trace`` (a1..a4), else
+    ``value`` itself (a number). ``"a5"`` has no spec (the kernel does not run it)."""
+    from .methods import alpha_numerator
+
+    if isinstance(alpha, str):
+        return alpha_numerator(alpha, m), True
+    return float(alpha), False
+
+
+if nb is not None:
+
+    @nb.njit(cache=True, inline="always")
+    def gram(J, cols, M):
+        """M = J J^T over the columns ``cols``."""
+        m, n = J.shape
+        for i in range(m):
+            for k in range(i, m):
+                s = 0.0
+                for j in range(n):
+                    if cols[j]:
+                        s += J[i, j] * J[k, j]
+                M[i, k] = s
+                M[k, i] = s
+
+    @nb.njit(cache=True, inline="always")
+    def trace(M):
+        s = 0.0
+        for i in range(M.shape[0]):
+            s += M[i, i]
+        return s
+
+    @nb.njit(cache=True, inline="always")
+    def _inverse3(A, B):
+        """B = A^-1 (symmetric 3x3, adjugate); returns det (B is untouched unless det > 0)."""
+        a0, a1, a2 = A[0, 0], A[0, 1], A[0, 2]
+        a4, a5, a8 = A[1, 1], A[1, 2], A[2, 2]
+        c0 = a4 * a8 - a5 * a5
+        c1 = a2 * a5 - a1 * a8
+        c2 = a1 * a5 - a2 * a4
+        det = a0 * c0 + a1 * c1 + a2 * c2
+        if not det > 0.0:
+            return det
+        inv = 1.0 / det
+        B[0, 0] = c0 * inv
+        B[0, 1] = B[1, 0] = c1 * inv
+        B[0, 2] = B[2, 0] = c2 * inv
+        B[1, 1] = (a0 * a8 - a2 * a2) * inv
+        B[1, 2] = B[2, 1] = (a1 * a2 - a0 * a5) * inv
+        B[2, 2] = (a0 * a4 - a1 * a1) * inv
+        return det
+
+    @nb.njit(cache=True, inline="always")
+    def _inverse2(A, B):
+        """B = A^-1 (2x2, adjugate); returns det (B is untouched unless det > 0)."""
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+        if not det > 0.0:
+            return det
+        inv = 1.0 / det
+        B[0, 0] = A[1, 1] * inv
+        B[1, 1] = A[0, 0] * inv
+        B[0, 1] = -A[0, 1] * inv
+        B[1, 0] = -A[1, 0] * inv
+        return det
+
+    @nb.njit(cache=True, inline="always")
+    def _pivot(A, B, c):
+        """Swap the row with the largest ``|A[r, c]|`` (r >= c) into row c; returns
+        (pivot magnitude, -1 if rows were swapped else 1)."""
+        m = A.shape[0]
+        piv = c
+        big = abs(A[c, c])
+        for r in range(c + 1, m):
+            if abs(A[r, c]) > big:
+                big = abs(A[r, c])
+                piv = r
+        if piv == c or big == 0.0:
+            return big, 1.0
+        for k in range(m):
+            A[c, k], A[piv, k] = A[piv, k], A[c, k]
+            B[c, k], B[piv, k] = B[piv, k], B[c, k]
+        return big, -1.0
+
+    @nb.njit(cache=True, inline="always")
+    def _gauss_jordan(A, B):
+        """B = A^-1 by Gauss-Jordan with partial pivoting (A destroyed); returns det."""
+        m = A.shape[0]
+        for i in range(m):
+            for k in range(m):
+                B[i, k] = 1.0 if i == k else 0.0
+        det = 1.0
+        for c in range(m):
+            big, sign = _pivot(A, B, c)
+            if big == 0.0:
+                return 0.0
+            pv = A[c, c]
+            det *= sign * pv
+            for k in range(m):
+                A[c, k] /= pv
+                B[c, k] /= pv
+            for r in range(m):
+                f = A[r, c]
+                if r != c and f != 0.0:
+                    for k in range(m):
+                        A[r, k] -= f * A[c, k]
+                        B[r, k] -= f * B[c, k]
+        return det
+
+    @nb.njit(cache=True, inline="always")
+    def _inverse(A, B):
+        """B = A^-1 (A may be destroyed); returns det (B is meaningful only if det > 0)."""
+        m = A.shape[0]
+        if m == 3:
+            return _inverse3(A, B)
+        if m == 2:
+            return _inverse2(A, B)
+        return _gauss_jordan(A, B)
+
+    @nb.njit(cache=True, inline="always")
+    def alpha_of(tr, value, by_trace, tiny_trace):
+        """alpha of eq 21 (``value / tr`` or ``value``) and whether it is defined."""
+        if not by_trace:
+            return value, True
+        if tr > tiny_trace:
+            return value / tr, True
+        return 0.0, False
+
+    @nb.njit(cache=True, inline="always")
+    def _eye_minus(B, c, F):
+        """B = I - c F."""
+        m = F.shape[0]
+        for i in range(m):
+            for k in range(m):
+                B[i, k] = (1.0 if i == k else 0.0) - c * F[i, k]
+
+    @nb.njit(cache=True, inline="always")
+    def _product(X, Y, Z):
+        """Z = X Y (Z distinct from X and Y)."""
+        m = X.shape[0]
+        for i in range(m):
+            for k in range(m):
+                s = 0.0
+                for j in range(m):
+                    s += X[i, j] * Y[j, k]
+                Z[i, k] = s
+
+    @nb.njit(cache=True, inline="always")
+    def _second_approx(a, F, A, B, T):
+        """B = I + M_a (-3/2 I + M_a (I - M_a / 4)) with M_a = a F (eq 13); A, T scratch."""
+        m = F.shape[0]
+        for i in range(m):
+            for k in range(m):
+                A[i, k] = a * F[i, k]  # M_a
+        _eye_minus(T, 0.25, A)  # I - M_a / 4
+        _product(A, T, B)
+        for i in range(m):
+            B[i, i] += -1.5  # -3/2 I + M_a (I - M_a / 4)
+        _product(A, B, T)
+        for i in range(m):
+            for k in range(m):
+                B[i, k] = (1.0 if i == k else 0.0) + T[i, k]
+
+    @nb.njit(cache=True, inline="always")
+    def matrix(code, F, lam, value, by_trace, A, B, T, rtol, tiny_trace):
+        """B of method ``code`` for M = F (``lam``: the damping; ``value``, ``by_trace``: alpha,
+        :func:`alpha_spec`); True where B is defined (the numpy mask). A, T are scratch."""
+        m = F.shape[0]
+        tr = trace(F)
+        if code == LEVENBERG or code == LM:
+            for i in range(m):
+                for k in range(m):
+                    A[i, k] = F[i, k]
+                A[i, i] = F[i, i] + lam * (F[i, i] if code == LM else 1.0)
+            return trace(A) > tiny_trace and _inverse(A, B) > 0.0
+        if code == PINV:
+            for i in range(m):
+                for k in range(m):
+                    A[i, k] = F[i, k]
+            scale = (tr / m) ** m
+            return tr > tiny_trace and scale > 0.0 and _inverse(A, B) > rtol * scale
+        if code == TRANSPOSE:
+            for i in range(m):
+                for k in range(m):
+                    B[i, k] = 1.0 if i == k else 0.0
+            return True
+        if code == MLM:
+            ok = tr > tiny_trace
+            for i in range(m):
+                ok = ok and F[i, i] > rtol * tr
+            for i in range(m):
+                for k in range(m):
+                    B[i, k] = (1.0 / F[i, i]) if (ok and i == k) else 0.0
+            return ok
+        a, ok = alpha_of(tr, value, by_trace, tiny_trace)
+        if code == APPROX1:
+            _eye_minus(B, 0.5 * a, F)
+        else:
+            _second_approx(a, F, A, B, T)
+        return ok
+
+    @nb.njit(cache=True, inline="always")
+    def full_scale(code, M, value, by_trace, tiny_trace):
+        """:meth:`Method.scale`: 1 (levenberg, lm, pinv, mlm), 1 / tr M (transpose), 2 alpha
+        (approx1) or 4 alpha (approx2); 0 where undefined."""
+        tr = trace(M)
+        if code == TRANSPOSE:
+            return 1.0 / tr if tr > tiny_trace else 0.0
+        if code == APPROX1 or code == APPROX2:
+            a, _ = alpha_of(tr, value, by_trace, tiny_trace)
+            return (2.0 if code == APPROX1 else 4.0) * a
+        return 1.0
+
+    @nb.njit(cache=True, inline="always")
+    def _fill(M, F):
+        """F = M with the zero diagonal entries set to the mean of the others (the numpy
+        engine's fill of the task rows a lock leaves without joints); False if none is zero."""
+        m = M.shape[0]
+        tr, free = 0.0, 0
+        for i in range(m):
+            tr += M[i, i]
+            free += M[i, i] != 0.0
+        fill = tr / max(free, 1)
+        for i in range(m):
+            for k in range(m):
+                F[i, k] = M[i, k]
+            if M[i, i] == 0.0:
+                F[i, i] = fill
+        return free < m
+
+    @nb.njit(cache=True, inline="always")
+    def direction(J, e, lam, method, cols, locked, work, rules):
+        """d = J^T B e and u = M B e over the columns ``cols``; True where B is defined.
+
+        ``method`` is ``(code, alpha value, alpha by_trace)``, ``work`` the buffers ``(M, F, A,
+        B, T, be, d, u)`` (M is left as J J^T over ``cols``), ``rules`` ``(rtol, tiny_trace)``.
+        After locking (``locked``), where B is undefined only because a task row has no free
+        joint, B is formed with that row's diagonal filled (:func:`_fill`), which neither d nor u
+        sees (as :func:`jacobian_ik.solvers.direction._without_zero_rows`). ``ok`` also needs a
+        finite ``B e``. (One call site of :func:`matrix`, in a loop: each inlined copy of it
+        costs the kernel's compilation seconds.)
+        """
+        code, value, by_trace = method
+        M, F, A, B, T, be, d, u = work
+        rtol, tiny_trace = rules
+        m, n = J.shape
+        gram(J, cols, M)
+        ok = False
+        for attempt in range(2):
+            if attempt == 1 and not (locked and _fill(M, F)):
+                break
+            X = M if attempt == 0 else F
+            ok = matrix(code, X, lam, value, by_trace, A, B, T, rtol, tiny_trace)
+            if ok:
+                break
+        if not ok:
+            return False
+        for i in range(m):
+            s = 0.0
+            for k in range(m):
+                s += B[i, k] * e[k]
+            if not np.isfinite(s):
+                return False
+            be[i] = s
+        for j in range(n):
+            s = 0.0
+            if cols[j]:
+                for i in range(m):
+                    s += J[i, j] * be[i]
+            d[j] = s
+        for i in range(m):
+            s = 0.0
+            for k in range(m):
+                s += M[i, k] * be[k]
+            u[i] = s
+        return True
