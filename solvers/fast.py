@@ -367,43 +367,57 @@ if nb is not None:
             )
 
     @nb.njit(cache=True, inline="always")
-    def _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w, path):
-        """Task t from ``starts[t, 0]``, ``starts[t, 1]``, ... until one converges; ``q``,
-        ``it``, ``st``, ``er`` hold the kept attempt (in: the first one's) and :func:`keeps`
-        chooses (:mod:`.restarts`). ``path`` is empty (restarts record nothing)."""
-        n = q.shape[1]
-        qt = w[14]
-        for r in range(starts.shape[1]):
+    def _restart_task(t, starts, dist, fkj, par, q, goal, limits, options, it, st, er, w, path):
+        """Task t from its starts ``starts[t, r]`` nearest first (``|k(start) - goal|``, ties in
+        drawing order, as :func:`.restarts.nearest_first`) until one converges; ``q``, ``it``,
+        ``st``, ``er`` hold the kept attempt (in: the first one's) and :func:`keeps` chooses
+        (:mod:`.restarts`). ``dist[t]`` is scratch; ``path`` is empty (restarts record
+        nothing)."""
+        n, tries = q.shape[1], starts.shape[1]
+        x, J, e, qt = w[0], w[1], w[2], w[14]
+        for r in range(tries):
             for j in range(n):
                 qt[j] = starts[t, r, j]
-            i, s, e, _ = _solve_one(fkj, par, qt, goal[t], limits, options, w, path)
+            fkj(par, qt, x, J)
+            dist[t, r] = _norm_err(goal[t], x, e)
+        for _ in range(tries):
+            pick, nearest = -1, 0.0
+            for r in range(tries):  # the nearest start not yet tried (tried: -1)
+                if dist[t, r] >= 0.0 and (pick < 0 or dist[t, r] < nearest):
+                    pick, nearest = r, dist[t, r]
+            dist[t, pick] = -1.0
+            for j in range(n):
+                qt[j] = starts[t, pick, j]
+            i, s, e_, _ = _solve_one(fkj, par, qt, goal[t], limits, options, w, path)
             it[t] += i
-            if keeps_compiled(s, e, er[t]):
+            if keeps_compiled(s, e_, er[t]):
                 for j in range(n):
                     q[t, j] = qt[j]
-                st[t], er[t] = s, e
+                st[t], er[t] = s, e_
             if s == CONVERGED:
                 break
 
-    @nb.njit((_F[:, :, ::1], *_DRIVER, PATHS, WORK), cache=True, _nrt=False)
+    _RESTARTS = (_F[:, :, ::1], _F[:, ::1], *_DRIVER, PATHS, WORK)
+
+    @nb.njit(_RESTARTS, cache=True, _nrt=False)
     def _restarts_serial(
-        starts, fk_address, par, q, goal, limits, options, it, st, er, paths, work
+        starts, dist, fk_address, par, q, goal, limits, options, it, st, er, paths, work
     ):
         fkj = as_fkj(fk_address)
         w = _thread_work(work, 0)
         for t in range(starts.shape[0]):
             path = _task_path(paths, t)
-            _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w, path)
+            _restart_task(t, starts, dist, fkj, par, q, goal, limits, options, it, st, er, w, path)
 
-    @nb.njit((_F[:, :, ::1], *_DRIVER, PATHS, WORK), cache=True, parallel=True, _nrt=False)
+    @nb.njit(_RESTARTS, cache=True, parallel=True, _nrt=False)
     def _restarts_parallel(
-        starts, fk_address, par, q, goal, limits, options, it, st, er, paths, work
+        starts, dist, fk_address, par, q, goal, limits, options, it, st, er, paths, work
     ):
         fkj = as_fkj(fk_address)
         for t in nb.prange(starts.shape[0]):
             w = _thread_work(work, nb.get_thread_id())
             path = _task_path(paths, t)
-            _restart_task(t, starts, fkj, par, q, goal, limits, options, it, st, er, w, path)
+            _restart_task(t, starts, dist, fkj, par, q, goal, limits, options, it, st, er, w, path)
 
 
 class Pace:
@@ -573,8 +587,9 @@ def restart_kernel(
     options: tuple,
     kept: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Run task ``t``'s attempts from ``starts[t, 0]``, ``starts[t, 1]``, ... until one
-    converges, keeping the attempt :func:`jacobian_ik.solvers.restarts.keeps` chooses.
+    """Run task ``t``'s attempts from its starts ``starts[t]``, nearest first
+    (:func:`jacobian_ik.solvers.restarts.nearest_first`), until one converges, keeping the
+    attempt :func:`jacobian_ik.solvers.restarts.keeps` chooses.
 
     Args:
         robot: Kinematics with a compiled kernel.
@@ -591,6 +606,7 @@ def restart_kernel(
     er = np.array(kept[3], dtype=float)
     starts = np.ascontiguousarray(starts, dtype=float)
     drivers = (_restarts_serial, _restarts_parallel)
-    args = (starts, *args, it, st, er, _no_paths(robot, starts.shape[0]))
+    dist = np.empty(starts.shape[:2])
+    args = (starts, dist, *args, it, st, er, _no_paths(robot, starts.shape[0]))
     _paced("restarts", robot, starts.shape[0], drivers, args, it)
     return q, it, st, er

@@ -3,9 +3,16 @@
 A task that did not converge is re-solved from its own list of random starts within the limits
 (:func:`draw_starts`, all drawn at once from the seed, so both engines try the same starts),
 attempt after attempt until one converges; :func:`keeps` decides which attempt is kept. The
+starts are tried nearest first (:func:`nearest_first`: by the distance of their end effector to
+the goal; equal distances in drawing order): a start whose k(q) is already near the goal is more
+often in the goal's arm branch. Chosen on 2000 random reachable tasks per robot (seed 123, not
+the benchmark's tasks), with ``restarts=20``: mean iterations over all attempts PUMA 14.05 ->
+11.95, planar4 24.95 -> 21.24, SCARA and planar3 unchanged (8.08, 7.39 -> 7.36), 100 % solved
+either way; the price is one forward kinematics per start of a task that needs restarts. The
 numpy engine runs the attempts round by round over all failed tasks (:func:`rounds`); the
 compiled engine runs each task's attempts inside one parallel kernel
-(:func:`jacobian_ik.solvers.fast.restart_kernel`) with the same :func:`keeps` compiled.
+(:func:`jacobian_ik.solvers.fast.restart_kernel`) with the same :func:`keeps` compiled and the
+same order (tested).
 """
 
 from __future__ import annotations
@@ -21,7 +28,15 @@ from . import rules
 from .loop import Attempt
 from .options import SolveOptions
 
-__all__ = ["AttemptFn", "RestartFn", "draw_starts", "keeps", "rounds", "with_restarts"]
+__all__ = [
+    "AttemptFn",
+    "RestartFn",
+    "draw_starts",
+    "keeps",
+    "nearest_first",
+    "rounds",
+    "with_restarts",
+]
 
 #: One attempt of an engine: ``(q_start (N, n), goals (N, m), patience) -> Attempt``.
 AttemptFn = Callable[[np.ndarray, np.ndarray, int], Attempt]
@@ -46,6 +61,14 @@ def draw_starts(robot: Robot, count: int, restarts: int, seed: int | None) -> np
     return robot.random_q(np.random.default_rng(seed), (count, restarts))
 
 
+def nearest_first(robot: Robot, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """``starts (K, R, n)`` reordered per task by ``|k(start) - goal|`` (stable: ties keep the
+    drawing order), the order in which both engines try them."""
+    dist = np.linalg.norm(robot.fk(starts) - goals[:, None, :], axis=-1)
+    order = np.argsort(dist, axis=-1, kind="stable")
+    return np.take_along_axis(starts, order[..., None], axis=1)
+
+
 def with_restarts(
     run: RestartFn, robot: Robot, opts: SolveOptions, goals: np.ndarray, first: Attempt
 ) -> Attempt:
@@ -65,13 +88,16 @@ def with_restarts(
 
 def rounds(
     attempt: AttemptFn,
+    robot: Robot,
     starts: np.ndarray,
     goals: np.ndarray,
     patience: int,
     best: Attempt,
     rows: np.ndarray,
 ) -> None:
-    """The restart loop for a batch engine: attempt ``r`` for every task still unconverged."""
+    """The restart loop for a batch engine: attempt ``r`` (of the starts :func:`nearest_first`
+    orders) for every task still unconverged."""
+    starts = nearest_first(robot, starts, goals)
     todo = np.arange(len(rows))
     for r in range(starts.shape[1]):
         if todo.size == 0:

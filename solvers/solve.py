@@ -180,7 +180,7 @@ def solve(
         attempt, run = _kernel_attempt(robot, opts, limits), _kernel_restarts(robot, opts, limits)
     else:
         attempt = _numpy_attempt(robot, opts, limits)
-        run = partial(rounds, attempt)
+        run = partial(rounds, attempt, robot)
     best = with_restarts(run, robot, opts, xf, attempt(q, xf, opts.patience))
     return _result(robot, best, lead, time.perf_counter() - t_start)
 

@@ -404,3 +404,21 @@ def test_pace_takes_the_faster_driver_and_probes_the_other():
     for _ in range(window):  # the load goes away: parallel becomes the faster one
         pace.record("parallel", 0.1, 1000)
     assert pace.choose(10_000, 2) == "parallel"
+
+
+def test_restarts_try_the_nearest_start_first():
+    """The restart order is by the distance of k(start) to the goal, ties in drawing order
+    (checked against a plain sort per task); that the kernel follows the same order is
+    ``test_restarts_numpy_and_compiled_try_the_same_starts`` (equal iterations per task)."""
+    from jacobian_ik.solvers.restarts import nearest_first
+
+    robot = load("puma")
+    rng = np.random.default_rng(6)
+    starts = robot.random_q(rng, (4, 6))
+    starts[1, 4] = starts[1, 2]  # a tie: the earlier draw goes first
+    goals = robot.fk(robot.random_q(rng, 4))
+    ordered = nearest_first(robot, starts, goals)
+    for k in range(4):
+        dist = [float(np.linalg.norm(robot.fk(s) - goals[k])) for s in starts[k]]
+        expect = sorted(range(6), key=lambda r: (dist[r], r))
+        np.testing.assert_array_equal(ordered[k], starts[k][expect])
