@@ -110,8 +110,8 @@ def targets(
     if loaded is not None:
         t = loaded["summary"]["two_vs_one_thread"]
         lines.append(
-            f"with a competing process two threads >= 0.9x one: median {t['median']:.2f}x, "
-            f"min {t['min']:.2f}x -> {'met' if t['min'] >= 0.9 else 'no'}"
+            f"with a competing process two threads >= 0.9x one (every round): median "
+            f"{t['median']:.3f}x, min {t['min']:.3f}x -> {'met' if t['min'] >= 0.9 else 'no'}"
         )
     if reproduce_s is not None:
         lines.append(

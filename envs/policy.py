@@ -52,7 +52,7 @@ def jacobian_step(
         method: A method of :data:`jacobian_ik.solvers.METHODS`.
         step_size: The env's joint step bound.
         alpha: ``"a1"``..``"a5"`` or a number (approx1/approx2).
-        damping: lambda of levenberg/lm; None: error-scaled ``|e|^2 / 2`` (as ``solve()``).
+        damping: lambda of levenberg/lm; None: error-scaled ``0.1 |e|^2`` (as ``solve()``).
     """
     meth = get_method(method)
     J = robot.jacobian(q)  # (N, m, n)
@@ -106,7 +106,7 @@ class JacobianPolicy:
             or an SB3 VecEnv of them.
         method: One of :data:`jacobian_ik.solvers.METHODS`.
         alpha: ``"a1"``..``"a5"`` or a positive number, approx1/approx2 only (default ``"a1"``).
-        damping: lambda of levenberg/lm (default: error-scaled, ``|e|^2 / 2``).
+        damping: lambda of levenberg/lm (default: error-scaled, ``0.1 |e|^2``, as ``solve()``).
     """
 
     def __init__(

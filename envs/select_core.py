@@ -48,6 +48,11 @@ ENGINES = ("auto", "numba", "numpy")
 #: A limited joint within this of a limit counts as at the limit.
 LIMIT_ATOL = 1e-9
 
+#: The error-scaled damping of the levenberg/lm candidates, ``lambda = 0.5 |e|^2``: part of the
+#: ``MethodSelect-*-v1`` dynamics, so it stays at the value v1 was defined with when the
+#: solver's default (``rules.DAMPING_SCALE``) changed to 0.1.
+V1_DAMPING_SCALE = 0.5
+
 
 class SelectCore:
     """Batched state and arithmetic of the selector: ``N`` IK tasks stepped in lockstep.
@@ -161,7 +166,7 @@ class SelectCore:
         self.x[:] = x
         self.e[:] = task_error(x, self.goal, robot.angular_task)
         self.dist[:] = np.sqrt(dot(self.e, self.e))
-        lam = adaptive_damping(self.dist)  # levenberg/lm: as solve()
+        lam = adaptive_damping(self.dist, V1_DAMPING_SCALE)  # levenberg/lm candidates
         self.M[:] = gram(jac)
         for i, meth in enumerate(self.meths):
             mm, ok, d, u, _ = limited_direction(

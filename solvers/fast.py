@@ -236,7 +236,7 @@ if nb is not None:
         lock_atol, tiny, push_rtol = options[12], options[15], options[17]
         rtol, tiny_trace = options[18], options[19]
         _, _, _, _, _, _, _, M, A, B, be, d, u, cols, _, F, T = work
-        lam = max(0.5 * err * err, tiny) if adaptive else damping
+        lam = max(damping * err * err, tiny) if adaptive else damping  # (damping: the scale)
         meth, buffers, guards = (
             (code, value, by_trace),
             (M, F, A, B, T, be, d, u),
@@ -478,11 +478,25 @@ class Pace:
 PACES = {"solve": Pace(), "restarts": Pace()}
 
 
+#: Work buffers by (n, m, threads), allocated once: a driver call holds the GIL from start to
+#: end (none is compiled ``nogil``), so two calls never use one set at the same time, and every
+#: buffer is written before it is read. (Allocating 17 arrays per call cost ~10 us, a quarter
+#: of a single-task solve.)
+_BUFFERS: dict[tuple[int, int, int], tuple[np.ndarray, ...]] = {}
+
+
 def _work_buffers(robot: Robot, threads: int) -> tuple[np.ndarray, ...]:
     """Work buffers of ``threads`` threads, in the order of ``WORK``: thread ``k`` uses row
     ``k * PAD`` of each, so no two threads write to one cache line (rows are at least 8 bytes,
     ``PAD`` rows at least 64 apart; sharing a line made two threads slower than one)."""
     n, m = int(robot.n), int(robot.m)
+    key = (n, m, threads)
+    if key not in _BUFFERS:
+        _BUFFERS[key] = _allocate(n, m, threads)
+    return _BUFFERS[key]
+
+
+def _allocate(n: int, m: int, threads: int) -> tuple[np.ndarray, ...]:
     rows = threads * PAD if threads > 1 else 1  # (one thread: row 0 only)
 
     def f(*shape: int) -> np.ndarray:

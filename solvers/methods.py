@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError, JacobianIKError, real_array
-from .rules import TINY
+from .rules import DAMPING_SCALE, TINY
 
 __all__ = [
     "ALPHAS",
@@ -53,14 +53,15 @@ class SingularMatrixError(JacobianIKError, ArithmeticError):
     """B is undefined for this M (singular M, zero diagonal or zero trace)."""
 
 
-def adaptive_damping(distance: ArrayLike) -> np.ndarray:
-    """Error-scaled damping of Levenberg/LM, ``lambda = |e|^2 / 2`` (Sugihara's ``E``).
+def adaptive_damping(distance: ArrayLike, scale: float = DAMPING_SCALE) -> np.ndarray:
+    """Error-scaled damping of Levenberg/LM, ``lambda = scale * |e|^2``
+    (:data:`~.rules.DAMPING_SCALE`, 0.1, by default; 0.5 is Sugihara's ``E = e^T e / 2``).
 
     Large far from the goal, vanishing near it (so the last steps are Gauss-Newton steps);
     floored at :data:`~.rules.TINY` so that B stays defined at the goal itself.
     """
     d = np.asarray(distance, dtype=float)
-    return np.maximum(0.5 * d * d, TINY)
+    return np.maximum(scale * d * d, TINY)
 
 
 def check_manipulability(M: ArrayLike, name: str = "M") -> np.ndarray:

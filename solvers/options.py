@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 from ..models import InvalidInputError
 from ..models.checks import check_bool, check_int, check_positive
 from . import rules
+from .kernel_methods import METHOD_CODES, alpha_spec
 from .methods import ALPHAS, SINGULAR_RTOL, TINY_TRACE, Method, get_method
 from .step import check_step
 
@@ -190,7 +192,7 @@ class SolveOptions:
 
     @property
     def adaptive(self) -> bool:
-        """True for the error-scaled damping ``|e|^2 / 2``."""
+        """True for the error-scaled damping ``rules.DAMPING_SCALE * |e|^2``."""
         return isinstance(self.damping, str)
 
     @property
@@ -204,31 +206,37 @@ class SolveOptions:
         return min(self.patience, rules.RESTART_PATIENCE)
 
     def kernel_tuple(self, patience: int, joint_limits: bool, m: int) -> tuple:
-        """The compiled kernel's typed option tuple (see :data:`jacobian_ik.solvers.fast.OPTIONS`).
+        """The compiled kernel's typed option tuple (:func:`_kernel_tuple`, remembered: a
+        single-task solve in a loop builds it once)."""
+        return _kernel_tuple(self, int(patience), bool(joint_limits), int(m))
 
-        ``(tol, max_iter, patience, adaptive, damping, code, joint_limits, backtrack, alpha
-        value, alpha by_trace, step, joint step, *rules.KERNEL_RULES, SINGULAR_RTOL,
-        TINY_TRACE)``: ``code`` is the method's index in :data:`.kernel_methods.METHOD_CODES`,
-        alpha is :func:`.kernel_methods.alpha_spec` (for a method without alpha: a1's, unused),
-        ``step`` is -1 for the full step; ``m`` is the task dimension (alpha a2 is 2m / tr M).
-        """
-        from .kernel_methods import METHOD_CODES, alpha_spec
 
-        value, by_trace = alpha_spec(self.alpha if self.meth.uses_alpha else "a1", m)
-        return (
-            self.tol,
-            self.max_iter,
-            int(patience),
-            self.adaptive,
-            1.0 if self.adaptive else float(self.damping),
-            METHOD_CODES.index(self.method),
-            bool(joint_limits),
-            self.backtrack,
-            value,
-            by_trace,
-            -1.0 if self.step is None else float(self.step),
-            self.step_space == "joint",
-            *rules.KERNEL_RULES,
-            float(SINGULAR_RTOL),
-            float(TINY_TRACE),
-        )
+@lru_cache(maxsize=256)
+def _kernel_tuple(opts: SolveOptions, patience: int, joint_limits: bool, m: int) -> tuple:
+    """The compiled kernel's typed option tuple (see :data:`jacobian_ik.solvers.fast.OPTIONS`).
+
+    ``damping`` is the fixed lambda, or the scale of ``|e|^2`` when ``adaptive``.
+    ``(tol, max_iter, patience, adaptive, damping, code, joint_limits, backtrack, alpha value,
+    alpha by_trace, step, joint step, *rules.KERNEL_RULES, SINGULAR_RTOL, TINY_TRACE)``:
+    ``code`` is the method's index in :data:`.kernel_methods.METHOD_CODES`, alpha is
+    :func:`.kernel_methods.alpha_spec` (for a method without alpha: a1's, unused), ``step`` is -1
+    for the full step; ``m`` is the task dimension (alpha a2 is 2m / tr M).
+    """
+    value, by_trace = alpha_spec(opts.alpha if opts.meth.uses_alpha else "a1", m)
+    return (
+        opts.tol,
+        opts.max_iter,
+        patience,
+        opts.adaptive,
+        rules.DAMPING_SCALE if opts.adaptive else float(opts.damping),
+        METHOD_CODES.index(opts.method),
+        joint_limits,
+        opts.backtrack,
+        value,
+        by_trace,
+        -1.0 if opts.step is None else float(opts.step),
+        opts.step_space == "joint",
+        *rules.KERNEL_RULES,
+        float(SINGULAR_RTOL),
+        float(TINY_TRACE),
+    )

@@ -6,9 +6,10 @@ attempt after attempt until one converges; :func:`keeps` decides which attempt i
 starts are tried nearest first (:func:`nearest_first`: by the distance of their end effector to
 the goal; equal distances in drawing order): a start whose k(q) is already near the goal is more
 often in the goal's arm branch. Chosen on 2000 random reachable tasks per robot (seed 123, not
-the benchmark's tasks), with ``restarts=20``: mean iterations over all attempts PUMA 14.05 ->
-11.95, planar4 24.95 -> 21.24, SCARA and planar3 unchanged (8.08, 7.39 -> 7.36), 100 % solved
-either way; the price is one forward kinematics per start of a task that needs restarts. The
+the benchmark's tasks), with ``restarts=20``: mean iterations over all attempts, drawing order
+-> nearest first, PUMA 11.20 -> 9.70, planar4 12.98 -> 12.12, SCARA and planar3 unchanged (5.25,
+6.40), 100 % solved either way (with the former damping scale 0.5: PUMA 14.05 -> 11.95, planar4
+24.95 -> 21.24); the price is one forward kinematics per start of a task that needs restarts. The
 numpy engine runs the attempts round by round over all failed tasks (:func:`rounds`); the
 compiled engine runs each task's attempts inside one parallel kernel
 (:func:`jacobian_ik.solvers.fast.restart_kernel`) with the same :func:`keeps` compiled and the

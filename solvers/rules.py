@@ -12,6 +12,7 @@ from __future__ import annotations
 __all__ = [
     "AT_LIMIT_ATOL",
     "CONVERGED",
+    "DAMPING_SCALE",
     "HALVINGS",
     "KERNEL_RULES",
     "LIMIT",
@@ -50,9 +51,20 @@ AT_LIMIT_ATOL = 1e-9
 #: Backtracking halves ``xi`` at most this many times while the actual error grows.
 HALVINGS = 10
 
-#: Guard of the divisions: the floor of the adaptive damping ``|e|^2 / 2`` and the least
+#: Guard of the divisions: the floor of the adaptive damping ``DAMPING_SCALE |e|^2`` and the least
 #: ``|u|^2`` for which ``xi* = <e, u> / |u|^2`` is formed (as :mod:`.methods` and :mod:`.step`).
 TINY = 1e-300
+
+#: The error-scaled damping of Levenberg/LM: ``lambda = DAMPING_SCALE * |e|^2`` (large far from
+#: the goal, vanishing near it, so the last steps are Gauss-Newton steps). 0.1 (was 0.5, i.e.
+#: Sugihara's ``E = e^T e / 2``): chosen on 2000 random reachable tasks per robot (seed 123, not
+#: the benchmark's), scales 0.5 / 0.2 / 0.1 / 0.05, the solver's default (levenberg, full step,
+#: backtracking): converged tasks need PUMA 8.08 / 7.05 / 6.89 / 6.96 iterations, planar4 24.3 /
+#: 15.1 / 11.8 / 10.0, SCARA 8.1 / 6.1 / 5.3 / 4.8, planar3 7.4 / 6.6 / 6.4 / 6.4, at the same
+#: success without restarts (PUMA 76.5 / 76.3 / 76.7 / 76.9 %, planar4 91.7 / 92.1 / 92.5 /
+#: 93.0 %); with ``restarts=20`` 100 % everywhere and PUMA 11.95 / 10.2 / 9.7 / 10.0 iterations
+#: over all attempts. 0.1 is best on the PUMA and within 2 iterations of the best elsewhere.
+DAMPING_SCALE = 0.1
 
 #: Progress that counts for ``patience``: the error must shrink by this fraction (1 %). (A task
 #: creeping along a joint limit improves by ~1e-4 % per iteration for hundreds of iterations

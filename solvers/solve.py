@@ -96,10 +96,11 @@ def solve(
     (any broadcastable leading axes) run in lockstep, each task frozen once it has finished.
 
     With nothing but ``tol`` given, the robust practical default is used: damped least
-    squares (``levenberg``) with error-scaled damping ``lambda = |e|^2 / 2`` (Sugihara's
-    ``E = e^T e / 2``: large far from the goal, vanishing near it, so the last steps are
-    Gauss-Newton steps), the
-    full step, and backtracking (``xi`` halved up to 10 times while the actual error grows).
+    squares (``levenberg``) with error-scaled damping ``lambda = 0.1 |e|^2``
+    (:data:`~.rules.DAMPING_SCALE`; Sugihara's ``E = e^T e / 2`` scaled down, chosen on
+    validation tasks: large far from the goal, vanishing near it, so the last steps are
+    Gauss-Newton steps), the full step, and backtracking (``xi`` halved up to 10 times while
+    the actual error grows).
     The paper's experiments (``jacobian-ik reproduce``) instead pass their settings explicitly:
     a method, ``step=0.0005`` and no backtracking.
 
@@ -115,7 +116,7 @@ def solve(
         alpha: For ``approx1``/``approx2``: ``"a1"``..``"a5"`` or a positive number (default
             ``"a1"``, the pessimistic value that always preserves convergence).
         damping: lambda of ``levenberg``/``lm``: a positive number or ``"adaptive"``
-            (``|e|^2 / 2``, the default).
+            (``rules.DAMPING_SCALE * |e|^2`` = ``0.1 |e|^2``, the default).
         step: Bound on each step (None: the full step).
         step_space: ``"task"`` (bound the predicted task motion ``|J dq|``) or ``"joint"``
             (bound ``|dq|``).
