@@ -427,15 +427,20 @@ class Pace:
     CPU-bound process a parallel call waits for whichever thread the OS has descheduled (a
     time slice is milliseconds, as long as a whole call), and two threads ran at about half the
     speed of one. So each kind of call keeps the seconds per iteration of its last ``WINDOW``
-    serial and parallel calls and takes the driver with the lower median; every ``PROBE``-th
-    call tries the other one, so that a change of load is noticed (a median, so one noisy call
-    does not decide). The drivers give the same results bit for bit (tested), so the choice
-    changes only the time. Batches under ``PARALLEL_MIN`` tasks, or
-    ``numba.set_num_threads(1)``, always run serially.
+    serial and parallel calls and takes the driver with the lower median; now and then it tries
+    the other one, so that a change of load is noticed (a median, so one noisy call does not
+    decide): ``PROBE`` calls after the choice last changed, then after twice as many calls each
+    time the choice holds, up to every ``PROBE_MAX``-th call (a probe of the slower driver cost
+    ~6 % of the quiet throughput when it came every 8th call). The drivers give the same results
+    bit for bit (tested), so the choice changes only the time. Batches under ``PARALLEL_MIN``
+    tasks, or ``numba.set_num_threads(1)``, always run serially.
     """
 
-    #: Every PROBE-th eligible call runs the driver that is not the current choice.
+    #: Calls from a change of choice to the first probe of the other driver.
     PROBE = 8
+
+    #: The longest interval between two probes (reached while the choice holds).
+    PROBE_MAX = 64
 
     #: Calls per driver whose median decides.
     WINDOW = 3
@@ -446,6 +451,9 @@ class Pace:
         }
         self.seen = {"serial": 0, "parallel": 0}
         self.calls = 0
+        self.best = "parallel"
+        self.interval = self.PROBE
+        self.next_probe = self.PROBE
 
     @staticmethod
     def eligible(n_tasks: int, threads: int) -> bool:
@@ -460,9 +468,14 @@ class Pace:
         for mode in ("parallel", "serial"):  # fill both windows first
             if len(self.times[mode]) < self.WINDOW:
                 return mode
-        serial, parallel = (float(np.median(self.times[m])) for m in ("serial", "parallel"))
+        serial, parallel = (_median(self.times[m]) for m in ("serial", "parallel"))
         best = "parallel" if parallel <= serial else "serial"
-        if self.calls % self.PROBE == 0:
+        if best != self.best:  # the choice changed: probe again soon
+            self.best, self.interval = best, self.PROBE
+            self.next_probe = self.calls + self.PROBE
+        if self.calls >= self.next_probe:
+            self.next_probe = self.calls + self.interval
+            self.interval = min(2 * self.interval, self.PROBE_MAX)
             return "serial" if best == "parallel" else "parallel"
         return best
 
@@ -472,6 +485,13 @@ class Pace:
         self.seen[mode] += 1
         if self.seen[mode] > 1:
             self.times[mode].append(seconds / max(int(iterations), 1))
+
+
+def _median(values: deque[float]) -> float:
+    """The median of a short window (``np.median`` costs ~40 us a call, the sort ~1 us)."""
+    ordered = sorted(values)
+    half = len(ordered) // 2
+    return ordered[half] if len(ordered) % 2 else 0.5 * (ordered[half - 1] + ordered[half])
 
 
 #: The thread policy of each entry point (solve_kernel, restart_kernel).

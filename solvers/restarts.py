@@ -58,8 +58,15 @@ if nb is not None:
 
 
 def draw_starts(robot: Robot, count: int, restarts: int, seed: int | None) -> np.ndarray:
-    """Start configurations ``(count, restarts, n)`` drawn uniformly within the limits."""
-    return robot.random_q(np.random.default_rng(seed), (count, restarts))
+    """Start configurations ``(count, restarts, n)`` drawn uniformly within the limits.
+
+    Joint by joint (one ``(count, restarts)`` block of uniforms per joint, scaled into its
+    range): as fast as the draw itself, whereas scaling ``(count, restarts, n)`` draws by the
+    ``(n,)`` ranges ran numpy's inner loop over n = 5 values at a time and took 3x as long, about
+    a tenth of a batched solve's time."""
+    u = np.random.default_rng(seed).random((robot.n, count, restarts))
+    lower, span = robot.lower[:, None, None], (robot.upper - robot.lower)[:, None, None]
+    return np.ascontiguousarray(np.moveaxis(lower + span * u, 0, -1))
 
 
 def nearest_first(robot: Robot, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:

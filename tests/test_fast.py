@@ -386,7 +386,8 @@ def test_thread_count_changes_nothing_but_the_driver():
 
 def test_pace_takes_the_faster_driver_and_probes_the_other():
     """Each driver's window filled first (a driver's first call is not counted), then the one
-    with the lower median seconds per iteration, the other every PROBE-th call; small batches
+    with the lower median seconds per iteration, the other as a probe PROBE calls after the
+    choice changed and then at doubling intervals up to PROBE_MAX while it holds; small batches
     and one thread are always serial."""
     pace, window = fast.Pace(), fast.Pace.WINDOW
     assert pace.choose(fast.PARALLEL_MIN - 1, 2) == "serial"
@@ -397,10 +398,17 @@ def test_pace_takes_the_faster_driver_and_probes_the_other():
         modes.append(mode)
         pace.record(mode, {"parallel": 2.0, "serial": 1.0}[mode], 1000)
     assert modes == ["parallel"] * (window + 1) + ["serial"] * (window + 1)
-    chosen = [pace.choose(10_000, 2) for _ in range(2 * fast.Pace.PROBE)]
-    assert chosen.count("parallel") == 2 and chosen.count("serial") == len(chosen) - 2
+    calls = 8 * fast.Pace.PROBE_MAX
+    chosen = [pace.choose(10_000, 2) for _ in range(calls)]
+    probes = [i for i, mode in enumerate(chosen) if mode == "parallel"]
+    gaps = np.diff(probes).tolist()
+    probe = fast.Pace.PROBE
+    assert gaps[:4] == [probe, 2 * probe, 4 * probe, fast.Pace.PROBE_MAX]
+    assert set(gaps[4:]) == {fast.Pace.PROBE_MAX}
+    assert probes[0] <= fast.Pace.PROBE  # the first probe: PROBE calls after the switch
     pace.record("parallel", 0.5, 1000)  # one fast call does not decide (the median does)
-    assert pace.choose(10_000, 2) == "serial"
+    after = [pace.choose(10_000, 2) for _ in range(fast.Pace.PROBE_MAX)]
+    assert after.count("parallel") == 1  # the one probe of the interval
     for _ in range(window):  # the load goes away: parallel becomes the faster one
         pace.record("parallel", 0.1, 1000)
     assert pace.choose(10_000, 2) == "parallel"
