@@ -84,6 +84,14 @@ def _env_attr(env: Any, name: str) -> Any:
     raise InvalidInputError(f"{env!r} is not a jacobian_ik reach environment (no {name!r})")
 
 
+def _env_attr_or(env: Any, name: str, default: Any) -> Any:
+    """:func:`_env_attr`, or ``default`` where the env has no such attribute."""
+    try:
+        return _env_attr(env, name)
+    except InvalidInputError:
+        return default
+
+
 class JacobianPolicy:
     """A scripted policy: one step of a Jacobian IK method per env step.
 
@@ -122,6 +130,12 @@ class JacobianPolicy:
         self.method = method
         self.alpha: str | float = "a1" if alpha is None else check_alpha(alpha)
         self.damping = None if damping is None else check_positive("damping", damping)
+        control = _env_attr_or(env, "control", "joint")
+        if control != "joint":
+            raise InvalidInputError(
+                "a scripted Jacobian policy acts in joint space; this env has control="
+                f"{control!r} (there the env's `controller` is the Jacobian method)"
+            )
         name = str(_env_attr(env, "robot_name"))
         self.robot = load(name, backend=str(_env_attr(env, "backend")))
         self.step_size = float(_env_attr(env, "step_size"))

@@ -11,10 +11,12 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike
 
 from ..models import BACKENDS, InvalidInputError, load
+from ..solvers import METHODS
 from . import rewards
 from .defaults import DEFAULT_ROBOT, reach_defaults
 from .fast import StepKernel
 from .layout import ObsLayout
+from .policy import jacobian_step
 from .rewards import REWARD_TYPES, step_reward
 from .sampling import GOAL_MODES, rng_rollback, sample_goal, task_distance
 from .trail import TRAIL_LENGTH, TrailRendering
@@ -32,7 +34,7 @@ from .validation import (
     real_array,
 )
 
-__all__ = ["ENGINES", "RESET_OPTIONS", "ReachEnv"]
+__all__ = ["CONTROLS", "ENGINES", "RESET_OPTIONS", "TOLERANCES", "ReachEnv"]
 
 #: Implementations of the step: ``auto`` uses the compiled one where it applies.
 ENGINES = ("auto", "numpy", "numba")
@@ -40,20 +42,34 @@ ENGINES = ("auto", "numpy", "numba")
 #: The keys ``reset(options=...)`` accepts.
 RESET_OPTIONS = ("q0", "goal")
 
+#: ``control`` values: the action is a joint step or a task-space displacement.
+CONTROLS = ("joint", "task")
+
+#: ``tolerance`` presets: ``"ik"`` the IK-precision default, ``"rl"`` about one action's reach.
+TOLERANCES = ("ik", "rl")
+
 
 class ReachEnv(TrailRendering, gym.Env):
-    """Reach a task-space goal with one of the paper's manipulators by joint steps.
+    """Reach a task-space goal with one of the paper's manipulators by joint or task steps.
 
-    Each step moves the joints by ``dq = step_size * action`` (limited joints are then clipped
-    into their range) and measures the task error ``e = x_f - k(q)`` (angular rows wrapped into
-    ``[-pi, pi)``). The episode terminates when ``|e| <= tolerance`` and is truncated by the
-    TimeLimit of the registered id.
+    Each step moves the joints (limited joints are then clipped into their range) and measures
+    the task error ``e = x_f - k(q)`` (angular rows wrapped into ``[-pi, pi)``). The episode
+    terminates when ``|e| <= tolerance`` and is truncated by the TimeLimit of the registered id.
 
     ## Action space
 
-    ``Box(-1, 1, (n,), float32)``: the joint step as a fraction of ``step_size`` per joint
-    [rad or m]. Actions outside [-1, 1] are clipped; a wrong shape, NaN/inf, or complex, bool
-    or string values raise :class:`jacobian_ik.models.InvalidInputError` (a ``ValueError``).
+    ``control="joint"`` (the default): ``Box(-1, 1, (n,), float32)``, the joint step
+    ``dq = step_size * action`` [rad or m].
+    ``control="task"``: ``Box(-1, 1, (m,), float32)``, a task-space displacement
+    ``dx = task_step * action`` (per task coordinate [m or rad]; the robot's default is
+    ``DEFAULTS[robot].task_step``), turned into joint motion by one step of the Jacobian method
+    ``controller`` (damped least squares, ``"levenberg"``, by default; any method of
+    :data:`jacobian_ik.solvers.METHODS`): ``dq = xi J^T B dx`` with the solver's full-step ``xi``,
+    joints at a limit that it pushes further locked, the largest ``|dq_j|`` capped at
+    ``step_size`` (:func:`jacobian_ik.envs.jacobian_step`), then clipped into the limits as in
+    joint mode. The paper's methods thus act as low-level controllers for an agent.
+    Actions outside [-1, 1] are clipped; a wrong shape, NaN/inf, or complex, bool or string values
+    raise :class:`jacobian_ik.models.InvalidInputError` (a ``ValueError``).
 
     ## Observation space
 
@@ -92,7 +108,16 @@ class ReachEnv(TrailRendering, gym.Env):
 
     ``distance`` (``|e|``), ``is_success`` and ``q`` (the unwrapped joint configuration,
     float64). To see which scripted method drives the env, wrap it in
-    :class:`jacobian_ik.envs.RecordMethod` (adds ``method``).
+    :class:`jacobian_ik.envs.RecordMethod` (adds ``method``). The goal and the current task
+    position are ``env.unwrapped.goal`` and ``env.unwrapped.x``.
+
+    ## Tolerance
+
+    ``tolerance`` is a number, ``"ik"`` (the default: IK precision, ``DEFAULTS[robot].tolerance``,
+    e.g. 2 mm on the PUMA) or ``"rl"`` (``DEFAULTS[robot].rl_tolerance``: about the reach of one
+    task-space action, as Fetch's and panda-gym's 5 cm at 5 cm per step; 3 cm on the PUMA). An
+    RL agent learns the ``"rl"`` task in tens of thousands of steps; the ``"ik"`` one is the hard
+    case.
 
     ## Version History
 
@@ -106,12 +131,15 @@ class ReachEnv(TrailRendering, gym.Env):
       strings or bools. A ``q0`` within the accepted ``1e-12`` outside a joint limit is now
       clipped onto the limit (it was kept outside it). A reset that raises (also a goal range
       no candidate reaches) no longer reseeds or advances the generator.
+      Since issue 15 (opt-in options, the defaults unchanged, so still v0): ``control="task"``
+      with ``controller`` and ``task_step``, and the ``tolerance`` presets ``"ik"``/``"rl"``.
 
     Args:
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`.
         backend: Kinematics backend, ``"analytic"`` or ``"mujoco"``.
         step_size: Joint step bound per env step [rad or m] (default per robot).
-        tolerance: Success threshold on ``|e|`` [task units] (default per robot).
+        tolerance: Success threshold on ``|e|`` [task units], or ``"ik"`` (the default per
+            robot) or ``"rl"`` (the RL preset per robot).
         goal_mode: ``"random"`` or ``"fixed"``.
         goal_distance: ``(low, high)`` task distance of random goals from the start.
         goal_spread: Random goal configurations lie within this of the start per joint.
@@ -121,8 +149,12 @@ class ReachEnv(TrailRendering, gym.Env):
         width: Frame width [px].
         height: Frame height [px].
         engine: ``"auto"`` (the compiled step of :mod:`jacobian_ik.envs.fast` where it applies:
-            numba, analytic kinematics, flat observations), ``"numpy"`` (the reference) or
-            ``"numba"`` (raise where the compiled step does not apply).
+            numba, analytic kinematics, flat observations, joint control), ``"numpy"`` (the
+            reference) or ``"numba"`` (raise where the compiled step does not apply).
+        control: ``"joint"`` or ``"task"`` (the action space above).
+        controller: ``control="task"``: the Jacobian method that maps ``dx`` to joint motion.
+        task_step: ``control="task"``: ``dx`` of a full action, a number or one per task
+            coordinate (default per robot).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}  # type: ignore[misc]
@@ -142,8 +174,13 @@ class ReachEnv(TrailRendering, gym.Env):
         width: int = 480,
         height: int = 480,
         engine: str = "auto",
+        control: str = "joint",
+        controller: str = "levenberg",
+        task_step: float | ArrayLike | None = None,
     ) -> None:
         defaults = reach_defaults(robot)
+        self.control = check_choice("control", control, CONTROLS)
+        self.controller = check_controller(controller)
         check_choice("backend", backend, BACKENDS)
         self.goal_conditioned = check_bool("goal_conditioned", goal_conditioned)
         modes = tuple(self.metadata["render_modes"])
@@ -154,9 +191,7 @@ class ReachEnv(TrailRendering, gym.Env):
         self.step_size = check_positive(
             "step_size", defaults.step_size if step_size is None else step_size
         )
-        self.tolerance = check_positive(
-            "tolerance", defaults.tolerance if tolerance is None else tolerance
-        )
+        self.tolerance = _tolerance(defaults, tolerance)
         self.goal_mode = check_choice("goal_mode", goal_mode, GOAL_MODES)
         self.goal_distance = check_distance(
             defaults.goal_distance if goal_distance is None else goal_distance
@@ -168,11 +203,15 @@ class ReachEnv(TrailRendering, gym.Env):
         self.render_mode = render_mode
         self.engine = check_choice("engine", engine, ENGINES)
 
+        #: ``dx`` of a full task-space action ``(m,)`` (the default also in joint mode).
+        self.task_step = _task_step(defaults, self.robot.m, task_step, self.control)
         self.layout = ObsLayout(self.robot, defaults.workspace)
         #: The compiled step, or None for the numpy path.
         self.kernel = self._make_kernel(engine)
         self.observation_space = self.layout.space(self.goal_conditioned)
-        self.action_space = spaces.Box(-1.0, 1.0, (self.robot.n,), dtype=np.float32)
+        #: Entries of an action: n (joint control) or m (task control).
+        self.action_dim = self.robot.n if self.control == "joint" else self.robot.m
+        self.action_space = spaces.Box(-1.0, 1.0, (self.action_dim,), dtype=np.float32)
         if self.goal_conditioned:
             # only goal-conditioned envs expose compute_reward: SB3 treats its presence as GoalEnv
             self.compute_reward = self.goal_reward
@@ -187,11 +226,22 @@ class ReachEnv(TrailRendering, gym.Env):
         """The compiled step where ``engine`` asks for it and it applies, else None."""
         kernel = StepKernel(self.robot, self.layout)
         use = engine != "numpy" and kernel.ok and not self.goal_conditioned
+        use = use and self.control == "joint"
         if engine == "numba" and not use:
             raise InvalidInputError(
-                "engine='numba' needs numba, the analytic backend and goal_conditioned=False"
+                "engine='numba' needs numba, the analytic backend, goal_conditioned=False and "
+                "control='joint'"
             )
         return kernel if use else None
+
+    def move(self, q: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """The configurations ``(N, n)`` after the checked, clipped actions ``(N, n or m)`` from
+        ``q`` (``control``'s rule; limited joints clipped into their range)."""
+        if self.control == "joint":
+            return self.robot.clip(q + self.step_size * action)
+        dx = self.task_step * action
+        joint = jacobian_step(self.robot, q, dx, self.controller, self.step_size)
+        return self.robot.clip(q + self.step_size * joint)
 
     # -- gymnasium API ------------------------------------------------------------------------
 
@@ -241,8 +291,8 @@ class ReachEnv(TrailRendering, gym.Env):
             raise gym.error.ResetNeeded("call reset() before step()")
         if self.kernel is not None:
             return self._fast_step(action)
-        a = check_action(action, (self.robot.n,))
-        self.q = self.robot.clip(self.q + self.step_size * a)
+        a = check_action(action, (self.action_dim,))
+        self.q = self.move(self.q[None], a[None])[0]
         self.x = self.robot.fk(self.q)
         if self.render_mode is not None:
             self.trail.append(self.q.copy())
@@ -304,3 +354,39 @@ class ReachEnv(TrailRendering, gym.Env):
 
     def _render_state(self) -> tuple[np.ndarray, np.ndarray, Any]:
         return self.q, self.x if self.goal is None else self.goal, self.trail
+
+
+def check_controller(controller: object) -> str:
+    """A method name of :data:`jacobian_ik.solvers.METHODS` for ``controller``."""
+    return check_choice("controller", controller, tuple(METHODS))
+
+
+def _tolerance(defaults: Any, tolerance: object) -> float:
+    """The success threshold: a positive number, or a preset of :data:`TOLERANCES`."""
+    if tolerance is None or tolerance == "ik":
+        return float(defaults.tolerance)
+    if isinstance(tolerance, str):
+        check_choice("tolerance", tolerance, TOLERANCES)
+        if defaults.rl_tolerance is None:
+            raise InvalidInputError("this robot has no tolerance='rl' preset; pass a number")
+        return float(defaults.rl_tolerance)
+    return check_positive("tolerance", tolerance)
+
+
+def _task_step(defaults: Any, m: int, task_step: object, control: str) -> np.ndarray:
+    """``dx`` of a full task action ``(m,)``: positive and finite, from ``task_step`` (a number
+    or ``m`` numbers) or the robot's default."""
+    if task_step is None:
+        if defaults.task_step is None:
+            if control == "task":
+                raise InvalidInputError("this robot has no default task_step; pass task_step")
+            return np.ones(m)
+        return np.array(defaults.task_step, dtype=float)
+    arr = real_array("task_step", task_step)
+    if arr.ndim == 0:
+        arr = np.full(m, float(arr))
+    if arr.shape != (m,) or not np.all(np.isfinite(arr)) or not np.all(arr > 0):
+        raise InvalidInputError(
+            f"`task_step` must be a positive number or {m} positive numbers, got {task_step!r}"
+        )
+    return arr.astype(float)

@@ -63,7 +63,8 @@ class ReachVectorEnv(VectorEnv):
     ## Version History
 
     * v0: Initial version: the vector entry point of the ``jacobian_ik/Reach-*-v0`` ids, with the
-      observations, rewards and resets of ``ReachEnv`` v0.
+      observations, rewards and resets of ``ReachEnv`` v0 (its ``control``, ``controller``,
+      ``task_step`` and ``tolerance`` presets too, since issue 15).
       Since issue 11 (same behaviour for valid input, so still v0): a reset whose options fail
       in one row raises before any row is reset (rows before it used to be reset already);
       rejected as in ``ReachEnv`` v0, plus a non-bool ``reset_mask`` and a non-integer
@@ -100,6 +101,7 @@ class ReachVectorEnv(VectorEnv):
         self.goal_mode, self.goal_distance = t.goal_mode, t.goal_distance
         self.goal_spread = t.goal_spread
         self.reward_type, self.goal_conditioned = t.reward_type, t.goal_conditioned
+        self.control, self.controller, self.task_step = t.control, t.controller, t.task_step
         self.single_observation_space = t.observation_space
         self.single_action_space = t.action_space
         self.observation_space = batch_space(t.observation_space, self.num_envs)
@@ -214,8 +216,8 @@ class ReachVectorEnv(VectorEnv):
                 check_action(actions, shape)
             self.x = x
         else:
-            a = check_action(actions, (self.num_envs, self.robot.n))
-            q_new = self.robot.clip(self.q + self.step_size * a)
+            a = check_action(actions, (self.num_envs, self.template.action_dim))
+            q_new = self.template.move(self.q, a)
             self.q[moving] = q_new[moving]
             self.x = self.robot.fk(self.q)  # one batched call
         self.elapsed[moving] += 1

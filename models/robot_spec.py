@@ -53,6 +53,12 @@ class ReachDefaults:
         goal_spread: Random goal configurations lie within this of the start, per joint [rad, m].
         max_episode_steps: Episode limit (TimeLimit truncation).
         workspace: Bound on ``|x_i|`` of the positional task coordinates [m] (observation bounds).
+        task_step: ``control="task"``: the task-space displacement of a full action, per task
+            coordinate [m or rad]; ``dx = task_step * action`` (None: the robot has no task
+            control default, pass ``task_step``).
+        rl_tolerance: ``tolerance="rl"``: the success threshold for RL, about the reach of one
+            action (as Fetch's and panda-gym's 5 cm at 5 cm per step) [task units] (None: no
+            RL preset).
     """
 
     step_size: float
@@ -61,6 +67,8 @@ class ReachDefaults:
     goal_spread: float
     max_episode_steps: int
     workspace: float
+    task_step: tuple[float, ...] | None = None
+    rl_tolerance: float | None = None
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from jacobian_ik.envs import (
     RecordMethod,
     VectorRecordMethod,
 )
-from jacobian_ik.models import ROBOTS, load
+from jacobian_ik.models import ROBOTS, InvalidInputError, load
 from jacobian_ik.solvers import METHODS
 
 gym.register_envs(jacobian_ik.envs)
@@ -341,3 +341,119 @@ def test_scalar_and_batched_rewards_agree(reward_type: str):
     np.testing.assert_array_equal(scalar, batch)
     if reward_type == "sparse":
         np.testing.assert_array_equal(batch, [0, 0, 0, -1, -1, -1])
+
+
+# ------------------------------------------------------------------ task-space control (issue 15)
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("goal_conditioned", [False, True])
+def test_task_control_passes_both_checkers(robot_name: str, backend: str, goal_conditioned: bool):
+    """control="task" (with the RL tolerance): both checkers pass, every warning an error; the
+    action space is one entry per task coordinate."""
+    env = gym.make(
+        ENV_IDS[robot_name],
+        backend=backend,
+        goal_conditioned=goal_conditioned,
+        control="task",
+        tolerance="rl",
+    )
+    assert env.action_space.shape == (env.unwrapped.robot.m,)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=True)
+
+
+@pytest.mark.parametrize("controller", ["levenberg", "pinv", "transpose", "mlm"])
+def test_task_action_moves_the_end_effector_by_task_step(controller: str):
+    """A small task action moves k(q) by about ``task_step * action`` (first order; checked with
+    the forward kinematics, not the controller's own prediction), every joint moves by at most
+    ``step_size``, and the limits hold."""
+    env = gym.make(ENV_IDS["puma"], control="task", controller=controller)
+    u = env.unwrapped
+    rng = np.random.default_rng(3)
+    for seed in range(20):
+        env.reset(seed=seed)
+        a = rng.uniform(-0.2, 0.2, u.robot.m).astype(np.float32)
+        q0, x0 = u.q.copy(), u.robot.fk(u.q)
+        env.step(a)
+        moved = u.robot.fk(u.q) - x0
+        assert np.max(np.abs(u.q - q0)) <= u.step_size * (1 + 1e-12)
+        assert np.all(u.robot.within_limits(u.q, atol=1e-12))
+        if controller in ("levenberg", "pinv") and np.max(np.abs(u.q - q0)) < u.step_size:
+            # an uncapped Newton-like step: the motion is the asked displacement to first order
+            np.testing.assert_allclose(moved, u.task_step * a, atol=0.1 * np.abs(u.task_step).max())
+        else:  # a capped step, or a method that may not descend (mLM then stays: xi = 0)
+            assert np.dot(moved, u.task_step * a) >= -1e-9
+
+
+def test_straight_line_task_actions_reach_rl_and_ik_goals():
+    """Task control is a usable action space: the straight-line policy ``a = e / task_step``
+    (clipped) reaches >= 95 % of PUMA goals at both the RL and the IK tolerance."""
+    for tolerance in ("rl", "ik"):
+        env = gym.make(ENV_IDS["puma"], control="task", tolerance=tolerance)
+        u, solved = env.unwrapped, 0
+        for seed in range(40):
+            env.reset(seed=seed)
+            for _ in range(200):
+                a = np.clip((u.goal - u.x) / u.task_step, -1, 1).astype(np.float32)
+                _, _, terminated, truncated, info = env.step(a)
+                if terminated or truncated:
+                    break
+            solved += bool(info["is_success"])
+        assert solved >= 0.95 * 40, (tolerance, solved)
+
+
+def test_task_vector_env_equals_single_envs():
+    """The native vector env in task mode matches single envs (seed + i) step by step, with
+    autoreset; random actions."""
+    eid, k, seed = ENV_IDS["scara"], 3, 7
+    kwargs = dict(control="task", tolerance="rl")
+    vec = gym.make_vec(eid, k, vectorization_mode="vector_entry_point", **kwargs)
+    vec.unwrapped.max_episode_steps = 15
+    singles = [gym.make(eid, max_episode_steps=15, **kwargs) for _ in range(k)]
+    vo, _ = vec.reset(seed=seed)
+    for i, env in enumerate(singles):
+        env.reset(seed=seed + i)
+    rng, done = np.random.default_rng(1), [False] * k
+    for _ in range(50):
+        acts = rng.uniform(-1, 1, vec.action_space.shape).astype(np.float32)
+        vo, vr, vterm, vtrunc, _ = vec.step(acts)
+        for i, env in enumerate(singles):
+            if done[i]:
+                o, r, term, trunc = env.reset()[0], 0.0, False, False
+            else:
+                o, r, term, trunc, _ = env.step(acts[i])
+            done[i] = term or trunc
+            np.testing.assert_array_equal(o, vo[i])
+            assert (r, term, trunc) == (vr[i], vterm[i], vtrunc[i])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "named"),
+    [
+        (dict(control="cartesian"), "control"),
+        (dict(control="task", controller="dls"), "controller"),
+        (dict(control="task", task_step=(0.1, 0.1)), "task_step"),
+        (dict(control="task", task_step=-0.1), "task_step"),
+        (dict(control="task", task_step=float("nan")), "task_step"),
+        (dict(tolerance="precise"), "tolerance"),
+        (dict(control="task", engine="numba"), "control='joint'"),
+    ],
+)
+def test_task_control_options_are_checked(kwargs: dict, named: str):
+    """Bad control options raise an InvalidInputError naming the parameter."""
+    with pytest.raises(InvalidInputError, match=named):
+        gym.make(ENV_IDS["puma"], **kwargs)
+
+
+def test_tolerance_presets_and_scripted_policies_in_task_mode():
+    """``tolerance="ik"`` is the default, ``"rl"`` the robot's RL preset; a scripted joint-space
+    policy refuses a task-control env (its controller is the method)."""
+    from jacobian_ik.envs import DEFAULTS
+
+    for name, eid in ENV_IDS.items():
+        assert gym.make(eid, tolerance="ik").unwrapped.tolerance == DEFAULTS[name].tolerance
+        assert gym.make(eid, tolerance="rl").unwrapped.tolerance == DEFAULTS[name].rl_tolerance
+        assert gym.make(eid).unwrapped.tolerance == DEFAULTS[name].tolerance
+    with pytest.raises(InvalidInputError, match="joint space"):
+        JacobianPolicy(gym.make(ENV_IDS["puma"], control="task"), "pinv")
