@@ -15,6 +15,12 @@ __all__ = ["ReachRenderer", "has_display"]
 #: Trail points kept (user scene geoms are capped by the scene's ``maxgeom``).
 MAX_TRAIL = 200
 
+#: Configurations sampled (fixed seed) to find the reachable workspace the camera frames.
+FRAME_SAMPLES = 4000
+
+#: Margin around the framed workspace (1 = the workspace touches the frame's edges).
+FRAME_MARGIN = 1.08
+
 
 def has_display() -> bool:
     """True when an X11 or Wayland display is available for the MuJoCo viewer."""
@@ -49,8 +55,8 @@ class ReachRenderer:
         self.mocap = int(self.model.body_mocapid[goal_body])
         self.pos_rows = [(i, r.axis) for i, r in enumerate(robot.spec.task) if r.kind == "pos"]
         self.radius = 0.25 * float(self.model.geom_size[self.model.body_geomadr[goal_body], 0])
-        self.camera = mujoco.MjvCamera()
-        mujoco.mjv_defaultFreeCamera(self.model, self.camera)
+        self.goal_geom = int(self.model.body_geomadr[goal_body])
+        self.camera = self._workspace_camera()
         self.renderer: mujoco.Renderer | None = None
         self.viewer = None
         if mode == "rgb_array":
@@ -66,6 +72,57 @@ class ReachRenderer:
             self.viewer = viewer.launch_passive(self.model, self.data)
         else:
             raise InvalidInputError(f"unknown render_mode {mode!r}; known: human, rgb_array")
+
+    def _workspace_camera(self) -> mujoco.MjvCamera:
+        """A free camera that frames the whole reachable workspace of the end-effector site.
+
+        The workspace is the bounding box of the site over ``FRAME_SAMPLES`` configurations
+        uniform within the limits (fixed seed). A planar arm (the box has no height) is seen
+        from straight above, its disc filling the frame; any other arm from the scene's
+        ``<global azimuth elevation>``, at the distance where the box's bounding sphere fits the
+        field of view. Goals are forward kinematics of configurations within the limits, so
+        they lie in the framed region.
+        """
+        rng = np.random.default_rng(0)
+        qs = self.robot.random_q(rng, FRAME_SAMPLES)
+        pts = np.array([self._site_pos(q) for q in qs])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        cam = mujoco.MjvCamera()
+        mujoco.mjv_defaultFreeCamera(self.model, cam)
+        cam.lookat[:] = 0.5 * (lo + hi)
+        half_fov = np.deg2rad(0.5 * float(self.model.vis.global_.fovy))
+        extent = 0.5 * (hi - lo)
+        if extent[2] < 1e-6 * max(float(extent.max()), 1e-12):  # planar: from above
+            cam.elevation, cam.azimuth = -90.0, 90.0
+            cam.distance = FRAME_MARGIN * float(max(extent[0], extent[1])) / np.tan(half_fov)
+        else:
+            radius = float(np.linalg.norm(extent))
+            cam.distance = FRAME_MARGIN * radius / np.sin(half_fov)
+        return cam
+
+    def goal_pixels(self, q: np.ndarray, goal: np.ndarray) -> int:
+        """Pixels of the frame that show the goal marker (MuJoCo's segmentation rendering:
+        each pixel's object id and type), ``rgb_array`` mode only."""
+        assert self.renderer is not None, 'goal_pixels needs render_mode="rgb_array"'
+        self._place(q, goal)
+        self.renderer.enable_segmentation_rendering()
+        try:
+            self.renderer.update_scene(self.data, camera=self.camera)
+            seg = self.renderer.render()
+        finally:
+            self.renderer.disable_segmentation_rendering()
+        is_geom = seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+        return int(np.count_nonzero(is_geom & (seg[..., 0] == self.goal_geom)))
+
+    def _place(self, q: np.ndarray, goal: np.ndarray) -> None:
+        """Pose the robot at ``q`` and the goal marker at the goal (the coordinates the task
+        does not fix from the end-effector site)."""
+        marker = self._site_pos(q)
+        for row, axis in self.pos_rows:
+            marker[axis] = goal[row]
+        self.data.qpos[:] = q
+        self.data.mocap_pos[self.mocap] = marker
+        mujoco.mj_forward(self.model, self.data)
 
     def _site_pos(self, q: np.ndarray) -> np.ndarray:
         self.data.qpos[:] = q
@@ -97,12 +154,7 @@ class ReachRenderer:
             trail: Configurations visited ``(n,)`` each (drawn at their end-effector sites).
         """
         points = [self._site_pos(qt) for qt in list(trail)[-MAX_TRAIL:]]
-        marker = self._site_pos(q)
-        for row, axis in self.pos_rows:
-            marker[axis] = goal[row]
-        self.data.qpos[:] = q
-        self.data.mocap_pos[self.mocap] = marker
-        mujoco.mj_forward(self.model, self.data)
+        self._place(q, goal)
         if self.renderer is not None:
             self.renderer.update_scene(self.data, camera=self.camera)
             self._add_trail(self.renderer.scene, points)

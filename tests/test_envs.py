@@ -457,3 +457,23 @@ def test_tolerance_presets_and_scripted_policies_in_task_mode():
         assert gym.make(eid).unwrapped.tolerance == DEFAULTS[name].tolerance
     with pytest.raises(InvalidInputError, match="joint space"):
         JacobianPolicy(gym.make(ENV_IDS["puma"], control="task"), "pinv")
+
+
+def test_camera_frames_the_goal_in_nearly_every_reset_frame(robot_name: str):
+    """The default camera frames the reachable workspace: the goal marker is visible (MuJoCo's
+    segmentation rendering: pixels whose object is the marker's geom) in >= 95 % of 100 seeded
+    reset frames. The seeds are fresh: the scene settings were chosen on seeds 0-199 and
+    1000-1199."""
+    from jacobian_ik.envs.rendering import ReachRenderer
+
+    env = gym.make(ENV_IDS[robot_name])
+    u = env.unwrapped
+    renderer = ReachRenderer(u.robot, "rgb_array", 240, 240)
+    try:
+        visible = 0
+        for seed in range(5000, 5100):
+            env.reset(seed=seed)
+            visible += renderer.goal_pixels(u.q, u.goal) > 0
+    finally:
+        renderer.close()
+    assert visible >= 95, visible

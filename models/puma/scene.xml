@@ -4,7 +4,7 @@
 
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
-    <global azimuth="120" elevation="-35"/>
+    <global azimuth="30" elevation="-50"/>
   </visual>
 
   <asset>
@@ -16,9 +16,9 @@
 
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1" directional="true"/>
-    <geom name="floor" size="2 2 0.05" pos="0 0 -0.66" type="plane" material="groundplane" contype="0" conaffinity="0"/>
+    <geom name="floor" size="2 2 0.05" pos="0 0 -0.85" type="plane" material="groundplane" contype="0" conaffinity="0"/>
     <body name="goal" mocap="true">
-      <geom name="goal" type="sphere" size="0.02" rgba="0.9 0.1 0.1 0.6" contype="0" conaffinity="0"/>
+      <geom name="goal" type="sphere" size="0.03" rgba="0.9 0.1 0.1 0.6" contype="0" conaffinity="0"/>
     </body>
   </worldbody>
 </mujoco>
