@@ -58,7 +58,8 @@ def test_robot_choices_are_the_registry() -> None:
             if action.dest == "robot":
                 assert list(action.choices) == list(ROBOTS)
                 seen += 1
-    assert seen == 7  # fk, jacobian, evaluate, train, evaluate-selector, distill, sweep
+    # fk, jacobian, evaluate, train, train-reach, evaluate-selector, distill, sweep
+    assert seen == 8
 
 
 def test_models_lists_every_robot_with_the_mjcf_limits(capsys) -> None:

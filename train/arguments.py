@@ -42,6 +42,7 @@ __all__ = [
     "positive_int",
     "require",
     "seed",
+    "tolerance_arg",
     "writable_dir",
     "writable_file",
 ]
@@ -100,6 +101,14 @@ def positive_float(text: str) -> float:
     if value <= 0:
         raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
     return value
+
+
+def tolerance_arg(text: str) -> str:
+    """A reach tolerance: ``rl``, ``ik`` or a positive finite number (kept as text)."""
+    if text in ("rl", "ik"):
+        return text
+    positive_float(text)
+    return text
 
 
 def _check_writable_dir(directory: Path, what: str) -> None:

@@ -26,6 +26,7 @@ from .arguments import (
     positive_float,
     positive_int,
     seed,
+    tolerance_arg,
     writable_dir,
     writable_file,
 )
@@ -50,6 +51,7 @@ _EXTRAS = {
     "ray": "sweep",
     "scipy": "train",
     "sklearn": "train",
+    "sb3_contrib": "train",
     "matplotlib": "plot",
     "moviepy": "video",
 }
@@ -225,6 +227,40 @@ def _add_train(sub) -> None:
     p.set_defaults(func=_lazy("train"))
 
 
+def _add_train_reach(sub) -> None:
+    p = _add_parser(
+        sub,
+        "train-reach",
+        help="train an RL agent (SB3/sb3-contrib) on jacobian_ik/Reach-*",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    _add_robot_option(p)
+    p.add_argument("--algo", default="sac", choices=("sac", "td3", "tqc", "ppo"))
+    p.add_argument("--her", action="store_true", help="goal-conditioned, HER, sparse reward")
+    p.add_argument("--control", default="task", choices=("task", "joint"), help="action space")
+    p.add_argument(
+        "--controller",
+        default="levenberg",
+        help="the Jacobian method of task control (a name of jacobian_ik.solvers.METHODS)",
+    )
+    p.add_argument(
+        "--tolerance",
+        type=tolerance_arg,
+        default="rl",
+        help="success threshold: rl (about one action's reach), ik (IK precision) or a number",
+    )
+    p.add_argument("--episode-steps", type=positive_int, default=50, help="episode length")
+    p.add_argument("--timesteps", type=positive_int, default=50_000, help="training steps")
+    _add_seed(p, 0, "seed of the agent and the training goals")
+    p.add_argument(
+        "--out", type=writable_dir, default="runs/reach", metavar="DIR", help=f"model, config{_DIR}"
+    )
+    p.add_argument("--eval-freq", type=positive_int, default=5_000, help="validate every N steps")
+    p.add_argument("--eval-episodes", type=positive_int, default=50, help="validation episodes")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_lazy("train_reach"))
+
+
 def _add_robot_and_models(p: argparse.ArgumentParser) -> None:
     """``--robot`` and ``--model`` of the commands that take trained selectors."""
     _add_robot_option(p)
@@ -325,7 +361,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help=_DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     adders = (_add_kinematics, _add_reproduce, _add_evaluate, _add_train, _add_evaluate_selector)
-    for add in (*adders, _add_distill, _add_sweep):
+    for add in (*adders, _add_train_reach, _add_distill, _add_sweep):
         add(sub)
     return parser
 

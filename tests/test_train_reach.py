@@ -1,0 +1,72 @@
+"""``jacobian-ik train-reach``: the command runs every algorithm and writes a usable model."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import jacobian_ik.envs
+from jacobian_ik.envs import ENV_IDS
+from jacobian_ik.train.cli import main
+from jacobian_ik.train.reach_training import reach_env_kwargs
+
+gym.register_envs(jacobian_ik.envs)
+
+#: Training runs (a few seconds each).
+pytestmark = pytest.mark.slow
+
+
+def test_train_reach_sac_writes_a_model_that_runs_on_its_env(tmp_path):
+    """The issue's acceptance command: SAC on planar3 for 1500 steps writes model.zip and a
+    config.json from which the env is rebuilt; the model acts in that env's action space."""
+    from stable_baselines3 import SAC
+
+    out = tmp_path / "run"
+    args = ["train-reach", "--robot", "planar3", "--algo", "sac", "--timesteps", "1500"]
+    assert main([*args, "--out", str(out), "--no-progress"]) == 0
+    config = json.loads((out / "config.json").read_text())
+    assert config["control"] == "task" and config["tolerance"] == "rl"
+    assert config["command"].startswith("jacobian-ik train-reach --robot planar3 --algo sac")
+    env = gym.make(ENV_IDS["planar3"], **reach_env_kwargs(config))
+    model = SAC.load(str(out / "model.zip"), device="cpu")
+    obs, _ = env.reset(seed=3)
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1)
+    assert env.unwrapped.tolerance == 0.25  # planar3's RL preset
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ["--algo", "tqc", "--her"],
+        ["--algo", "td3", "--control", "joint", "--tolerance", "0.5"],
+        ["--algo", "ppo", "--controller", "transpose", "--tolerance", "ik"],
+    ],
+)
+def test_train_reach_runs_every_algorithm(tmp_path, extra: list[str]):
+    """TQC (sb3-contrib) with HER, TD3 in joint mode, PPO with the transpose as controller: a
+    tiny budget trains and saves (config.json records the settings)."""
+    out = tmp_path / "run"
+    args = ["train-reach", "--robot", "puma", "--timesteps", "300", "--eval-freq", "200"]
+    assert main([*args, *extra, "--eval-episodes", "2", "--out", str(out), "--no-progress"]) == 0
+    config = json.loads((out / "config.json").read_text())
+    assert (out / "model.zip").is_file() and config["her"] == ("--her" in extra)
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [
+        (["--algo", "ppo", "--her"], "--her"),
+        (["--controller", "dls"], "controller"),
+        (["--tolerance", "loose"], "--tolerance"),
+    ],
+)
+def test_train_reach_refuses_bad_options_before_any_work(tmp_path, capsys, args, named):
+    """Bad options exit 2 with one line naming them, and nothing is written."""
+    out = tmp_path / "run"
+    assert main(["train-reach", *args, "--out", str(out)]) == 2
+    assert named in capsys.readouterr().err
+    assert not (out / "model.zip").exists()

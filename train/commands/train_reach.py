@@ -1,0 +1,64 @@
+"""``jacobian-ik train-reach``: an RL agent on a reach env (SB3 / sb3-contrib)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..reach_training import ReachTrainConfig, train_reach
+
+__all__ = ["command_line", "run"]
+
+
+def command_line(config: ReachTrainConfig, out: str) -> str:
+    """The ``jacobian-ik train-reach`` command that repeats ``config``, every setting spelled
+    out."""
+    parts = [
+        "jacobian-ik train-reach",
+        f"--robot {config.robot}",
+        f"--algo {config.algo}",
+        *(["--her"] if config.her else []),
+        f"--control {config.control}",
+        f"--controller {config.controller}",
+        f"--tolerance {config.tolerance}",
+        f"--episode-steps {config.max_episode_steps}",
+        f"--timesteps {config.timesteps}",
+        f"--seed {config.seed}",
+        f"--eval-freq {config.eval_freq}",
+        f"--eval-episodes {config.eval_episodes}",
+        f"--out {out}",
+    ]
+    return " ".join(parts)
+
+
+def _tolerance(text: str) -> str | float:
+    return text if text in ("rl", "ik") else float(text)
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``train-reach`` subcommand. Returns 0."""
+    import gymnasium as gym
+
+    from ...envs import ENV_IDS
+    from ..reach_training import reach_env_kwargs
+
+    config = ReachTrainConfig(
+        robot=args.robot,
+        algo=args.algo,
+        her=bool(args.her),
+        control=args.control,
+        controller=args.controller,
+        tolerance=_tolerance(args.tolerance),
+        max_episode_steps=int(args.episode_steps),
+        timesteps=int(args.timesteps),
+        seed=int(args.seed),
+        eval_freq=int(args.eval_freq),
+        eval_episodes=int(args.eval_episodes),
+    )
+    gym.make(ENV_IDS[config.robot], **reach_env_kwargs(config)).close()  # options, before work
+    config.command = command_line(config, args.out)
+    path = train_reach(config, args.out, progress_bar=not args.no_progress)
+    print(
+        f"trained {config.algo} on {config.robot} ({config.control} control, tolerance "
+        f"{config.tolerance}) for {config.timesteps} steps in {config.seconds:.0f} s; model: {path}"
+    )
+    return 0
