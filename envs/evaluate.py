@@ -6,7 +6,9 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -14,7 +16,7 @@ from .defaults import DEFAULTS
 from .policy import JacobianPolicy
 from .vector import ReachVectorEnv
 
-__all__ = ["POLICIES", "EvalRow", "evaluate"]
+__all__ = ["POLICIES", "EvalRow", "evaluate", "evaluate_agent"]
 
 #: The scripted policies compared: (method, alpha). The approximations use alpha_1 = 2 / tr M of
 #: eq 21, the pessimistic value that keeps B positive semi-definite (a descent direction); with
@@ -60,11 +62,45 @@ def evaluate(
     episodes: int = 200,
     seed: int = 0,
     backend: str = "analytic",
+    tolerance: str | float | None = None,
+    max_episode_steps: int | None = None,
 ) -> EvalRow:
-    """Run ``episodes`` episodes (task ``i`` from seed ``seed + i``) with one scripted policy."""
-    limit = DEFAULTS[robot].max_episode_steps
-    env = ReachVectorEnv(episodes, max_episode_steps=limit, robot=robot, backend=backend)
+    """Run ``episodes`` episodes (task ``i`` from seed ``seed + i``) with one scripted policy
+    (joint control; ``tolerance`` and ``max_episode_steps`` default to the robot's)."""
+    limit = DEFAULTS[robot].max_episode_steps if max_episode_steps is None else max_episode_steps
+    env = ReachVectorEnv(
+        episodes, max_episode_steps=limit, robot=robot, backend=backend, tolerance=tolerance
+    )
     policy = JacobianPolicy(env, method, alpha=alpha)
+    return _run(env, lambda obs: policy.predict(obs)[0], policy.label, episodes, seed, limit)
+
+
+def evaluate_agent(
+    robot: str,
+    model: Any,
+    label: str,
+    env_kwargs: dict[str, Any],
+    episodes: int = 200,
+    seed: int = 0,
+    backend: str = "analytic",
+) -> EvalRow:
+    """Run ``episodes`` episodes with a trained SB3 ``model`` (deterministic actions) on the
+    env it was trained on (``env_kwargs``: control, tolerance, episode length, ...)."""
+    kwargs = dict(env_kwargs)
+    limit = int(kwargs.pop("max_episode_steps", DEFAULTS[robot].max_episode_steps))
+    env = ReachVectorEnv(episodes, max_episode_steps=limit, robot=robot, backend=backend, **kwargs)
+
+    def act(obs: Any) -> np.ndarray:
+        return model.predict(obs, deterministic=True)[0]
+
+    return _run(env, act, label, episodes, seed, limit)
+
+
+def _run(
+    env: ReachVectorEnv, act: Callable[[Any], np.ndarray], label: str, episodes: int, seed: int,
+    limit: int,
+) -> EvalRow:  # fmt: skip
+    """The episodes of ``env`` (task ``i`` from seed ``seed + i``) under ``act``, one row."""
     obs, info = env.reset(seed=seed)
     steps = np.zeros(episodes, dtype=int)
     success = np.zeros(episodes, dtype=bool)
@@ -73,7 +109,7 @@ def evaluate(
     vector_steps = 0
     start = time.perf_counter()
     for t in range(limit):
-        obs, _, term, trunc, info = env.step(policy.predict(obs)[0])
+        obs, _, term, trunc, info = env.step(act(obs))
         live = ~ended
         vector_steps += 1
         final[live] = info["distance"][live]
@@ -85,7 +121,7 @@ def evaluate(
     seconds = time.perf_counter() - start
     ok = steps[success]
     return EvalRow(
-        policy=policy.label,
+        policy=label,
         success=float(success.mean()),
         mean_steps=float(ok.mean()) if ok.size else float("nan"),
         median_steps=float(np.median(ok)) if ok.size else float("nan"),

@@ -363,10 +363,11 @@ def check_controller(controller: object) -> str:
 
 def _tolerance(defaults: Any, tolerance: object) -> float:
     """The success threshold: a positive number, or a preset of :data:`TOLERANCES`."""
-    if tolerance is None or tolerance == "ik":
+    if tolerance is None:
         return float(defaults.tolerance)
     if isinstance(tolerance, str):
-        check_choice("tolerance", tolerance, TOLERANCES)
+        if check_choice("tolerance", tolerance, TOLERANCES) == "ik":
+            return float(defaults.tolerance)
         if defaults.rl_tolerance is None:
             raise InvalidInputError("this robot has no tolerance='rl' preset; pass a number")
         return float(defaults.rl_tolerance)

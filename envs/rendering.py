@@ -56,7 +56,7 @@ class ReachRenderer:
         self.pos_rows = [(i, r.axis) for i, r in enumerate(robot.spec.task) if r.kind == "pos"]
         self.radius = 0.25 * float(self.model.geom_size[self.model.body_geomadr[goal_body], 0])
         self.goal_geom = int(self.model.body_geomadr[goal_body])
-        self.camera = self._workspace_camera()
+        self.camera = self._workspace_camera(width / height)
         self.renderer: mujoco.Renderer | None = None
         self.viewer = None
         if mode == "rgb_array":
@@ -73,7 +73,7 @@ class ReachRenderer:
         else:
             raise InvalidInputError(f"unknown render_mode {mode!r}; known: human, rgb_array")
 
-    def _workspace_camera(self) -> mujoco.MjvCamera:
+    def _workspace_camera(self, aspect: float) -> mujoco.MjvCamera:
         """A free camera that frames the whole reachable workspace of the end-effector site.
 
         The workspace is the bounding box of the site over ``FRAME_SAMPLES`` configurations
@@ -90,7 +90,9 @@ class ReachRenderer:
         cam = mujoco.MjvCamera()
         mujoco.mjv_defaultFreeCamera(self.model, cam)
         cam.lookat[:] = 0.5 * (lo + hi)
-        half_fov = np.deg2rad(0.5 * float(self.model.vis.global_.fovy))
+        # the narrower of the vertical field of view and the horizontal one (aspect = w / h)
+        tan_half = np.tan(np.deg2rad(0.5 * float(self.model.vis.global_.fovy))) * min(1.0, aspect)
+        half_fov = np.arctan(tan_half)
         extent = 0.5 * (hi - lo)
         if extent[2] < 1e-6 * max(float(extent.max()), 1e-12):  # planar: from above
             cam.elevation, cam.azimuth = -90.0, 90.0
@@ -103,7 +105,8 @@ class ReachRenderer:
     def goal_pixels(self, q: np.ndarray, goal: np.ndarray) -> int:
         """Pixels of the frame that show the goal marker (MuJoCo's segmentation rendering:
         each pixel's object id and type), ``rgb_array`` mode only."""
-        assert self.renderer is not None, 'goal_pixels needs render_mode="rgb_array"'
+        if self.renderer is None:
+            raise InvalidInputError('goal_pixels needs mode="rgb_array"')
         self._place(q, goal)
         self.renderer.enable_segmentation_rendering()
         try:

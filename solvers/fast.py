@@ -246,8 +246,12 @@ if nb is not None:
         ok, past = False, False
         for attempt in range(2):  # one call site of direction (each inlined copy compiles)
             locked = attempt == 1
+            # lock only from a direction that was formed: where B is undefined numpy's d is 0
+            # (nothing to lock), and this buffer still holds an earlier task's d
             if locked and not (
-                joint_limits and _lock(q, d, lower, upper, limited, lock_atol, push_rtol, cols)
+                ok
+                and joint_limits
+                and _lock(q, d, lower, upper, limited, lock_atol, push_rtol, cols)
             ):
                 break
             ok_now = direction(J, e, lam, meth, cols, locked, buffers, guards)
@@ -451,7 +455,7 @@ class Pace:
         }
         self.seen = {"serial": 0, "parallel": 0}
         self.calls = 0
-        self.best = "parallel"
+        self.best: str | None = None  # (the first decision counts as a change: no probe at once)
         self.interval = self.PROBE
         self.next_probe = self.PROBE
 

@@ -430,3 +430,18 @@ def test_restarts_try_the_nearest_start_first():
         dist = [float(np.linalg.norm(robot.fk(s) - goals[k])) for s in starts[k]]
         expect = sorted(range(6), key=lambda r: (dist[r], r))
         np.testing.assert_array_equal(ordered[k], starts[k][expect])
+
+
+@pytest.mark.parametrize("method", ["pinv", "mlm"])
+def test_an_undefined_direction_locks_nothing_whatever_the_buffers_hold(method: str):
+    """Where B is undefined before locking (the SCARA at q = 0: J's x row is zero, the quill at
+    its limit), the numpy loop locks nothing (its d is 0) and the task ends singular; the kernel
+    must too, also after another task left its direction in the reused work buffers."""
+    robot = load("scara")
+    q0, goal = np.zeros(robot.n), np.array([0.5, 0.9, 0.3])
+    ref = solve(robot, q0, goal, method, engine="numpy")
+    fresh = solve(robot, q0, goal, method, engine="numba")
+    solve(robot, [0.3, 0.9, 0.4, 0.0], [0.5, 0.5, 0.3], method, engine="numba", max_iter=1)
+    dirty = solve(robot, q0, goal, method, engine="numba")
+    assert ref.status == fresh.status == dirty.status == "singular"
+    assert ref.iterations == fresh.iterations == dirty.iterations

@@ -36,6 +36,19 @@ def test_train_reach_sac_writes_a_model_that_runs_on_its_env(tmp_path):
     action, _ = model.predict(obs, deterministic=True)
     assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1)
     assert env.unwrapped.tolerance == 0.25  # planar3's RL preset
+    table = tmp_path / "table.json"
+    evaluate = ["evaluate", "--robot", "planar3", "--episodes", "5", "--seed", "99"]
+    assert main([*evaluate, "--model", str(out / "model.zip"), "--json", str(table)]) == 0
+    doc = json.loads(table.read_text())
+    assert [r["policy"] for r in doc["rows"]][-1] == "agent (sac, task)"
+    assert doc["tolerance"] == 0.25 and doc["max_episode_steps"] == 50  # every row's settings
+    assert doc["agent"]["algo"] == "sac" and len(doc["rows"]) == 9
+
+
+def test_evaluate_agent_without_a_shipped_model_or_on_another_robot_is_refused(tmp_path, capsys):
+    """``--agent`` names the missing shipped model; a model of another robot is refused."""
+    assert main(["evaluate", "--robot", "scara", "--agent"]) == 2
+    assert "no shipped reach agent" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

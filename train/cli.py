@@ -20,6 +20,7 @@ from ..models import BACKENDS, DEFAULT_ROBOT, ROBOTS
 from . import __version__
 from .arguments import (
     finite_float,
+    model_file,
     model_path,
     nonnegative_int,
     plot_file,
@@ -192,6 +193,17 @@ def _add_evaluate(sub) -> None:
         metavar="DIR",
         help=f"record one episode per method into DIR{_DIR}; needs moviepy, and "
         "MUJOCO_GL=egl where there is no display",
+    )
+    agent = p.add_mutually_exclusive_group()
+    agent.add_argument(
+        "--model",
+        type=model_file,
+        default=None,
+        help="add an agent row: a train-reach model.zip (its config.json beside it); every row "
+        "then runs at the agent's tolerance and episode length",
+    )
+    agent.add_argument(
+        "--agent", action="store_true", help="add the shipped reach agent of --robot as a row"
     )
     p.set_defaults(func=_lazy("evaluate"))
 

@@ -31,7 +31,14 @@ from ..models import InvalidInputError
 from ..models.checks import check_int
 from .training import _tensorboard_dir, _versions
 
-__all__ = ["REACH_ALGOS", "ReachTrainConfig", "reach_env_kwargs", "train_reach"]
+__all__ = [
+    "REACH_ALGOS",
+    "ReachTrainConfig",
+    "load_reach_agent",
+    "reach_env_kwargs",
+    "shipped_reach_agent",
+    "train_reach",
+]
 
 #: The algorithms of ``train-reach`` (TQC from sb3-contrib).
 REACH_ALGOS = ("sac", "td3", "tqc", "ppo")
@@ -39,7 +46,7 @@ REACH_ALGOS = ("sac", "td3", "tqc", "ppo")
 #: Off-policy settings of the shipped runs (SB3 defaults except where noted).
 OFF_POLICY_KWARGS: dict[str, Any] = {
     "learning_starts": 1_000,  # SB3: 100; a few episodes of random actions first
-    "policy_kwargs": {"net_arch": [256, 256]},  # SB3's SAC default, written out
+    "policy_kwargs": {"net_arch": [256, 256]},  # SB3's SAC/TQC default (TD3's is [400, 300])
 }
 
 #: PPO settings (8 envs x 256 steps per update).
@@ -196,3 +203,40 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
     env.close()
     eval_env.close()
     return out / "model.zip"
+
+
+def shipped_reach_agent(robot: str) -> Path:
+    """Path of the reach agent shipped for ``robot`` (``train/models/reach-<robot>/model.zip``)."""
+    from importlib import resources
+
+    root = resources.files("jacobian_ik.train")
+    path = Path(str(root.joinpath("models").joinpath(f"reach-{robot}").joinpath("model.zip")))
+    if not path.is_file():
+        raise InvalidInputError(
+            f"no shipped reach agent for {robot!r} yet (looked at {path}); train one with "
+            "`jacobian-ik train-reach` and pass --model DIR/model.zip"
+        )
+    return path
+
+
+def load_reach_agent(path: str | Path) -> tuple[Any, dict[str, Any]]:
+    """A ``train-reach`` model and its ``config.json`` (next to it; needed: it holds the env)."""
+    from stable_baselines3 import PPO, SAC, TD3
+
+    path = Path(path)
+    config_file = path.parent / "config.json"
+    if not config_file.is_file():
+        raise InvalidInputError(
+            f"--model {path}: no config.json beside it (written by `jacobian-ik train-reach`)"
+        )
+    config = json.loads(config_file.read_text())
+    algo = config.get("algo")
+    if algo not in REACH_ALGOS or "control" not in config:
+        raise InvalidInputError(f"--model {path}: config.json is not a train-reach config")
+    if algo == "tqc":
+        from sb3_contrib import TQC
+
+        cls: Any = TQC
+    else:
+        cls = {"sac": SAC, "td3": TD3, "ppo": PPO}[algo]
+    return cls.load(str(path), device="cpu"), config

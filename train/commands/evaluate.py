@@ -8,6 +8,7 @@ import os
 import warnings
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 from ...envs import DEFAULTS, ENV_IDS, JacobianPolicy
 from ...envs.evaluate import POLICIES, EvalRow, evaluate
@@ -16,6 +17,17 @@ from ..arguments import gl_problem, require
 from ..tables import format_table, save_figure
 
 __all__ = ["evaluate_table", "run"]
+
+
+def _env_tolerance(robot: str, env_kwargs: dict[str, Any]) -> float:
+    """The success threshold the agent's env uses (a preset resolved to its number)."""
+    import gymnasium as gym
+
+    env = gym.make(ENV_IDS[robot], tolerance=env_kwargs["tolerance"])
+    try:
+        return float(env.unwrapped.tolerance)  # type: ignore[attr-defined]
+    finally:
+        env.close()
 
 
 def evaluate_table(rows: list[EvalRow]) -> str:
@@ -93,21 +105,61 @@ def _videos(robot: str, backend: str, seed: int, directory: str) -> None:
     print(f"videos written to {directory}")
 
 
+def _agent(args: argparse.Namespace) -> tuple[Any, dict[str, Any]] | None:
+    """The agent of ``--model`` or ``--agent`` (model, config), checked before any work."""
+    if args.model is None and not args.agent:
+        return None
+    require("stable_baselines3", "--model/--agent", "train")
+    from ..reach_training import load_reach_agent, shipped_reach_agent
+
+    path = args.model if args.model is not None else shipped_reach_agent(args.robot)
+    model, config = load_reach_agent(path)
+    if config["robot"] != args.robot:
+        raise InvalidInputError(
+            f"--model {path}: trained on {config['robot']!r}, not --robot {args.robot!r}"
+        )
+    return model, config
+
+
 def run(args: argparse.Namespace) -> int:
     """The ``evaluate`` subcommand: table, optional JSON, plot and videos. Returns 0."""
     if args.robot not in ENV_IDS:
         raise InvalidInputError(f"unknown robot {args.robot!r}; known: {', '.join(ENV_IDS)}")
     if args.video:
         _check_video(args.robot, args.backend)
+    agent = _agent(args)
+    d = DEFAULTS[args.robot]
+    settings: dict[str, Any] = {}
+    if agent is not None:
+        from ..reach_training import reach_env_kwargs
+
+        kw = reach_env_kwargs(agent[1])
+        settings = {"tolerance": kw["tolerance"], "max_episode_steps": kw["max_episode_steps"]}
     rows = [
-        evaluate(args.robot, m, a, int(args.episodes), int(args.seed), args.backend)
+        evaluate(args.robot, m, a, int(args.episodes), int(args.seed), args.backend, **settings)
         for m, a in POLICIES
     ]
-    d = DEFAULTS[args.robot]
+    tolerance, limit = d.tolerance, d.max_episode_steps
+    if agent is not None:
+        from ...envs.evaluate import evaluate_agent
+
+        model, config = agent
+        label = f"agent ({config['algo']}, {config['control']})"
+        rows.append(
+            evaluate_agent(
+                args.robot, model, label, kw, int(args.episodes), int(args.seed), args.backend
+            )
+        )
+        tolerance, limit = _env_tolerance(args.robot, kw), kw["max_episode_steps"]
     title = (
         f"{args.robot} ({args.backend}): {args.episodes} episodes, seed {args.seed}, "
-        f"step {d.step_size}, tolerance {d.tolerance}, limit {d.max_episode_steps} steps"
+        f"step {d.step_size}, tolerance {tolerance}, limit {limit} steps"
     )
+    if agent is not None:
+        title += (
+            " (every row at the agent's tolerance and episode length; the scripted policies in "
+            f"joint control, the agent in {kw['control']} control)"
+        )
     print(title)
     print(evaluate_table(rows))
     if args.json_path:
@@ -117,6 +169,9 @@ def run(args: argparse.Namespace) -> int:
             "episodes": args.episodes,
             "seed": args.seed,
             "defaults": asdict(d),
+            "tolerance": tolerance,
+            "max_episode_steps": limit,
+            "agent": None if agent is None else agent[1],
             "rows": [asdict(r) for r in rows],
         }
         Path(args.json_path).write_text(json.dumps(payload, indent=2))
