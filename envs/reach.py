@@ -34,7 +34,7 @@ from .validation import (
     real_array,
 )
 
-__all__ = ["CONTROLS", "ENGINES", "RESET_OPTIONS", "TOLERANCES", "ReachEnv"]
+__all__ = ["CONTROLS", "ENGINES", "RESET_OPTIONS", "TOLERANCES", "ReachEnv", "resolve_tolerance"]
 
 #: Implementations of the step: ``auto`` uses the compiled one where it applies.
 ENGINES = ("auto", "numpy", "numba")
@@ -359,6 +359,12 @@ class ReachEnv(TrailRendering, gym.Env):
 def check_controller(controller: object) -> str:
     """A method name of :data:`jacobian_ik.solvers.METHODS` for ``controller``."""
     return check_choice("controller", controller, tuple(METHODS))
+
+
+def resolve_tolerance(robot: str, tolerance: object) -> float:
+    """The success threshold a reach env of ``robot`` uses for ``tolerance`` (None, ``"ik"``,
+    ``"rl"`` or a positive number)."""
+    return _tolerance(reach_defaults(robot), tolerance)
 
 
 def _tolerance(defaults: Any, tolerance: object) -> float:

@@ -21,6 +21,10 @@ FRAME_SAMPLES = 4000
 #: Margin around the framed workspace (1 = the workspace touches the frame's edges).
 FRAME_MARGIN = 1.08
 
+#: The workspace box of each (scene file, site), measured once per process (4000 kinematics
+#: calls, ~0.2 s: every renderer of a robot frames the same box).
+_WORKSPACES: dict[tuple[str, int], tuple[np.ndarray, np.ndarray]] = {}
+
 
 def has_display() -> bool:
     """True when an X11 or Wayland display is available for the MuJoCo viewer."""
@@ -83,10 +87,7 @@ class ReachRenderer:
         field of view. Goals are forward kinematics of configurations within the limits, so
         they lie in the framed region.
         """
-        rng = np.random.default_rng(0)
-        qs = self.robot.random_q(rng, FRAME_SAMPLES)
-        pts = np.array([self._site_pos(q) for q in qs])
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        lo, hi = self._workspace_box()
         cam = mujoco.MjvCamera()
         mujoco.mjv_defaultFreeCamera(self.model, cam)
         cam.lookat[:] = 0.5 * (lo + hi)
@@ -101,6 +102,16 @@ class ReachRenderer:
             radius = float(np.linalg.norm(extent))
             cam.distance = FRAME_MARGIN * radius / np.sin(half_fov)
         return cam
+
+    def _workspace_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """Low and high corners of the site's positions over ``FRAME_SAMPLES`` configurations
+        uniform within the limits (seed 0), cached per scene and site."""
+        key = (str(self.robot.spec.xml_path(scene=True)), self.site)
+        if key not in _WORKSPACES:
+            qs = self.robot.random_q(np.random.default_rng(0), FRAME_SAMPLES)
+            pts = np.array([self._site_pos(q) for q in qs])
+            _WORKSPACES[key] = (pts.min(axis=0), pts.max(axis=0))
+        return _WORKSPACES[key]
 
     def goal_pixels(self, q: np.ndarray, goal: np.ndarray) -> int:
         """Pixels of the frame that show the goal marker (MuJoCo's segmentation rendering:

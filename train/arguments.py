@@ -103,12 +103,9 @@ def positive_float(text: str) -> float:
     return value
 
 
-def tolerance_arg(text: str) -> str:
-    """A reach tolerance: ``rl``, ``ik`` or a positive finite number (kept as text)."""
-    if text in ("rl", "ik"):
-        return text
-    positive_float(text)
-    return text
+def tolerance_arg(text: str) -> str | float:
+    """A reach tolerance: ``rl``, ``ik`` or a positive finite number."""
+    return text if text in ("rl", "ik") else positive_float(text)
 
 
 def _check_writable_dir(directory: Path, what: str) -> None:

@@ -29,7 +29,7 @@ from typing import Any
 from ..envs import ENV_IDS
 from ..models import InvalidInputError
 from ..models.checks import check_int
-from .training import _tensorboard_dir, _versions
+from .training import _tensorboard_dir, _versions, algo_class
 
 __all__ = [
     "REACH_ALGOS",
@@ -120,16 +120,9 @@ def _check(config: ReachTrainConfig) -> None:
 
 def _algo(config: ReachTrainConfig) -> tuple[Any, dict[str, Any]]:
     """The algorithm class and its keyword arguments (HER's replay buffer where asked)."""
-    from stable_baselines3 import PPO, SAC, TD3
-
+    cls = algo_class(config.algo)
     if config.algo == "ppo":  # (copies: SB3 writes into policy_kwargs)
-        return PPO, copy.deepcopy({**PPO_KWARGS, **config.algo_kwargs})
-    if config.algo == "tqc":
-        from sb3_contrib import TQC
-
-        cls: Any = TQC
-    else:
-        cls = SAC if config.algo == "sac" else TD3
+        return cls, copy.deepcopy({**PPO_KWARGS, **config.algo_kwargs})
     kwargs = copy.deepcopy({**OFF_POLICY_KWARGS, **config.algo_kwargs})
     if config.her:
         from stable_baselines3 import HerReplayBuffer
@@ -220,8 +213,9 @@ def shipped_reach_agent(robot: str) -> Path:
 
 
 def load_reach_agent(path: str | Path) -> tuple[Any, dict[str, Any]]:
-    """A ``train-reach`` model and its ``config.json`` (next to it; needed: it holds the env)."""
-    from stable_baselines3 import PPO, SAC, TD3
+    """A ``train-reach`` model and its ``config.json`` (next to it; needed: it holds the env),
+    loaded by :func:`jacobian_ik.train.selector.load_model`."""
+    from .selector import load_model
 
     path = Path(path)
     config_file = path.parent / "config.json"
@@ -230,13 +224,6 @@ def load_reach_agent(path: str | Path) -> tuple[Any, dict[str, Any]]:
             f"--model {path}: no config.json beside it (written by `jacobian-ik train-reach`)"
         )
     config = json.loads(config_file.read_text())
-    algo = config.get("algo")
-    if algo not in REACH_ALGOS or "control" not in config:
+    if config.get("algo") not in REACH_ALGOS or "control" not in config:
         raise InvalidInputError(f"--model {path}: config.json is not a train-reach config")
-    if algo == "tqc":
-        from sb3_contrib import TQC
-
-        cls: Any = TQC
-    else:
-        cls = {"sac": SAC, "td3": TD3, "ppo": PPO}[algo]
-    return cls.load(str(path), device="cpu"), config
+    return load_model(path)

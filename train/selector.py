@@ -213,7 +213,7 @@ def shipped_model(robot: str) -> Path:
 
 def load_model(path: str | Path) -> tuple[Any, dict[str, Any]]:
     """An SB3 model and its training config (``config.json`` next to it, if present)."""
-    from stable_baselines3 import DQN, PPO
+    from .training import algo_class
 
     path = Path(path)
     if not path.is_file():
@@ -221,9 +221,10 @@ def load_model(path: str | Path) -> tuple[Any, dict[str, Any]]:
     config_path = path.with_name("config.json")
     config = json.loads(config_path.read_text()) if config_path.is_file() else {}
     algo = config.get("algo", "ppo")
-    cls: Any = {"ppo": PPO, "dqn": DQN}.get(algo)
-    if cls is None:
-        raise InvalidInputError(f"unknown algo {algo!r} in {config_path}")
+    try:
+        cls = algo_class(algo)
+    except InvalidInputError:
+        raise InvalidInputError(f"unknown algo {algo!r} in {config_path}") from None
     return cls.load(str(path), device="cpu"), config
 
 

@@ -28,7 +28,7 @@ from ..envs import SELECT_IDS
 from ..models import InvalidInputError
 from ..models.checks import check_int
 
-__all__ = ["ALGOS", "VEC_ENVS", "TrainConfig", "train"]
+__all__ = ["ALGOS", "VEC_ENVS", "TrainConfig", "algo_class", "train"]
 
 ALGOS = ("ppo", "dqn")
 
@@ -73,6 +73,22 @@ class TrainConfig:
     command: str = ""
     seconds: float = 0.0
     versions: dict[str, str] = field(default_factory=dict)
+
+
+def algo_class(algo: str) -> Any:
+    """The SB3 (or sb3-contrib, for TQC) class of an algorithm name of ``train`` or
+    ``train-reach``; InvalidInputError for another name."""
+    import stable_baselines3 as sb3
+
+    if algo == "tqc":
+        from sb3_contrib import TQC
+
+        return TQC
+    classes = {"ppo": sb3.PPO, "dqn": sb3.DQN, "sac": sb3.SAC, "td3": sb3.TD3}
+    if algo not in classes:
+        known = ", ".join([*classes, "tqc"])
+        raise InvalidInputError(f"unknown algo {algo!r}; known: {known}")
+    return classes[algo]
 
 
 def _versions() -> dict[str, str]:
@@ -162,7 +178,6 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
     ``evaluate-selector`` start at seed 1 000 000, so validation and test never share tasks.
     """
     import torch
-    from stable_baselines3 import DQN, PPO
     from stable_baselines3.common.env_util import make_vec_env
 
     from .vec_env import make_vec
@@ -177,7 +192,7 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
     env = maker(env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=kwargs)
     eval_env = maker(env_id, n_envs=1, seed=config.seed + 10_000, env_kwargs=kwargs)
     config.algo_kwargs = _algo_kwargs(config)
-    cls = PPO if config.algo == "ppo" else DQN
+    cls = algo_class(config.algo)
     model = cls(
         "MlpPolicy",
         env,

@@ -12,22 +12,12 @@ from typing import Any
 
 from ...envs import DEFAULTS, ENV_IDS, JacobianPolicy
 from ...envs.evaluate import POLICIES, EvalRow, evaluate
+from ...envs.reach import resolve_tolerance
 from ...models import InvalidInputError
 from ..arguments import gl_problem, require
 from ..tables import format_table, save_figure
 
 __all__ = ["evaluate_table", "run"]
-
-
-def _env_tolerance(robot: str, env_kwargs: dict[str, Any]) -> float:
-    """The success threshold the agent's env uses (a preset resolved to its number)."""
-    import gymnasium as gym
-
-    env = gym.make(ENV_IDS[robot], tolerance=env_kwargs["tolerance"])
-    try:
-        return float(env.unwrapped.tolerance)  # type: ignore[attr-defined]
-    finally:
-        env.close()
 
 
 def evaluate_table(rows: list[EvalRow]) -> str:
@@ -150,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
                 args.robot, model, label, kw, int(args.episodes), int(args.seed), args.backend
             )
         )
-        tolerance, limit = _env_tolerance(args.robot, kw), kw["max_episode_steps"]
+        tolerance, limit = resolve_tolerance(args.robot, kw["tolerance"]), kw["max_episode_steps"]
     title = (
         f"{args.robot} ({args.backend}): {args.episodes} episodes, seed {args.seed}, "
         f"step {d.step_size}, tolerance {tolerance}, limit {limit} steps"

@@ -30,10 +30,6 @@ def command_line(config: ReachTrainConfig, out: str) -> str:
     return " ".join(parts)
 
 
-def _tolerance(text: str) -> str | float:
-    return text if text in ("rl", "ik") else float(text)
-
-
 def run(args: argparse.Namespace) -> int:
     """The ``train-reach`` subcommand. Returns 0."""
     import gymnasium as gym
@@ -47,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
         her=bool(args.her),
         control=args.control,
         controller=args.controller,
-        tolerance=_tolerance(args.tolerance),
+        tolerance=args.tolerance,
         max_episode_steps=int(args.episode_steps),
         timesteps=int(args.timesteps),
         seed=int(args.seed),
