@@ -16,7 +16,7 @@ from .defaults import DEFAULTS
 from .policy import JacobianPolicy
 from .vector import ReachVectorEnv
 
-__all__ = ["POLICIES", "EvalRow", "evaluate", "evaluate_agent"]
+__all__ = ["POLICIES", "EvalRow", "agent_episodes", "evaluate"]
 
 #: The scripted policies compared: (method, alpha). The approximations use alpha_1 = 2 / tr M of
 #: eq 21, the pessimistic value that keeps B positive semi-definite (a descent direction); with
@@ -75,7 +75,7 @@ def evaluate(
     return _run(env, lambda obs: policy.predict(obs)[0], policy.label, episodes, seed, limit)
 
 
-def evaluate_agent(
+def agent_episodes(
     robot: str,
     model: Any,
     label: str,
@@ -83,9 +83,11 @@ def evaluate_agent(
     episodes: int = 200,
     seed: int = 0,
     backend: str = "analytic",
-) -> EvalRow:
-    """Run ``episodes`` episodes with a trained SB3 ``model`` (deterministic actions) on the
-    env it was trained on (``env_kwargs``: control, tolerance, episode length, ...)."""
+) -> tuple[EvalRow, np.ndarray]:
+    """Run ``episodes`` episodes with a trained agent (an SB3 model or a
+    :class:`jacobian_ik.train.reach_training.ReachAgent`; deterministic actions) on the env it
+    was trained on (``env_kwargs``: control, tolerance, episode length, ...): its row, and the
+    success of each episode ``(episodes,)`` bool (for intervals over goals)."""
     kwargs = dict(env_kwargs)
     limit = int(kwargs.pop("max_episode_steps", DEFAULTS[robot].max_episode_steps))
     env = ReachVectorEnv(episodes, max_episode_steps=limit, robot=robot, backend=backend, **kwargs)
@@ -93,7 +95,7 @@ def evaluate_agent(
     def act(obs: Any) -> np.ndarray:
         return model.predict(obs, deterministic=True)[0]
 
-    return _run(env, act, label, episodes, seed, limit)
+    return _episodes(env, act, label, episodes, seed, limit)
 
 
 def _run(
@@ -101,6 +103,15 @@ def _run(
     limit: int,
 ) -> EvalRow:  # fmt: skip
     """The episodes of ``env`` (task ``i`` from seed ``seed + i``) under ``act``, one row."""
+    return _episodes(env, act, label, episodes, seed, limit)[0]
+
+
+def _episodes(
+    env: ReachVectorEnv, act: Callable[[Any], np.ndarray], label: str, episodes: int, seed: int,
+    limit: int,
+) -> tuple[EvalRow, np.ndarray]:  # fmt: skip
+    """The episodes of ``env`` (task ``i`` from seed ``seed + i``) under ``act``: one row and
+    the success of each episode."""
     obs, info = env.reset(seed=seed)
     steps = np.zeros(episodes, dtype=int)
     success = np.zeros(episodes, dtype=bool)
@@ -120,7 +131,7 @@ def _run(
             break
     seconds = time.perf_counter() - start
     ok = steps[success]
-    return EvalRow(
+    row = EvalRow(
         policy=label,
         success=float(success.mean()),
         mean_steps=float(ok.mean()) if ok.size else float("nan"),
@@ -128,3 +139,4 @@ def _run(
         final_distance=float(final.mean()),
         us_per_step=1e6 * seconds / max(vector_steps * episodes, 1),
     )
+    return row, success

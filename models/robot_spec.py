@@ -59,6 +59,10 @@ class ReachDefaults:
         rl_tolerance: ``tolerance="rl"``: the success threshold for RL, about the reach of one
             action (as Fetch's and panda-gym's 5 cm at 5 cm per step) [task units] (None: no
             RL preset).
+        rl_episode_steps: The episode length of the RL baselines (``jacobian-ik train-reach``'s
+            default ``--episode-steps``): long enough for the scripted straight-line task policy
+            to reach >= 97 % of goals at ``rl_tolerance`` (measured in the README), short as
+            Fetch's and panda-gym's 50 steps where that suffices (None: 50).
     """
 
     step_size: float
@@ -69,6 +73,7 @@ class ReachDefaults:
     workspace: float
     task_step: tuple[float, ...] | None = None
     rl_tolerance: float | None = None
+    rl_episode_steps: int | None = None
 
 
 @dataclass(frozen=True)

@@ -48,6 +48,40 @@ def test_every_help_exits_zero(capsys, command: str | None) -> None:
     assert capsys.readouterr().out.startswith(f"usage: jacobian-ik {command or ''}".rstrip())
 
 
+@pytest.mark.parametrize("command", _subcommands())
+def test_every_help_shows_every_default(capsys, command: str) -> None:
+    """Every option with a default other than None (flags aside) shows it in ``--help``: its
+    value (argparse's ``(default: X)``) or the help's own words about it."""
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert main([command, "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for action in sub.choices[command]._actions:
+        if action.nargs == 0 or action.default in (None, argparse.SUPPRESS):
+            continue
+        shown = f"(default: {action.default})"
+        assert shown in text or "default" in (action.help or ""), (command, action.dest)
+
+
+def test_methods_lists_every_method_with_formula_17(capsys) -> None:
+    """``jacobian-ik methods --m 4`` has one row per solver method; pinv's cost is formula 17
+    (eq 17, Table 1) evaluated here by hand at m = 4."""
+    from math import factorial
+
+    from jacobian_ik.solvers import METHODS
+
+    assert main(["methods", "--m", "4"]) == 0
+    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()[3:]}
+    assert list(rows) == list(METHODS)
+    m = 4
+    adds = factorial(m + 1) // 2 - m * (m + 1) // 2 + factorial(m) - 1
+    muls = factorial(m + 1) * (m - 2) // 2 + m * (m + 1) // 2 + factorial(m) * (m - 1)
+    assert rows["pinv"][-4:-1] == [str(adds), str(muls), "eq"]
+    assert rows["mlm"][-4:-2] == ["0", "4"]  # diag(M)^-1 e: m divisions counted as products
+    # (alpha, damping) columns, counted from the end: "... alpha damping adds muls <source>"
+    assert rows["levenberg"][-5:-3] == ["no", "yes"]  # source "counted": one word
+    assert rows["approx1"][-6:-4] == ["yes", "no"]  # source "eq 17": two words
+
+
 def test_robot_choices_are_the_registry() -> None:
     """Every robot argument of every subcommand accepts exactly the registered robots."""
     parser = build_parser()

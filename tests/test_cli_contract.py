@@ -330,3 +330,49 @@ def test_fk_runs_exactly_when_every_joint_value_is_finite(q) -> None:
         assert (code, err) == (0, "") and out.startswith("planar3")
     else:
         assert (code, out, len(err.splitlines())) == (2, "", 1) and "finite" in err
+
+
+def _stderr_on_a_terminal(argv: list[str], cwd: Path) -> tuple[int, str]:
+    """Run the CLI with stderr on a pseudo-terminal (stdout a pipe); its exit code and what
+    the terminal received."""
+    import fcntl
+    import pty
+    import select
+    import struct
+    import termios
+
+    master, slave = pty.openpty()  # 80 x 24, as a terminal window (a new pty is 0 x 0)
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))
+    script = "import sys\nfrom jacobian_ik.train.cli import main\nsys.exit(main(sys.argv[1:]))"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script, *argv], cwd=cwd, stdout=subprocess.PIPE, stderr=slave
+    )
+    os.close(slave)
+    seen = b""
+    while True:
+        ready, _, _ = select.select([master], [], [], 0.2)
+        if ready:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:  # the child closed the terminal
+                break
+            if not chunk:
+                break
+            seen += chunk
+        elif proc.poll() is not None:
+            break
+    proc.stdout.read()
+    code = proc.wait(timeout=120)
+    os.close(master)
+    return code, seen.decode(errors="replace")
+
+
+def test_progress_bars_show_on_a_terminal_and_stay_silent_in_a_pipe(tmp_path) -> None:
+    """``reproduce`` draws its progress bar (tqdm) when stderr is a terminal, and writes
+    nothing to stderr when it is a pipe (logs and CI stay clean)."""
+    argv = ["reproduce", "--table", "1", "--table", "2", "--no-figures"]
+    code, terminal = _stderr_on_a_terminal(argv, tmp_path)
+    assert code == 0 and "reproduce" in terminal and "part" in terminal
+    piped = _cli(argv, tmp_path)
+    assert piped.returncode == 0 and piped.stderr == ""
+    assert "Table 2" in piped.stdout

@@ -41,8 +41,34 @@ def test_train_reach_sac_writes_a_model_that_runs_on_its_env(tmp_path):
     assert main([*evaluate, "--model", str(out / "model.zip"), "--json", str(table)]) == 0
     doc = json.loads(table.read_text())
     assert [r["policy"] for r in doc["rows"]][-1] == "agent (sac, task)"
-    assert doc["tolerance"] == 0.25 and doc["max_episode_steps"] == 50  # every row's settings
+    assert doc["tolerance"] == 0.25 and doc["max_episode_steps"] == 100  # planar3's RL preset
     assert doc["agent"]["algo"] == "sac" and len(doc["rows"]) == 9
+
+
+def test_the_agent_applies_the_saved_observation_normalizer(tmp_path):
+    """train-reach normalises observations (VecNormalize) and saves the statistics beside the
+    model; the loaded agent acts on raw observations exactly as the model on normalised ones.
+    Without the statistics the model is refused (it would act on the wrong inputs)."""
+    import pickle
+
+    from jacobian_ik.models import InvalidInputError
+    from jacobian_ik.train.reach_training import load_reach_agent
+
+    out = tmp_path / "run"
+    args = ["train-reach", "--robot", "scara", "--timesteps", "400", "--eval-freq", "200"]
+    assert main([*args, "--eval-episodes", "2", "--out", str(out), "--no-progress"]) == 0
+    agent, config = load_reach_agent(out / "model.zip")
+    assert config["normalize"] and config["max_episode_steps"] == 50
+    with (out / "vecnormalize.pkl").open("rb") as f:
+        stats = pickle.load(f)
+    obs = gym.make(ENV_IDS["scara"], **reach_env_kwargs(config)).reset(seed=5)[0]
+    by_hand = (obs - stats.obs_rms.mean) / np.sqrt(stats.obs_rms.var + stats.epsilon)
+    expected = agent.model.predict(np.clip(by_hand, -10, 10), deterministic=True)[0]
+    assert np.allclose(agent.predict(obs)[0], expected)
+    assert not np.allclose(stats.obs_rms.mean, 0.0)  # statistics were gathered
+    (out / "vecnormalize.pkl").unlink()
+    with pytest.raises(InvalidInputError, match=r"vecnormalize\.pkl"):
+        load_reach_agent(out / "model.zip")
 
 
 def test_evaluate_agent_without_a_shipped_model_or_on_another_robot_is_refused(tmp_path, capsys):

@@ -96,8 +96,22 @@ def _lazy(module: str, attr: str = "run") -> Callable[[argparse.Namespace], int]
     return handler
 
 
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's default in its help, as ``(default: X)``, except where there is nothing
+    to show: flags, ``None`` defaults (their help says what happens) and help that already
+    states its default."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if action.nargs == 0 or action.default is None or "default" in text:
+            return text
+        return super()._get_help_string(action) or text
+
+
 def _add_parser(sub, name: str, **kwargs) -> argparse.ArgumentParser:
-    """A subcommand parser; ``--debug`` is accepted after the command too."""
+    """A subcommand parser (defaults shown in ``--help``); ``--debug`` is accepted after the
+    command too."""
+    kwargs.setdefault("formatter_class", _Formatter)
     p = sub.add_parser(name, **kwargs)
     p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=_DEBUG_HELP)
     return p
@@ -131,6 +145,11 @@ def _add_seed(p: argparse.ArgumentParser, default: int, what: str) -> None:
 def _add_kinematics(sub) -> None:
     p = _add_parser(sub, "models", help="list the robots")
     p.set_defaults(func=_lazy("models", "run_models"))
+    p = _add_parser(
+        sub, "methods", help="list the Jacobian methods (solve()'s names, Table 1 cost)"
+    )
+    p.add_argument("--m", type=positive_int, default=3, help="task dimension of the cost")
+    p.set_defaults(func=_lazy("methods"))
     p = _add_parser(sub, "fk", help="forward kinematics at a configuration")
     _add_robot_q(p)
     p.set_defaults(func=_lazy("models", "run_fk"))
@@ -213,8 +232,8 @@ def _add_train(sub) -> None:
         sub, "train", help="train a method selector (SB3) on jacobian_ik/MethodSelect-*"
     )
     _add_robot_option(p)
-    p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"))
-    p.add_argument("--timesteps", type=positive_int, default=300_000, help="(>= 1)")
+    p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"), help="SB3 algorithm")
+    p.add_argument("--timesteps", type=positive_int, default=300_000, help="training steps (>= 1)")
     _add_seed(p, 0, "seed of the agent and the training tasks")
     p.add_argument(
         "--out",
@@ -226,9 +245,19 @@ def _add_train(sub) -> None:
     p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs (>= 1)")
     p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
     p.add_argument("--eval-episodes", type=positive_int, default=100, help="validation episodes")
-    p.add_argument("--cost", default="iterations", choices=("iterations", "flops"))
+    p.add_argument(
+        "--cost",
+        default="iterations",
+        choices=("iterations", "flops"),
+        help="the reward's cost per decision",
+    )
     p.add_argument("--methods", default=None, help="action set, e.g. transpose,mlm (default)")
-    p.add_argument("--step", type=positive_float, default=None, help="task-space step bound h")
+    p.add_argument(
+        "--step",
+        type=positive_float,
+        default=None,
+        help="task-space step bound h (default: the robot's SelectDefaults.step)",
+    )
     p.add_argument(
         "--vec-env",
         default="native",
@@ -244,10 +273,11 @@ def _add_train_reach(sub) -> None:
         sub,
         "train-reach",
         help="train an RL agent (SB3/sb3-contrib) on jacobian_ik/Reach-*",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     _add_robot_option(p)
-    p.add_argument("--algo", default="sac", choices=("sac", "td3", "tqc", "ppo"))
+    p.add_argument(
+        "--algo", default="sac", choices=("sac", "td3", "tqc", "ppo"), help="SB3 / sb3-contrib"
+    )
     p.add_argument("--her", action="store_true", help="goal-conditioned, HER, sparse reward")
     p.add_argument("--control", default="task", choices=("task", "joint"), help="action space")
     p.add_argument(
@@ -261,7 +291,13 @@ def _add_train_reach(sub) -> None:
         default="rl",
         help="success threshold: rl (about one action's reach), ik (IK precision) or a number",
     )
-    p.add_argument("--episode-steps", type=positive_int, default=50, help="episode length")
+    p.add_argument(
+        "--episode-steps",
+        type=positive_int,
+        default=None,
+        help="episode length (default: the robot's RL preset: planar3 100, planar4 100, scara 50, "
+        "puma 50)",
+    )
     p.add_argument("--timesteps", type=positive_int, default=50_000, help="training steps")
     _add_seed(p, 0, "seed of the agent and the training goals")
     p.add_argument(
@@ -349,7 +385,7 @@ def _add_sweep(sub) -> None:
     p.add_argument(
         "--cpus-per-trial", type=positive_float, default=1.0, help="CPUs per trial (default 1)"
     )
-    p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"))
+    p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"), help="SB3 algorithm")
     p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs per trial")
     p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
     p.add_argument("--eval-episodes", type=positive_int, default=200, help="validation episodes")

@@ -3,17 +3,20 @@
 Stable-Baselines3's SAC (default), TD3 and PPO, and sb3-contrib's TQC, on
 ``jacobian_ik/Reach-<Robot>-v0`` with the options an RL user wants: task-space control (the
 action a task displacement, mapped to joints by a Jacobian method; see
-:class:`jacobian_ik.envs.ReachEnv`), the RL tolerance preset, 50-step episodes (as Fetch and
-panda-gym), and optionally HER (goal-conditioned observations, SB3's ``HerReplayBuffer``, sparse
-reward). SB3's own pieces do the rest: ``Monitor``, ``EvalCallback`` (validation on separately
-seeded goals, keeps the best model), TensorBoard logging and the progress bar. ``torch`` runs
-single-threaded, as for the selector (:mod:`jacobian_ik.train.training`).
+:class:`jacobian_ik.envs.ReachEnv`), the RL tolerance preset, the robot's RL episode length
+(``ReachDefaults.rl_episode_steps``), and optionally HER (goal-conditioned observations, SB3's
+``HerReplayBuffer``, sparse reward). Observations (and the dense reward) are normalised by SB3's
+``VecNormalize``, as rl-zoo3 does for the Fetch and Panda reach tasks. SB3's own pieces do the
+rest: ``Monitor``, ``EvalCallback`` (validation on separately seeded goals, keeps the best
+model), TensorBoard logging and the progress bar. ``torch`` runs single-threaded, as for the
+selector (:mod:`jacobian_ik.train.training`).
 
 The output directory holds ``model.zip`` (the checkpoint with the best validation return,
-as SB3's ``EvalCallback`` keeps it),
-``final_model.zip``, ``config.json`` (the env settings and everything needed to repeat the run;
-``jacobian-ik evaluate --model`` reads it), ``evaluations.npz`` (SB3's validation record: steps,
-returns, successes) and ``tb/``.
+as SB3's ``EvalCallback`` keeps it) and ``vecnormalize.pkl`` (the normalisation statistics of
+that moment), ``final_model.zip`` and ``final_vecnormalize.pkl``, ``config.json`` (the env
+settings and everything needed to repeat the run; ``jacobian-ik evaluate --model`` reads it),
+``evaluations.npz`` (SB3's validation record: steps, returns, successes) and ``tb/``.
+:func:`load_reach_agent` returns a :class:`ReachAgent` that takes raw observations.
 """
 
 from __future__ import annotations
@@ -26,15 +29,21 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..envs import ENV_IDS
+import numpy as np
+
+from ..envs import DEFAULTS, ENV_IDS
 from ..models import InvalidInputError
 from ..models.checks import check_int
 from .training import _tensorboard_dir, _versions, algo_class
 
 __all__ = [
+    "N_ENVS",
     "REACH_ALGOS",
+    "ReachAgent",
     "ReachTrainConfig",
+    "episode_steps",
     "load_reach_agent",
+    "normalizer_path",
     "reach_env_kwargs",
     "shipped_reach_agent",
     "train_reach",
@@ -43,11 +52,22 @@ __all__ = [
 #: The algorithms of ``train-reach`` (TQC from sb3-contrib).
 REACH_ALGOS = ("sac", "td3", "tqc", "ppo")
 
-#: Off-policy settings of the shipped runs (SB3 defaults except where noted).
+#: Off-policy settings (SAC, TD3, TQC), chosen on validation goals of training seed 0 (README,
+#: "Reach baselines"): rl-zoo3's FetchReach settings (learning rate 1e-3, batch 256, a 64 x 64
+#: network) except gamma 0.8 (FetchReach: 0.95): with the dense distance reward the greedy step
+#: is nearly optimal, and a short horizon learns it several times faster (SCARA, 40 k steps:
+#: 100 % validation success at 0.8, 10 % at 0.98). Four envs per gradient step so that a 50 k-step
+#: run takes about two minutes here.
 OFF_POLICY_KWARGS: dict[str, Any] = {
     "learning_starts": 1_000,  # SB3: 100; a few episodes of random actions first
-    "policy_kwargs": {"net_arch": [256, 256]},  # SB3's SAC/TQC default (TD3's is [400, 300])
+    "learning_rate": 1e-3,
+    "gamma": 0.8,
+    "batch_size": 256,
+    "policy_kwargs": {"net_arch": [64, 64]},
 }
+
+#: Training envs per algorithm (one gradient step per vector step for the off-policy ones).
+N_ENVS = {"sac": 4, "td3": 4, "tqc": 4, "ppo": 8}
 
 #: PPO settings (8 envs x 256 steps per update).
 PPO_KWARGS: dict[str, Any] = {"n_steps": 256, "batch_size": 256, "policy_kwargs": {}}
@@ -64,12 +84,18 @@ class ReachTrainConfig:
         control: ``"task"`` (default) or ``"joint"``.
         controller: The Jacobian method of task control.
         tolerance: ``"rl"`` (default), ``"ik"`` or a number.
-        max_episode_steps: Episode length (TimeLimit).
+        max_episode_steps: Episode length (TimeLimit); None: the robot's
+            ``rl_episode_steps`` (:func:`episode_steps`).
         reward_type: ``"dense"`` (default without HER) or ``"sparse"`` (the default with HER).
         timesteps: Environment steps of training.
         seed: Seed of the agent and of the training goals (validation: ``seed + 10_000``).
         eval_freq: Validate every this many steps.
         eval_episodes: Validation episodes.
+        normalize: Normalise observations (and the dense reward) with SB3's ``VecNormalize``,
+            as rl-zoo3 does for the Fetch and Panda reach tasks; its statistics are saved as
+            ``vecnormalize.pkl`` beside ``model.zip`` (``final_vecnormalize.pkl`` beside
+            ``final_model.zip``) and :func:`load_reach_agent` applies them.
+        n_envs: Training envs (None: :data:`N_ENVS` of the algorithm).
     """
 
     robot: str
@@ -78,16 +104,27 @@ class ReachTrainConfig:
     control: str = "task"
     controller: str = "levenberg"
     tolerance: str | float = "rl"
-    max_episode_steps: int = 50
+    max_episode_steps: int | None = None
     reward_type: str | None = None
     timesteps: int = 50_000
     seed: int = 0
     eval_freq: int = 5_000
     eval_episodes: int = 50
+    normalize: bool = True
+    n_envs: int | None = None
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     command: str = ""
     seconds: float = 0.0
     versions: dict[str, str] = field(default_factory=dict)
+
+
+def episode_steps(robot: str, value: int | None) -> int:
+    """``value``, or the robot's RL episode length (``DEFAULTS[robot].rl_episode_steps``;
+    50 where it has none)."""
+    if value is not None:
+        return int(value)
+    preset = DEFAULTS[robot].rl_episode_steps if robot in DEFAULTS else None
+    return 50 if preset is None else int(preset)
 
 
 def reach_env_kwargs(config: ReachTrainConfig | dict[str, Any]) -> dict[str, Any]:
@@ -100,7 +137,7 @@ def reach_env_kwargs(config: ReachTrainConfig | dict[str, Any]) -> dict[str, Any
         "tolerance": c["tolerance"],
         "reward_type": reward,
         "goal_conditioned": bool(c.get("her")),
-        "max_episode_steps": int(c["max_episode_steps"]),
+        "max_episode_steps": episode_steps(c["robot"], c.get("max_episode_steps")),
     }
 
 
@@ -113,9 +150,13 @@ def _check(config: ReachTrainConfig) -> None:
         raise InvalidInputError(f"unknown algo {config.algo!r}; known: {known}")
     if config.her and config.algo == "ppo":
         raise InvalidInputError("--her needs an off-policy algorithm (sac, td3, tqc), not ppo")
-    for name in ("timesteps", "eval_freq", "eval_episodes", "max_episode_steps"):
+    for name in ("timesteps", "eval_freq", "eval_episodes"):
         check_int(name, getattr(config, name), 1)
-    check_int("seed", config.seed, 0, 2**32 - 1 - 10_000 - 8)
+    if config.max_episode_steps is not None:
+        check_int("max_episode_steps", config.max_episode_steps, 1)
+    check_int("seed", config.seed, 0, 2**32 - 1 - 10_000 - 64)
+    if config.n_envs is not None:
+        check_int("n_envs", config.n_envs, 1, 64)
 
 
 def _algo(config: ReachTrainConfig) -> tuple[Any, dict[str, Any]]:
@@ -132,15 +173,42 @@ def _algo(config: ReachTrainConfig) -> tuple[Any, dict[str, Any]]:
     return cls, kwargs
 
 
-def _envs(config: ReachTrainConfig) -> tuple[Any, Any]:
-    """The training env (8 for PPO) and the validation env (seeded ``seed + 10_000``)."""
+def _envs(config: ReachTrainConfig, gamma: float) -> tuple[Any, Any]:
+    """The training envs (:data:`N_ENVS`) and the validation env (seeded ``seed + 10_000``),
+    both behind ``VecNormalize`` when ``config.normalize`` (validation: frozen statistics,
+    synchronised from training by ``EvalCallback``, raw rewards)."""
     from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
 
     env_id, kwargs = ENV_IDS[config.robot], reach_env_kwargs(config)
-    n_envs = 8 if config.algo == "ppo" else 1
+    n_envs = config.n_envs or N_ENVS[config.algo]
     env = make_vec_env(env_id, n_envs=n_envs, seed=config.seed, env_kwargs=kwargs)
     eval_env = make_vec_env(env_id, n_envs=1, seed=config.seed + 10_000, env_kwargs=kwargs)
+    if config.normalize:  # sparse HER rewards stay as they are (relabelled rewards are raw)
+        env = VecNormalize(env, norm_reward=not config.her, gamma=gamma)
+        eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     return env, eval_env
+
+
+def normalizer_path(model_path: str | Path) -> Path:
+    """Where the ``VecNormalize`` statistics of a saved model are: ``model.zip`` ->
+    ``vecnormalize.pkl``, ``final_model.zip`` -> ``final_vecnormalize.pkl``, beside it."""
+    path = Path(model_path)
+    return path.with_name(path.stem.replace("model", "vecnormalize") + ".pkl")
+
+
+def _save_normalizer_callback(path: Path) -> Any:
+    """A callback saving the training envs' ``VecNormalize`` (for ``callback_on_new_best``)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class SaveNormalizer(BaseCallback):
+        def _on_step(self) -> bool:
+            vec = self.model.get_vec_normalize_env()
+            if vec is not None:
+                vec.save(str(path))
+            return True
+
+    return SaveNormalizer()
 
 
 def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = True) -> Path:
@@ -154,11 +222,12 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
     from stable_baselines3.common.callbacks import EvalCallback
 
     _check(config)
+    config.max_episode_steps = episode_steps(config.robot, config.max_episode_steps)
     torch.set_num_threads(1)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    env, eval_env = _envs(config)
     cls, algo_kwargs = _algo(config)
+    env, eval_env = _envs(config, float(algo_kwargs.get("gamma", 0.99)))
     config.algo_kwargs = copy.deepcopy(
         {k: v for k, v in algo_kwargs.items() if not k.startswith("replay_")}
     )
@@ -172,30 +241,41 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
         tensorboard_log=_tensorboard_dir(out),
         **algo_kwargs,
     )
-    n_envs = env.num_envs
+    on_best = _save_normalizer_callback(out / "vecnormalize.pkl") if config.normalize else None
     callback = EvalCallback(
         eval_env,
         n_eval_episodes=config.eval_episodes,
-        eval_freq=max(config.eval_freq // n_envs, 1),
+        eval_freq=max(config.eval_freq // env.num_envs, 1),
         best_model_save_path=str(out),
         log_path=str(out),
         deterministic=True,
         verbose=0,
+        callback_on_new_best=on_best,
     )
     start = time.perf_counter()
     model.learn(config.timesteps, callback=callback, progress_bar=progress_bar)
     config.seconds = round(time.perf_counter() - start, 1)
     config.versions = _versions()
-    model.save(str(out / "final_model.zip"))
-    best = out / "best_model.zip"
-    if best.is_file():
-        shutil.move(str(best), str(out / "model.zip"))
-    else:  # shorter than one validation period
-        shutil.copy(str(out / "final_model.zip"), str(out / "model.zip"))
+    _save(model, out, config.normalize)
     (out / "config.json").write_text(json.dumps(asdict(config), indent=2, default=str) + "\n")
     env.close()
     eval_env.close()
     return out / "model.zip"
+
+
+def _save(model: Any, out: Path, normalize: bool) -> None:
+    """``final_model.zip`` (and its normalizer); the best model becomes ``model.zip`` (the final
+    one when no validation ran)."""
+    model.save(str(out / "final_model.zip"))
+    if normalize:
+        model.get_vec_normalize_env().save(str(normalizer_path(out / "final_model.zip")))
+    best = out / "best_model.zip"
+    if best.is_file():
+        shutil.move(str(best), str(out / "model.zip"))
+        return
+    shutil.copy(str(out / "final_model.zip"), str(out / "model.zip"))
+    if normalize:
+        shutil.copy(str(normalizer_path(out / "final_model.zip")), str(out / "vecnormalize.pkl"))
 
 
 def shipped_reach_agent(robot: str) -> Path:
@@ -212,9 +292,31 @@ def shipped_reach_agent(robot: str) -> Path:
     return path
 
 
-def load_reach_agent(path: str | Path) -> tuple[Any, dict[str, Any]]:
-    """A ``train-reach`` model and its ``config.json`` (next to it; needed: it holds the env),
-    loaded by :func:`jacobian_ik.train.selector.load_model`."""
+class ReachAgent:
+    """A ``train-reach`` model with the observation normalizer it was trained with:
+    :meth:`predict` takes the env's raw observations (single or batched, flat or Dict).
+
+    Attributes:
+        model: The SB3 model.
+        normalizer: The saved ``VecNormalize`` (None when trained without normalisation).
+    """
+
+    def __init__(self, model: Any, normalizer: Any | None) -> None:
+        self.model = model
+        self.normalizer = normalizer
+
+    def predict(self, obs: Any, deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """The model's action for the raw observation ``obs`` (SB3's ``predict``)."""
+        if self.normalizer is not None:
+            obs = self.normalizer.normalize_obs(obs)
+        return self.model.predict(obs, deterministic=deterministic)
+
+
+def load_reach_agent(path: str | Path) -> tuple[ReachAgent, dict[str, Any]]:
+    """A ``train-reach`` agent (model and normalizer) and its ``config.json`` (next to it;
+    needed: it holds the env), loaded by :func:`jacobian_ik.train.selector.load_model`."""
+    import pickle
+
     from .selector import load_model
 
     path = Path(path)
@@ -226,4 +328,14 @@ def load_reach_agent(path: str | Path) -> tuple[Any, dict[str, Any]]:
     config = json.loads(config_file.read_text())
     if config.get("algo") not in REACH_ALGOS or "control" not in config:
         raise InvalidInputError(f"--model {path}: config.json is not a train-reach config")
-    return load_model(path)
+    model, config = load_model(path)
+    normalizer = None
+    if config.get("normalize"):
+        stats = normalizer_path(path)
+        if not stats.is_file():
+            raise InvalidInputError(
+                f"--model {path}: trained with normalisation but {stats.name} is missing"
+            )
+        with stats.open("rb") as f:  # SB3's own format (VecNormalize.save pickles itself)
+            normalizer = pickle.load(f)
+    return ReachAgent(model, normalizer), config

@@ -45,6 +45,7 @@ import numpy as np
 from ..envs import SELECT_DEFAULTS, GatePolicy, MethodSelectEnv
 from ..envs.defaults import DEFAULT_METHODS
 from ..models import InvalidInputError
+from .progress import progress_bar
 from .search import DEFAULT_BEAM, beam_search
 
 __all__ = [
@@ -299,6 +300,7 @@ def evaluate_selector(
     baselines: tuple[str, ...] = BASELINES,
     beam: int = DEFAULT_BEAM,
     distilled: list[Any] | None = None,
+    progress: bool = False,
 ) -> list[SelectorRow]:
     """The agent (if given), its distilled gates (if given), the oracle, the search ceiling and
     the baselines on ``episodes`` held-out tasks.
@@ -316,6 +318,7 @@ def evaluate_selector(
         distilled: :class:`jacobian_ik.train.distill.DistilledGate` of the models (one per
             model, or None): a ``distilled`` row, pooled like the agent's, whose
             ``network_flops_per_step`` is the tree's decision cost (the largest of them).
+        progress: A progress bar on stderr (one step per rollout; silent off a terminal).
     """
     if int(episodes) < 1:
         raise InvalidInputError(f"`episodes` must be >= 1, got {episodes!r}")
@@ -325,27 +328,43 @@ def evaluate_selector(
     limit = SELECT_DEFAULTS[robot].max_episode_steps
     tasks = held_out_tasks(env, int(episodes), int(seed))
     gate_env = MethodSelectEnv(**dict(kwargs, methods=DEFAULT_METHODS))
-    outs: dict[str, dict[str, np.ndarray]] = {}
-    for name in baselines:
-        if name == "pinv":
-            pinv_env = MethodSelectEnv(**dict(kwargs, methods=("pinv",)))
-            outs[name] = rollout(pinv_env, GatePolicy.for_env(pinv_env, "pinv"), tasks, limit)
-            continue
-        policy = GatePolicy.for_env(gate_env, name)
-        evaluates = {"greedy": "all", "safeguard": "safeguard"}.get(name, "chosen")
-        outs[name] = rollout(gate_env, policy, tasks, limit, evaluates)
-    rows = []
     models = [] if model is None else list(model) if isinstance(model, list | tuple) else [model]
-    if models:
-        agent = [rollout(env, m, tasks, limit, "all") for m in models]
-        flops = network_flops(models[0]) if hasattr(models[0], "policy") else 0
-        rows.append(_agent_row(agent, flops, outs))
-    if distilled:
-        gates = [rollout(env, gate, tasks, limit, "all") for gate in distilled]
-        rows.append(_agent_row(gates, max(g.ops for g in distilled), outs, "distilled"))
-    if "transpose" in outs and "mlm" in outs:
-        rows.append(_row("oracle", _oracle(outs["transpose"], outs["mlm"])))
-    if beam > 0:
-        rows.append(_row("search", beam_search(gate_env, tasks, limit, beam)))
+    total = len(baselines) + len(models) + len(distilled or []) + (beam > 0)
+    with progress_bar(total, "evaluate-selector", unit="rollout", enabled=progress) as bar:
+        outs: dict[str, dict[str, np.ndarray]] = {}
+        for name in baselines:
+            outs[name] = _baseline(name, kwargs, gate_env, tasks, limit)
+            bar.update()
+        rows = []
+        if models:
+            agent = []
+            for m in models:
+                agent.append(rollout(env, m, tasks, limit, "all"))
+                bar.update()
+            flops = network_flops(models[0]) if hasattr(models[0], "policy") else 0
+            rows.append(_agent_row(agent, flops, outs))
+        if distilled:
+            gates = []
+            for gate in distilled:
+                gates.append(rollout(env, gate, tasks, limit, "all"))
+                bar.update()
+            rows.append(_agent_row(gates, max(g.ops for g in distilled), outs, "distilled"))
+        if "transpose" in outs and "mlm" in outs:
+            rows.append(_row("oracle", _oracle(outs["transpose"], outs["mlm"])))
+        if beam > 0:
+            rows.append(_row("search", beam_search(gate_env, tasks, limit, beam)))
+            bar.update()
     rows += [_row(name, out) for name, out in outs.items()]
     return rows
+
+
+def _baseline(
+    name: str, kwargs: dict[str, Any], gate_env: Any, tasks: Any, limit: int
+) -> dict[str, np.ndarray]:
+    """One baseline's rollout (pinv on its own one-method env, the gates on ``gate_env``)."""
+    if name == "pinv":
+        pinv_env = MethodSelectEnv(**dict(kwargs, methods=("pinv",)))
+        return rollout(pinv_env, GatePolicy.for_env(pinv_env, "pinv"), tasks, limit)
+    policy = GatePolicy.for_env(gate_env, name)
+    evaluates = {"greedy": "all", "safeguard": "safeguard"}.get(name, "chosen")
+    return rollout(gate_env, policy, tasks, limit, evaluates)

@@ -36,7 +36,14 @@ import numpy as np
 from ..models import InvalidInputError
 from .training import TrainConfig
 
-__all__ = ["VALIDATION_SEED", "SweepRecord", "best_validation_score", "run_sweep", "trial_dir"]
+__all__ = [
+    "VALIDATION_SEED",
+    "SweepRecord",
+    "best_validation_score",
+    "fit_grid",
+    "run_sweep",
+    "trial_dir",
+]
 
 #: First seed of the validation tasks every trial is evaluated on.
 VALIDATION_SEED = 500_000
@@ -173,10 +180,18 @@ def run_sweep(
     return ordered
 
 
-def _fit(
-    todo: list[dict[str, Any]], out: Path, address: str | None, cpus_per_trial: float
-) -> dict[tuple[str, int], SweepRecord]:
-    """Run the trials on Ray Tune; one record per trial, failures included."""
+def fit_grid(
+    trainable: Any,
+    todo: list[dict[str, Any]],
+    storage: Path,
+    name: str,
+    cpus_per_trial: float = 1.0,
+    address: str | None = None,
+) -> Any:
+    """Run ``trainable`` once per entry of ``todo`` (its ``params["trial"]``) as Ray Tune trials
+    (a grid search; no retries) and return Tune's ``ResultGrid``. Without ``address`` Ray starts
+    here at normal priority (see the module docstring); its records go to ``storage/<name>-<time>``.
+    """
     import ray
     from ray import tune
 
@@ -185,16 +200,23 @@ def _fit(
             os.environ.setdefault("RAY_worker_niceness", "0")
         ray.init(address=address, include_dashboard=False, log_to_driver=False)
     tuner = tune.Tuner(
-        tune.with_resources(_trainable, {"cpu": cpus_per_trial}),
+        tune.with_resources(trainable, {"cpu": cpus_per_trial}),
         param_space={"trial": tune.grid_search(todo)},
         run_config=tune.RunConfig(
-            name=f"sweep-{time.strftime('%Y%m%d-%H%M%S')}",
-            storage_path=str(out / "ray"),
+            name=f"{name}-{time.strftime('%Y%m%d-%H%M%S')}",
+            storage_path=str(storage),
             failure_config=tune.FailureConfig(max_failures=0),
             verbose=0,
         ),
     )
-    results = tuner.fit()
+    return tuner.fit()
+
+
+def _fit(
+    todo: list[dict[str, Any]], out: Path, address: str | None, cpus_per_trial: float
+) -> dict[tuple[str, int], SweepRecord]:
+    """Run the trials on Ray Tune; one record per trial, failures included."""
+    results = fit_grid(_trainable, todo, out / "ray", "sweep", cpus_per_trial, address)
     records = {}
     for index in range(len(results)):
         result = results[index]

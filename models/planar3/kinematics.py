@@ -27,7 +27,7 @@ SPEC = RobotSpec(
     analytic=PlanarChain,
     # goals 0.5-4 m away (reach 6 m); measured with `jacobian-ik evaluate`: pinv reaches >= 99 %
     # task_step: 0.25 m per action (a joint step of 0.05 rad moves the 6 m arm's tip <= 0.3 m)
-    reach=ReachDefaults(0.05, 1e-2, (0.5, 4.0), np.pi, 200, 6.5, (0.25, 0.25), 0.25),
+    reach=ReachDefaults(0.05, 1e-2, (0.5, 4.0), np.pi, 200, 6.5, (0.25, 0.25), 0.25, 100),
     select=SelectDefaults(0.2, 1e-2, 200),
     goal_grid=circle,
 )

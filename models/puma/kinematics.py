@@ -72,7 +72,7 @@ SPEC = RobotSpec(
     analytic=Puma,
     # uniform PUMA goals often need another arm branch than the start's: with the joint limits
     # a local method then ends at a limit (pinv 88 %); goals within 0.5 rad per joint: 99.5 %
-    reach=ReachDefaults(0.05, 2e-3, (0.05, 0.5), 0.5, 200, 1.2, (0.03, 0.03, 0.03), 0.03),
+    reach=ReachDefaults(0.05, 2e-3, (0.05, 0.5), 0.5, 200, 1.2, (0.03, 0.03, 0.03), 0.03, 50),
     select=SelectDefaults(0.05, 2e-3, 300),
     goal_grid=sphere,
 )

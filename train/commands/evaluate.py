@@ -15,6 +15,7 @@ from ...envs.evaluate import POLICIES, EvalRow, evaluate
 from ...envs.reach import resolve_tolerance
 from ...models import InvalidInputError
 from ..arguments import gl_problem, require
+from ..progress import progress_bar
 from ..tables import format_table, save_figure
 
 __all__ = ["evaluate_table", "run"]
@@ -79,6 +80,7 @@ def _videos(robot: str, backend: str, seed: int, directory: str) -> None:
     import gymnasium as gym
     from gymnasium.wrappers import RecordVideo
 
+    bar = progress_bar(len(POLICIES), "videos", unit="video")
     for method, alpha in POLICIES:
         env = gym.make(ENV_IDS[robot], backend=backend, render_mode="rgb_array")
         label = method if alpha is None else f"{method}-{alpha}"
@@ -92,6 +94,8 @@ def _videos(robot: str, backend: str, seed: int, directory: str) -> None:
             obs, _, term, trunc, _ = env.step(policy.predict(obs)[0])
             done = term or trunc
         env.close()
+        bar.update()
+    bar.close()
     print(f"videos written to {directory}")
 
 
@@ -125,22 +129,26 @@ def run(args: argparse.Namespace) -> int:
 
         kw = reach_env_kwargs(agent[1])
         settings = {"tolerance": kw["tolerance"], "max_episode_steps": kw["max_episode_steps"]}
-    rows = [
-        evaluate(args.robot, m, a, int(args.episodes), int(args.seed), args.backend, **settings)
-        for m, a in POLICIES
-    ]
+    bar = progress_bar(len(POLICIES) + (agent is not None), "evaluate", unit="policy")
+    rows = []
+    for m, a in POLICIES:
+        rows.append(
+            evaluate(args.robot, m, a, int(args.episodes), int(args.seed), args.backend, **settings)
+        )
+        bar.update()
     tolerance, limit = d.tolerance, d.max_episode_steps
     if agent is not None:
-        from ...envs.evaluate import evaluate_agent
+        from ...envs.evaluate import agent_episodes
 
         model, config = agent
         label = f"agent ({config['algo']}, {config['control']})"
-        rows.append(
-            evaluate_agent(
-                args.robot, model, label, kw, int(args.episodes), int(args.seed), args.backend
-            )
+        row, _ = agent_episodes(
+            args.robot, model, label, kw, int(args.episodes), int(args.seed), args.backend
         )
+        rows.append(row)
+        bar.update()
         tolerance, limit = resolve_tolerance(args.robot, kw["tolerance"]), kw["max_episode_steps"]
+    bar.close()
     title = (
         f"{args.robot} ({args.backend}): {args.episodes} episodes, seed {args.seed}, "
         f"step {d.step_size}, tolerance {tolerance}, limit {limit} steps"

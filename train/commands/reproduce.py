@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +18,7 @@ from ...solvers.paper import reproduce as paper
 from ...solvers.paper.paper_data import TABLE1, TABLE6, TABLES_234
 from ..arguments import check, require, writable_dir
 from ..cli import REPRODUCE_OUT
+from ..progress import progress_bar
 from ..tables import format_table
 
 __all__ = ["run"]
@@ -145,7 +146,7 @@ def _stats_job(table: int, seed: int) -> tuple[list[dict], list[dict], dict]:
     return rows, paper.descent_study(table, seed=seed), angles
 
 
-def _computed(tables: set[int], seed: int) -> dict[int, Any]:
+def _computed(tables: set[int], seed: int, bar: Any) -> dict[int, Any]:
     """Tables 2-4 (with their descent checks) and Table 6, computed on two threads (numpy's
     array loops release the GIL: 1.7x on this 2-core machine). Table 5 is not among them: it
     times calls and runs alone; nor are the figures (matplotlib holds the GIL: on a third
@@ -157,6 +158,8 @@ def _computed(tables: set[int], seed: int) -> dict[int, Any]:
                 jobs[t] = pool.submit(_stats_job, t, seed)
         if 6 in tables:
             jobs[6] = pool.submit(paper.table6)
+        for _ in as_completed(jobs.values()):
+            bar.update()
         return {key: job.result() for key, job in jobs.items()}
 
 
@@ -192,18 +195,33 @@ def _figures_dir(args: argparse.Namespace) -> Path | None:
     return Path(check("--out", writable_dir, args.out or REPRODUCE_OUT))
 
 
+def _compute_all(
+    args: argparse.Namespace, tables: set[int], result: dict[str, Any], bar: Any
+) -> tuple[dict[int, Any], Any]:
+    """Table 1 (recorded in ``result``), Table 5 (timed alone, first), then Tables 2-4 and 6."""
+    if 1 in tables:
+        result["_t1"] = paper.table1()
+        bar.update()
+    table5 = paper.table5(seed=args.seed) if 5 in tables else None
+    bar.update(5 in tables)
+    return _computed(tables, args.seed, bar), table5
+
+
 def run(args: argparse.Namespace) -> int:
     """The ``reproduce`` subcommand: print the tables, write the figures and JSON. Returns 0."""
     out = _figures_dir(args)
     t_start = time.perf_counter()
     tables = set(args.table or range(1, 7))
     result: dict[str, Any] = {}
-    if 1 in tables:
-        t1 = paper.table1()
+    with progress_bar(len(tables) + (out is not None), "reproduce", unit="part") as bar:
+        done, table5 = _compute_all(args, tables, result, bar)
+        if out is not None:
+            written = _figures(out, args.seed, done)
+            bar.update()
+    if 1 in tables:  # printed once the bar is gone (stdout and stderr share a terminal)
+        t1 = result.pop("_t1")
         _print_table1(t1)
         result.update(_table1_record(t1))
-    table5 = paper.table5(seed=args.seed) if 5 in tables else None  # timed alone, first
-    done = _computed(tables, args.seed)
     _print_stats_tables(done, result)
     if table5 is not None:
         result["table5"] = table5
@@ -212,7 +230,6 @@ def run(args: argparse.Namespace) -> int:
         result["table6"] = done[6][0]
         _print_table6(result["table6"])
     if out is not None:
-        written = _figures(out, args.seed, done)
         print(f"\nfigures: {', '.join(str(p) for p in written)}")
     result["seconds"] = time.perf_counter() - t_start
     result["readings"] = paper.default_readings()

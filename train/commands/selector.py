@@ -163,6 +163,7 @@ def run(args: argparse.Namespace) -> int:
         env_kwargs,
         beam=int(args.beam),
         distilled=distilled_gates(paths),
+        progress=True,
     )
     path = paths[0] if len(paths) == 1 else f"{len(paths)} models ({paths[0].parent.parent})"
     d = SELECT_DEFAULTS[args.robot]

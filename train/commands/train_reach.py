@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     import gymnasium as gym
 
     from ...envs import ENV_IDS
-    from ..reach_training import reach_env_kwargs
+    from ..reach_training import episode_steps, reach_env_kwargs
 
     config = ReachTrainConfig(
         robot=args.robot,
@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
         control=args.control,
         controller=args.controller,
         tolerance=args.tolerance,
-        max_episode_steps=int(args.episode_steps),
+        max_episode_steps=episode_steps(args.robot, args.episode_steps),
         timesteps=int(args.timesteps),
         seed=int(args.seed),
         eval_freq=int(args.eval_freq),
