@@ -91,7 +91,9 @@ class ReachEnv(TrailRendering, gym.Env):
 
     ## Rewards
 
-    ``"dense"``: ``-|e|``; ``"sparse"``: ``-1`` per step until ``|e| <= tolerance``, then 0
+    ``"dense"``: ``-|e|``; ``"sparse"``: ``-1`` per step until ``|e| <= tolerance``, then 0;
+    ``"log"``: ``-log(max(|e|, tolerance) / tolerance)``, 0 within the tolerance, every halving of
+    the distance worth the same (shaping for IK-precision tolerances)
     (:mod:`jacobian_ik.envs.rewards`).
 
     ## Starting state and goals
@@ -132,7 +134,8 @@ class ReachEnv(TrailRendering, gym.Env):
       clipped onto the limit (it was kept outside it). A reset that raises (also a goal range
       no candidate reaches) no longer reseeds or advances the generator.
       Since issue 15 (opt-in options, the defaults unchanged, so still v0): ``control="task"``
-      with ``controller`` and ``task_step``, and the ``tolerance`` presets ``"ik"``/``"rl"``.
+      with ``controller`` and ``task_step``, the ``tolerance`` presets ``"ik"``/``"rl"``, and
+      ``reward_type="log"``.
 
     Args:
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`.
@@ -143,7 +146,7 @@ class ReachEnv(TrailRendering, gym.Env):
         goal_mode: ``"random"`` or ``"fixed"``.
         goal_distance: ``(low, high)`` task distance of random goals from the start.
         goal_spread: Random goal configurations lie within this of the start per joint.
-        reward_type: ``"dense"`` or ``"sparse"``.
+        reward_type: ``"dense"``, ``"sparse"`` or ``"log"``.
         goal_conditioned: Dict observation for goal-conditioned RL (HER).
         render_mode: None, ``"rgb_array"`` or ``"human"``.
         width: Frame width [px].

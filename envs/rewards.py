@@ -6,6 +6,7 @@ and the selector's batched core all call these functions.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -25,22 +26,31 @@ __all__ = [
 ]
 
 #: Reward types of the reach envs.
-REWARD_TYPES = ("dense", "sparse")
+REWARD_TYPES = ("dense", "sparse", "log")
 
 #: Per-step cost models of the selector's reward.
 COSTS = ("iterations", "flops")
 
 
 def distance_reward(dist: np.ndarray, tolerance: float, reward_type: str) -> np.ndarray:
-    """Reward for task distances ``(...)``: dense ``-|e|``, sparse ``-1`` until within tolerance."""
+    """Reward for task distances ``(...)``: dense ``-|e|``, sparse ``-1`` until within tolerance,
+    log ``-log(max(|e|, tolerance) / tolerance)`` (0 within tolerance; every halving of the
+    distance is worth the same, so the last millimetres count as much as the first decimetres:
+    the shaping for IK-precision tolerances)."""
     if reward_type == "dense":
         return -dist
+    if reward_type == "log":
+        return -np.log(np.maximum(dist, tolerance) / tolerance)
     return -(dist > tolerance).astype(np.float64)
 
 
 def step_reward(dist: float, tolerance: float, reward_type: str) -> float:
     """:func:`distance_reward` of one distance, as a Python float (the single env's step)."""
-    return -dist if reward_type == "dense" else -float(dist > tolerance)
+    if reward_type == "dense":
+        return -dist
+    if reward_type == "log":
+        return -math.log(max(dist, tolerance) / tolerance)
+    return -float(dist > tolerance)
 
 
 def goal_reward(

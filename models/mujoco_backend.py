@@ -55,6 +55,10 @@ class MujocoRobot(Robot):
         hinge = int(mujoco.mjtJoint.mjJNT_HINGE)
         self._is_hinge = np.array([int(t) == hinge for t in self.model.jnt_type])
         self._local = _Workspace(self.model)
+        #: qpos / dof addresses of the moving joints: None when they are all of the model's
+        #: (the built-in robots); a loaded MJCF arm holds its other joints at ``qpos0``.
+        self.qpos_adr: np.ndarray | None = None
+        self.dof_adr: np.ndarray | None = None
 
     @property
     def data(self) -> mujoco.MjData:
@@ -79,10 +83,17 @@ class MujocoRobot(Robot):
     ) -> None:
         model = self.model
         data, jacp, jacr = work
-        data.qpos[:] = q
+        if self.qpos_adr is None:
+            data.qpos[:] = q
+        else:
+            data.qpos[:] = model.qpos0
+            data.qpos[self.qpos_adr] = q
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         mujoco.mj_jacSite(model, data, jacp, jacr, self.site_id)
+        if self.dof_adr is not None:
+            jacp = jacp[:, self.dof_adr]
+            jacr = jacr[:, self.dof_adr]
         pos = data.site_xpos[self.site_id]
         for row, axis in self._pos_rows:
             x_out[row] = pos[axis]

@@ -155,7 +155,10 @@ class RobotSpec:
         return len(self.task)
 
     def xml_path(self, scene: bool = False) -> Path:
-        """Path of the robot's MJCF (or of its ``scene.xml`` when ``scene``)."""
+        """Path of the robot's MJCF (or of its ``scene.xml`` when ``scene``); a robot loaded
+        from a file (no ``package``) has ``xml`` as its path and no scene of its own."""
+        if not self.package:
+            return Path(self.xml)
         ref = resources.files(self.package).joinpath("scene.xml" if scene else self.xml)
         return Path(str(ref))
 

@@ -259,8 +259,8 @@ def test_policy_does_not_overshoot_a_close_goal():
 
 
 def test_goal_conditioned_reward_matches_compute_reward():
-    """Sparse and dense rewards equal the vectorised compute_reward used by HER."""
-    for reward_type in ("dense", "sparse"):
+    """Sparse, dense and log rewards equal the vectorised compute_reward used by HER."""
+    for reward_type in ("dense", "sparse", "log"):
         env = gym.make(ENV_IDS["scara"], goal_conditioned=True, reward_type=reward_type)
         obs, _ = env.reset(seed=1)
         obs, reward, *_, info = env.step(env.action_space.sample())
@@ -328,7 +328,7 @@ def test_evaluate_writes_table_and_json(tmp_path, capsys):
     assert len(rows) == len(POLICIES) and all(0 <= r["success"] <= 1 for r in rows)
 
 
-@pytest.mark.parametrize("reward_type", ["dense", "sparse"])
+@pytest.mark.parametrize("reward_type", ["dense", "sparse", "log"])
 def test_scalar_and_batched_rewards_agree(reward_type: str):
     """The single env's scalar reward equals the batched rule, bit for bit, around the tolerance."""
     from jacobian_ik.envs.rewards import distance_reward, step_reward
@@ -341,6 +341,29 @@ def test_scalar_and_batched_rewards_agree(reward_type: str):
     np.testing.assert_array_equal(scalar, batch)
     if reward_type == "sparse":
         np.testing.assert_array_equal(batch, [0, 0, 0, -1, -1, -1])
+    if reward_type == "log":  # 0 within tolerance, then minus the halvings to it, times ln 2
+        np.testing.assert_array_equal(batch[:3], [0, 0, 0])
+        np.testing.assert_allclose(batch[4:], [-np.log2(150) * np.log(2), -np.log(3500)])
+
+
+def test_log_reward_in_every_env_path():
+    """reward_type="log" gives -log(max(|e|, tol) / tol) of the env's own distance in the single
+    env (compiled and numpy steps) and in the native vector env."""
+    env = gym.make(ENV_IDS["puma"], reward_type="log")
+    slow = gym.make(ENV_IDS["puma"], reward_type="log", engine="numpy")
+    mode = "vector_entry_point"
+    vec = gym.make_vec(ENV_IDS["puma"], 3, vectorization_mode=mode, reward_type="log")
+    tol = env.unwrapped.tolerance
+    env.reset(seed=4)
+    slow.reset(seed=4)
+    _, vinfo = vec.reset(seed=4)
+    for _ in range(3):
+        a = env.action_space.sample()
+        _, r, *_, info = env.step(a)
+        _, r_slow, *_ = slow.step(a)
+        assert r == r_slow == -np.log(max(info["distance"], tol) / tol) < 0
+        _, rv, *_, vinfo = vec.step(np.stack([a] * 3))
+        np.testing.assert_allclose(rv, -np.log(np.maximum(vinfo["distance"], tol) / tol))
 
 
 # ------------------------------------------------------------------ task-space control (issue 15)

@@ -71,10 +71,30 @@ def test_the_agent_applies_the_saved_observation_normalizer(tmp_path):
         load_reach_agent(out / "model.zip")
 
 
-def test_evaluate_agent_without_a_shipped_model_or_on_another_robot_is_refused(tmp_path, capsys):
-    """``--agent`` names the missing shipped model; a model of another robot is refused."""
-    assert main(["evaluate", "--robot", "scara", "--agent"]) == 2
-    assert "no shipped reach agent" in capsys.readouterr().err
+@pytest.mark.parametrize("robot", list(ENV_IDS))
+def test_the_shipped_reach_agent_of_every_robot_solves_held_out_goals(tmp_path, robot: str):
+    """``evaluate --agent`` runs the shipped agent of each robot (train/models/reach-<robot>/)
+    at the settings of its config.json and writes its row; on 40 goals from a seed no run was
+    trained, validated or tested on, it solves nearly all (the README's >= 95 % comes from 200
+    goals; 40 keep the test short, so the bar here is 85 %)."""
+    table = tmp_path / "t.json"
+    argv = ["evaluate", "--robot", robot, "--episodes", "40", "--seed", "7000000"]
+    assert main([*argv, "--agent", "--json", str(table)]) == 0
+    doc = json.loads(table.read_text())
+    row = doc["rows"][-1]
+    assert row["policy"] == "agent (sac, task)" and doc["agent"]["robot"] == robot
+    assert doc["max_episode_steps"] == doc["agent"]["max_episode_steps"]
+    assert row["success"] >= 0.85
+
+
+def test_an_agent_of_another_robot_is_refused(capsys):
+    """--model of the PUMA's agent with --robot scara: exit 2, naming both robots."""
+    from jacobian_ik.train.reach_training import shipped_reach_agent
+
+    path = shipped_reach_agent("puma")
+    assert main(["evaluate", "--robot", "scara", "--model", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "'puma'" in err and "scara" in err
 
 
 @pytest.mark.parametrize(

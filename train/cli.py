@@ -292,6 +292,12 @@ def _add_train_reach(sub) -> None:
         help="success threshold: rl (about one action's reach), ik (IK precision) or a number",
     )
     p.add_argument(
+        "--reward",
+        default=None,
+        choices=("dense", "sparse", "log"),
+        help="reward type (default: dense, sparse with --her)",
+    )
+    p.add_argument(
         "--episode-steps",
         type=positive_int,
         default=None,

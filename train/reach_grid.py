@@ -6,7 +6,9 @@ Per robot the grid holds
 * ``task-rl``: task-space control (damped least squares), the RL tolerance, seeds 0, 1, 2;
 * ``joint-rl``: joint control at the RL tolerance, seed 0 (twice the budget: its curve rises
   longer);
-* ``task-ik``: task-space control at the IK-precision tolerance, seed 0;
+* ``task-ik``: task-space control at the IK-precision tolerance with the log-distance reward
+  (``reward_type="log"``; the dense reward solved 2.5 % of planar3's validation goals), seed 0,
+  twice the budget;
 * ``ctrl-pinv``, ``ctrl-transpose``, ``ctrl-mlm``: the controller comparison, task-space control
   at the RL tolerance with another Jacobian method, seed 0 (damped least squares is ``task-rl``'s
   seed 0).
@@ -53,7 +55,7 @@ GRID: dict[str, tuple[int, dict[str, Any], int]] = {
     "task-rl-s1": (1, {}, 1),
     "task-rl-s2": (2, {}, 1),
     "joint-rl": (0, {"control": "joint"}, 2),
-    "task-ik": (0, {"tolerance": "ik"}, 1),
+    "task-ik": (0, {"tolerance": "ik", "reward_type": "log"}, 2),
     "ctrl-pinv": (0, {"controller": "pinv"}, 1),
     "ctrl-transpose": (0, {"controller": "transpose"}, 1),
     "ctrl-mlm": (0, {"controller": "mlm"}, 1),
@@ -125,12 +127,17 @@ def held_out_test(
     return doc
 
 
+#: The settings a finished run must share with the grid's to be kept.
+_SAME = ("control", "controller", "tolerance", "reward_type", "timesteps", "seed", "algo")
+
+
 def _finished(run: Path, config: ReachTrainConfig) -> bool:
-    """Whether the run finished with this budget and was tested."""
+    """Whether the run finished with these settings and was tested."""
     path = run / "config.json"
     if not (path.is_file() and (run / "model.zip").is_file() and (run / "test.json").is_file()):
         return False
-    return json.loads(path.read_text()).get("timesteps") == config.timesteps
+    saved = json.loads(path.read_text())
+    return all(saved.get(key) == getattr(config, key) for key in _SAME)
 
 
 def _trainable(params: dict[str, Any]) -> None:

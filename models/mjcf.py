@@ -1,0 +1,220 @@
+"""Any serial arm from an MJCF file: :func:`load_mjcf` (``jacobian_ik.models.load(path, ...)``).
+
+The kinematics come from MuJoCo (:class:`MjcfRobot`, a :class:`MujocoRobot` on the user's model):
+the chosen joints (hinge or slide) of the chain from the world to the end-effector site move, every
+other joint of the model stays at its reference position (``qpos0``). Limits and the home pose are
+read from the model: ``jnt_range`` where ``jnt_limited`` (an unlimited hinge gets
+``[-pi, pi]`` for sampling and counts as unlimited, as the paper's free joints), the ``home``
+keyframe if there is one, else ``qpos0`` clipped into the limits. The task is the site's position
+(x, y, z) in the world frame.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from .errors import InvalidInputError
+from .mujoco_backend import MujocoRobot, _Workspace
+from .robot import Robot
+from .robot_spec import RobotSpec, TaskRow
+
+__all__ = ["MJCF_TASKS", "MjcfRobot", "load_mjcf"]
+
+#: Task variants of a loaded MJCF arm.
+MJCF_TASKS = ("position",)
+
+_POSITION = (TaskRow("x", "pos", 0), TaskRow("y", "pos", 1), TaskRow("z", "pos", 2))
+_KINDS = {
+    int(mujoco.mjtJoint.mjJNT_HINGE): "revolute",
+    int(mujoco.mjtJoint.mjJNT_SLIDE): "prismatic",
+}
+_TYPE_NAMES = {
+    int(getattr(mujoco.mjtJoint, f"mjJNT_{kind.upper()}")): kind
+    for kind in ("free", "ball", "slide", "hinge")
+}
+
+
+def _model(path: str | Path) -> mujoco.MjModel:
+    """The compiled MJCF, or InvalidInputError with MuJoCo's own message."""
+    file = Path(path)
+    if not file.is_file():
+        raise InvalidInputError(f"`path`: no MJCF file at {file}")
+    try:
+        return mujoco.MjModel.from_xml_path(str(file))
+    except ValueError as exc:  # MuJoCo's parse and compile errors
+        raise InvalidInputError(f"`path`: MuJoCo cannot load {file}: {exc}") from None
+
+
+def _name(model: mujoco.MjModel, kind: mujoco.mjtObj, index: int) -> str:
+    return mujoco.mj_id2name(model, kind, index) or f"#{index}"
+
+
+def _site(model: mujoco.MjModel, site: str | None) -> int:
+    """The site's id; without a name, the model's only site."""
+    names = [_name(model, mujoco.mjtObj.mjOBJ_SITE, i) for i in range(model.nsite)]
+    if site is None:
+        if model.nsite != 1:
+            raise InvalidInputError(
+                f"`site`: the model has {model.nsite} sites; name the end effector "
+                f"({', '.join(names) or 'none: add a <site> to the end-effector body'})"
+            )
+        return 0
+    index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
+    if index < 0:
+        raise InvalidInputError(f"`site`: no site {site!r}; the model has: {', '.join(names)}")
+    return int(index)
+
+
+def _chain(model: mujoco.MjModel, body: int) -> list[int]:
+    """The joints that move ``body``, from the world outwards (its ancestors' joints)."""
+    bodies = []
+    while body > 0:
+        bodies.append(body)
+        body = int(model.body_parentid[body])
+    joints = []
+    for b in reversed(bodies):
+        start, count = int(model.body_jntadr[b]), int(model.body_jntnum[b])
+        joints.extend(range(start, start + count) if start >= 0 else [])
+    return joints
+
+
+def _joints(model: mujoco.MjModel, chain: list[int], names: Any, site: str) -> list[int]:
+    """The moving joints: ``names`` (all of the chain when None), each a hinge or slide joint
+    on the chain to the site."""
+    if names is None:
+        picked = chain
+    else:
+        if isinstance(names, str) or not hasattr(names, "__iter__"):
+            raise InvalidInputError(f"`joints` must be a list of joint names, got {names!r}")
+        picked = []
+        for name in names:
+            index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, str(name))
+            if index < 0:
+                raise InvalidInputError(f"`joints`: no joint {name!r} in the model")
+            if index not in chain:
+                raise InvalidInputError(
+                    f"`joints`: {name!r} does not move site {site!r} (it is not on the chain "
+                    "from the world to the site: the arm must be serial)"
+                )
+            if index in picked:
+                raise InvalidInputError(f"`joints`: {name!r} is named twice")
+            picked.append(int(index))
+        picked.sort(key=chain.index)
+    for j in picked:
+        kind = int(model.jnt_type[j])
+        if kind not in _KINDS:
+            raise InvalidInputError(
+                f"joint {_name(model, mujoco.mjtObj.mjOBJ_JOINT, j)!r} is a {_TYPE_NAMES[kind]} "
+                "joint: only hinge and slide joints are supported (pass `joints` to move others "
+                "and hold it at its reference)"
+            )
+    if not picked:
+        raise InvalidInputError(f"no joint moves site {site!r}")
+    return picked
+
+
+def _limits(
+    model: mujoco.MjModel, joints: list[int]
+) -> tuple[list[float], list[float], list[bool]]:
+    """Lower and upper limits and whether each joint is limited."""
+    lower, upper, limited = [], [], []
+    for j in joints:
+        is_limited = bool(model.jnt_limited[j])
+        if not is_limited and int(model.jnt_type[j]) != int(mujoco.mjtJoint.mjJNT_HINGE):
+            raise InvalidInputError(
+                f"slide joint {_name(model, mujoco.mjtObj.mjOBJ_JOINT, j)!r} has no range: give "
+                'it limited="true" and a range in the MJCF'
+            )
+        lo, hi = model.jnt_range[j] if is_limited else (-np.pi, np.pi)
+        lower.append(float(lo))
+        upper.append(float(hi))
+        limited.append(is_limited)
+    return lower, upper, limited
+
+
+def _home(
+    model: mujoco.MjModel, qadr: np.ndarray, lower: list[float], upper: list[float]
+) -> list[float]:
+    """The ``home`` keyframe's values, else ``qpos0``; clipped into the limits."""
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
+    qpos = model.key_qpos[key] if key >= 0 else model.qpos0
+    return [float(v) for v in np.clip(qpos[qadr], lower, upper)]
+
+
+class MjcfRobot(MujocoRobot):
+    """A serial arm of a user's MJCF: MuJoCo kinematics of the site, the chosen joints moving.
+
+    Attributes:
+        model: The compiled :class:`mujoco.MjModel`.
+        path: The MJCF file.
+        joint_names: The moving joints, from the base outwards.
+        qpos_adr: Their addresses in ``qpos`` (every other entry stays at ``qpos0``).
+    """
+
+    def __init__(self, spec: RobotSpec, model: mujoco.MjModel, path: Path, joints: list[int]):
+        Robot.__init__(self, spec)
+        self.model = model
+        self.path = path
+        self.site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, spec.site)
+        self.joint_names = tuple(_name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints)
+        self.qpos_adr = np.array([int(model.jnt_qposadr[j]) for j in joints])
+        self.dof_adr = np.array([int(model.jnt_dofadr[j]) for j in joints])
+        self._pos_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "pos"]
+        self._rot_rows = []
+        self._is_hinge = np.array([spec.joint_types[k] == "revolute" for k in range(self.n)])
+        self._local = _Workspace(model)
+
+
+def load_mjcf(
+    path: str | Path,
+    site: str | None = None,
+    task: str | None = "position",
+    joints: Any = None,
+) -> MjcfRobot:
+    """Any serial-chain arm of an MJCF file, with the :class:`Robot` interface of the built-in
+    robots (n, m, task names, limits, home, batch-first ``fk`` and ``jacobian``).
+
+    Args:
+        path: The MJCF file.
+        site: The end-effector site (None: the model's only site).
+        task: ``"position"`` (the site's x, y, z; the default).
+        joints: Names of the moving joints (None: every joint on the chain from the world to
+            the site); each must be a hinge or slide joint on that chain. The model's other
+            joints stay at their reference (``qpos0``).
+
+    Raises:
+        InvalidInputError: a missing or unloadable file, an unknown site, task or joint, a
+            joint off the site's chain (not serial), a joint type other than hinge or slide, or
+            a slide joint without a range.
+    """
+    task = "position" if task is None else task
+    if task not in MJCF_TASKS:
+        raise InvalidInputError(f"`task` must be one of {', '.join(MJCF_TASKS)}, got {task!r}")
+    file = Path(path)
+    model = _model(file)
+    site_id = _site(model, site)
+    site_name = _name(model, mujoco.mjtObj.mjOBJ_SITE, site_id)
+    chain = _chain(model, int(model.site_bodyid[site_id]))
+    picked = _joints(model, chain, joints, site_name)
+    lower, upper, limited = _limits(model, picked)
+    qadr = np.array([int(model.jnt_qposadr[j]) for j in picked])
+    spec = RobotSpec(
+        name=file.stem.lower(),
+        title=f"{file.name} ({site_name})",
+        equation="",
+        joint_types=tuple(_KINDS[int(model.jnt_type[j])] for j in picked),
+        lower=tuple(lower),
+        upper=tuple(upper),
+        limited=tuple(limited),
+        task=_POSITION,
+        home=tuple(_home(model, qadr, lower, upper)),
+        package="",
+        xml=str(file),
+        site=site_name,
+        task_name=task,
+    )
+    return MjcfRobot(spec, model, file, picked)

@@ -1,0 +1,157 @@
+"""Any serial arm from an MJCF file (``load(path, site=...)``, issue 16): the example arms'
+kinematics against independent DH computations and finite differences, joint subsets, the
+solver on them, and every refusal."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from jacobian_ik.models import InvalidInputError, load
+from jacobian_ik.solvers import solve
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "models" / "examples"
+ARM6, ARM7 = EXAMPLES / "arm6.xml", EXAMPLES / "arm7.xml"
+
+#: UR5 standard DH (d, a, alpha) and Panda modified DH (a_{i-1}, d_i, alpha_{i-1}), as published.
+UR5 = [(0.089159, 0, np.pi / 2), (0, -0.425, 0), (0, -0.39225, 0),
+       (0.10915, 0, np.pi / 2), (0.09465, 0, -np.pi / 2), (0.0823, 0, 0)]  # fmt: skip
+PANDA = [(0, 0.333, 0), (0, 0, -np.pi / 2), (0, 0.316, np.pi / 2), (0.0825, 0, np.pi / 2),
+         (-0.0825, 0.384, -np.pi / 2), (0, 0, np.pi / 2), (0.088, 0, np.pi / 2)]  # fmt: skip
+
+
+def _rz(t):
+    c, s = np.cos(t), np.sin(t)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def _rx(t):
+    c, s = np.cos(t), np.sin(t)
+    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
+
+
+def _tr(x, y, z):
+    out = np.eye(4)
+    out[:3, 3] = (x, y, z)
+    return out
+
+
+def ur5_fk(q):
+    """Standard DH: T = prod Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i)."""
+    T = np.eye(4)
+    for qi, (d, a, alpha) in zip(q, UR5):
+        T = T @ _rz(qi) @ _tr(0, 0, d) @ _tr(a, 0, 0) @ _rx(alpha)
+    return T[:3, 3]
+
+
+def panda_fk(q):
+    """Modified DH: T = prod Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(q_i) Tz(d_i), then the flange."""
+    T = np.eye(4)
+    for qi, (a, d, alpha) in zip(q, PANDA):
+        T = T @ _rx(alpha) @ _tr(a, 0, 0) @ _rz(qi) @ _tr(0, 0, d)
+    return (T @ _tr(0, 0, 0.107))[:3, 3]
+
+
+@pytest.mark.parametrize(
+    ("path", "site", "dh"), [(ARM6, "tool", ur5_fk), (ARM7, "flange", panda_fk)]
+)
+def test_example_arms_match_their_published_dh_kinematics(path, site, dh, rng):
+    """FK equals an independent DH product, and J equals central differences of FK, at random
+    configurations within the limits."""
+    robot = load(path, site=site)
+    assert robot.m == 3 and robot.n == len(UR5 if dh is ur5_fk else PANDA)
+    q = robot.random_q(rng, 20)
+    np.testing.assert_allclose(robot.fk(q), np.array([dh(v) for v in q]), atol=1e-12)
+    h = 1e-6
+    for v in q[:5]:
+        fd = np.stack([(dh(v + h * e) - dh(v - h * e)) / (2 * h) for e in np.eye(robot.n)], axis=-1)
+        np.testing.assert_allclose(robot.jacobian(v), fd, atol=1e-8)
+    assert robot.jacobian(q).shape == (20, 3, robot.n)  # batch-first
+
+
+def test_limits_home_and_joint_subsets():
+    """Limits from jnt_range, home from the keyframe; with ``joints`` the others stay at their
+    reference (0), so the subset's FK is the full FK with zeros there."""
+    arm7 = load(ARM7, site="flange")
+    np.testing.assert_allclose(arm7.lower[3], -3.0718)
+    np.testing.assert_allclose(arm7.upper[5], 3.7525)
+    assert arm7.limited.all() and arm7.within_limits(arm7.home)
+    np.testing.assert_allclose(arm7.fk(arm7.home), [0.30689, 0.0, 0.59028], atol=1e-5)
+    sub = load(ARM7, site="flange", joints=["joint6", "joint2", "joint4"])
+    assert sub.n == 3 and sub.joint_names == ("joint2", "joint4", "joint6")  # base outwards
+    q = np.array([0.3, -1.2, 2.0])
+    full = np.zeros(7)
+    full[[1, 3, 5]] = q
+    np.testing.assert_allclose(sub.fk(q), panda_fk(full), atol=1e-12)
+    np.testing.assert_allclose(sub.jacobian(q), arm7.jacobian(full)[:, [1, 3, 5]], atol=1e-12)
+
+
+@pytest.mark.parametrize(("path", "site"), [(ARM6, "tool"), (ARM7, "flange")])
+def test_solve_reaches_random_position_goals_with_restarts(path, site):
+    """``solve`` with restarts=20 reaches >= 99 % of 200 random reachable goals (FK of random
+    configurations within the limits), every answer within the limits."""
+    robot = load(path, site=site)
+    rng = np.random.default_rng(16)
+    goals = robot.fk(robot.random_q(rng, 200))
+    q0 = robot.random_q(rng, 200)
+    res = solve(robot, q0, goals, tol=1e-6, restarts=20, seed=5)
+    ok = np.asarray(res.status) == "converged"
+    assert ok.mean() >= 0.99
+    assert np.all(np.linalg.norm(robot.fk(res.q[ok]) - goals[ok], axis=-1) <= 1e-6)
+    assert robot.within_limits(res.q, atol=1e-12).all()
+
+
+BRANCHED = """<mujoco><worldbody>
+  <body name="a"><joint name="j1" type="hinge" axis="0 0 1"/><geom size="0.1"/>
+    <body name="b" pos="1 0 0"><joint name="j2" type="hinge" axis="0 0 1"/><geom size="0.1"/>
+      <site name="tip" pos="1 0 0"/></body>
+    <body name="c" pos="0 1 0"><joint name="j3" type="hinge" axis="0 0 1"/><geom size="0.1"/>
+      <site name="other"/></body>
+    <body name="d" pos="0 0 1"><joint name="ball" type="ball"/><geom size="0.1"/>
+      <site name="on_ball"/></body>
+    <body name="e" pos="0 0 -1"><joint name="rail" type="slide" axis="1 0 0"/><geom size="0.1"/>
+      <site name="on_rail"/></body>
+  </body></worldbody></mujoco>"""
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "named"),
+    [
+        ({"site": "nope"}, "no site 'nope'"),
+        ({}, "4 sites"),
+        ({"site": "tip", "joints": ["j3"]}, "not on the chain"),
+        ({"site": "tip", "joints": ["j9"]}, "no joint 'j9'"),
+        ({"site": "tip", "joints": "j1"}, "list of joint names"),
+        ({"site": "on_ball"}, "ball joint"),
+        ({"site": "on_rail"}, "has no range"),
+        ({"site": "tip", "task": "pose6"}, "`task`"),
+        ({"site": "tip", "backend": "analytic"}, "mujoco"),
+    ],
+)
+def test_bad_files_and_options_are_refused_by_name(tmp_path, kwargs, named):
+    path = tmp_path / "branched.xml"
+    path.write_text(BRANCHED)
+    with pytest.raises(InvalidInputError, match=named):
+        load(path, **kwargs)
+
+
+def test_a_branch_is_fine_when_the_chain_is_serial(tmp_path):
+    """The model may branch; the site's own chain (j1, j2) is what moves."""
+    path = tmp_path / "branched.xml"
+    path.write_text(BRANCHED)
+    robot = load(str(path), site="tip")
+    assert robot.joint_names == ("j1", "j2") and not robot.limited.any()
+    np.testing.assert_allclose(robot.fk([0.0, np.pi / 2]), [1.0, 1.0, 0.0], atol=1e-12)
+
+
+def test_missing_and_broken_files(tmp_path):
+    with pytest.raises(InvalidInputError, match="no MJCF file"):
+        load(tmp_path / "absent.xml")
+    broken = tmp_path / "broken.xml"
+    broken.write_text("<mujoco><worldbody><body></mujoco>")
+    with pytest.raises(InvalidInputError, match="MuJoCo cannot load"):
+        load(broken)
+    with pytest.raises(InvalidInputError, match="registered robot"):
+        load("puma", site="tip")
