@@ -17,6 +17,7 @@ nav:
   - Getting started: getting-started.md
   - The solver: solver.md
   - Environments: environments.md
+  - Any robot arm: any-robot.md
   - Learned method selection: selector.md
   - Benchmarks: benchmarks.md
   - The paper reproduced: reproduction.md

@@ -36,6 +36,7 @@ from .vector import ReachVectorEnv
 from .wrappers import RecordMethod, VectorRecordMethod
 
 __all__ = [
+    "ANY_REACH_ID",
     "DEFAULTS",
     "ENV_IDS",
     "GATES",
@@ -118,3 +119,11 @@ def _register_ids(robot: RobotSpec) -> None:
 
 
 on_register(_register_ids)
+
+#: The reach env of any robot: ``gym.make(ANY_REACH_ID, robot=<name or MJCF path>, site=...,
+#: task=..., joints=...)`` (:func:`jacobian_ik.envs.reach.make_reach`; 200 steps per episode).
+ANY_REACH_ID = "jacobian_ik/Reach-v0"
+if ANY_REACH_ID not in gym.registry:
+    gym.register(
+        id=ANY_REACH_ID, entry_point="jacobian_ik.envs.reach:make_reach", max_episode_steps=200
+    )

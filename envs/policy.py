@@ -9,10 +9,8 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..models import InvalidInputError, Robot, load
+from ..models import InvalidInputError, Robot
 from ..solvers import adaptive_damping, get_method, limited_direction, step_coefficient
-from .defaults import reach_defaults
-from .layout import ObsLayout
 from .validation import (
     check_alpha,
     check_dict_observation,
@@ -136,10 +134,9 @@ class JacobianPolicy:
                 "a scripted Jacobian policy acts in joint space; this env has control="
                 f"{control!r} (there the env's `controller` is the Jacobian method)"
             )
-        name = str(_env_attr(env, "robot_name"))
-        self.robot = load(name, backend=str(_env_attr(env, "backend")))
+        self.robot = _env_attr(env, "robot")  # the env's own kinematics (any robot, any file)
         self.step_size = float(_env_attr(env, "step_size"))
-        self.layout = ObsLayout(self.robot, reach_defaults(name).workspace)
+        self.layout = _env_attr(env, "layout")
         #: The method as reported: its name, with alpha for approx1/approx2 (``"approx1(a1)"``).
         self.label = method if not meth.uses_alpha else f"{method}({self.alpha})"
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections import deque
 from typing import Any, ClassVar
 
@@ -10,10 +11,10 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
 
-from ..models import BACKENDS, InvalidInputError, load
+from ..models import BACKENDS, ROBOTS, InvalidInputError, Robot, RobotSpec, load
 from ..solvers import METHODS
 from . import rewards
-from .defaults import DEFAULT_ROBOT, reach_defaults
+from .defaults import DEFAULT_ROBOT, ReachDefaults, reach_defaults
 from .fast import StepKernel
 from .layout import ObsLayout
 from .policy import jacobian_step
@@ -164,7 +165,7 @@ class ReachEnv(TrailRendering, gym.Env):
 
     def __init__(
         self,
-        robot: str = DEFAULT_ROBOT,
+        robot: str | RobotSpec = DEFAULT_ROBOT,
         backend: str = "analytic",
         step_size: float | None = None,
         tolerance: float | None = None,
@@ -181,16 +182,16 @@ class ReachEnv(TrailRendering, gym.Env):
         controller: str = "levenberg",
         task_step: float | ArrayLike | None = None,
     ) -> None:
-        defaults = reach_defaults(robot)
+        defaults = _defaults_of(robot)
         self.control = check_choice("control", control, CONTROLS)
         self.controller = check_controller(controller)
         check_choice("backend", backend, BACKENDS)
         self.goal_conditioned = check_bool("goal_conditioned", goal_conditioned)
         modes = tuple(self.metadata["render_modes"])
         self.width, self.height = check_render(render_mode, width, height, modes)
-        self.robot_name = robot
+        self.robot_name = robot.name if isinstance(robot, RobotSpec) else robot
         self.backend = backend
-        self.robot = load(robot, backend=backend)
+        self.robot = _robot_of(robot, backend)
         self.step_size = check_positive(
             "step_size", defaults.step_size if step_size is None else step_size
         )
@@ -362,6 +363,45 @@ class ReachEnv(TrailRendering, gym.Env):
 def check_controller(controller: object) -> str:
     """A method name of :data:`jacobian_ik.solvers.METHODS` for ``controller``."""
     return check_choice("controller", controller, tuple(METHODS))
+
+
+def _defaults_of(robot: str | RobotSpec) -> ReachDefaults:
+    """The reach defaults of a registered robot (by name) or of a spec (a loaded MJCF arm)."""
+    if isinstance(robot, RobotSpec):
+        if robot.reach is None:
+            raise InvalidInputError(f"robot {robot.name!r} has no reach defaults (spec.reach)")
+        return robot.reach
+    return reach_defaults(robot)
+
+
+def _robot_of(robot: str | RobotSpec, backend: str) -> Robot:
+    """The kinematics: ``load(name, backend)``, or MuJoCo's for a spec of a file."""
+    if not isinstance(robot, RobotSpec):
+        return load(robot, backend=backend)
+    if backend != "mujoco":
+        raise InvalidInputError("a robot loaded from an MJCF file needs backend='mujoco'")
+    from ..models.mujoco_backend import MujocoRobot
+
+    return MujocoRobot(robot)
+
+
+def make_reach(
+    robot: str | os.PathLike[str] = DEFAULT_ROBOT,
+    site: str | None = None,
+    task: str | None = None,
+    joints: Any = None,
+    **kwargs: Any,
+) -> ReachEnv:
+    """``jacobian_ik/Reach-v0``: the reach env of a registered robot (by name) or of any serial
+    arm of an MJCF file (a path; ``site``, ``task`` and ``joints`` as
+    :func:`jacobian_ik.models.load`; the MuJoCo backend; defaults scaled by its reach,
+    :func:`jacobian_ik.models.mjcf.reach_defaults_for`). The other options are
+    :class:`ReachEnv`'s."""
+    if isinstance(robot, str) and robot in ROBOTS and site is None and joints is None:
+        return ReachEnv(robot=robot, **kwargs)
+    arm = load(robot, site=site, task=task, joints=joints)
+    kwargs.setdefault("backend", "mujoco")
+    return ReachEnv(robot=arm.spec, **kwargs)
 
 
 def resolve_tolerance(robot: str, tolerance: object) -> float:

@@ -31,6 +31,23 @@ def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+def scene_model(robot: Robot) -> mujoco.MjModel:
+    """The robot's ``scene.xml``; for an arm loaded from a file (no scene of its own), its MJCF
+    with a light and the goal marker (a mocap body ``goal``, a red sphere of 2 % of the reach
+    that collides with nothing) added through :class:`mujoco.MjSpec`."""
+    if robot.spec.package:
+        return mujoco.MjModel.from_xml_path(str(robot.spec.xml_path(scene=True)))
+    spec = mujoco.MjSpec.from_file(str(robot.spec.xml_path()))
+    reach = robot.spec.reach.workspace / 1.2 if robot.spec.reach is not None else 1.0
+    spec.worldbody.add_light(pos=[0.0, 0.0, 3.0 * reach], dir=[0.0, 0.0, -1.0])
+    goal = spec.worldbody.add_body(name="goal", mocap=True)
+    goal.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.02 * reach, 0, 0], rgba=[0.9, 0.1, 0.1, 0.8],
+        contype=0, conaffinity=0,
+    )  # fmt: skip
+    return spec.compile()
+
+
 class ReachRenderer:
     """Draw a configuration, its goal (the scene's mocap body ``goal``) and the end-effector trail.
 
@@ -50,7 +67,8 @@ class ReachRenderer:
     def __init__(self, robot: Robot, mode: str, width: int = 480, height: int = 480) -> None:
         self.robot = robot
         self.mode = mode
-        self.model = mujoco.MjModel.from_xml_path(str(robot.spec.xml_path(scene=True)))
+        self.model = scene_model(robot)
+        self.qpos_adr = getattr(robot, "qpos_adr", None)  # an arm of a file: its moving joints
         self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, width)
         self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, height)
         self.data = mujoco.MjData(self.model)
@@ -134,12 +152,19 @@ class ReachRenderer:
         marker = self._site_pos(q)
         for row, axis in self.pos_rows:
             marker[axis] = goal[row]
-        self.data.qpos[:] = q
+        self._set_q(q)
         self.data.mocap_pos[self.mocap] = marker
         mujoco.mj_forward(self.model, self.data)
 
+    def _set_q(self, q: np.ndarray) -> None:
+        if self.qpos_adr is None:
+            self.data.qpos[:] = q
+        else:  # the other joints of the file's model at their reference
+            self.data.qpos[:] = self.model.qpos0
+            self.data.qpos[self.qpos_adr] = q
+
     def _site_pos(self, q: np.ndarray) -> np.ndarray:
-        self.data.qpos[:] = q
+        self._set_q(q)
         mujoco.mj_kinematics(self.model, self.data)
         return self.data.site_xpos[self.site].copy()
 

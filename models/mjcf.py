@@ -1,6 +1,7 @@
 """Any serial arm from an MJCF file: :func:`load_mjcf` (``jacobian_ik.models.load(path, ...)``).
 
-The kinematics come from MuJoCo (:class:`MjcfRobot`, a :class:`MujocoRobot` on the user's model):
+The kinematics come from MuJoCo (a :class:`~jacobian_ik.models.mujoco_backend.MujocoRobot` on the
+user's model, its spec naming the moving joints):
 the chosen joints (hinge or slide) of the chain from the world to the end-effector site move, every
 other joint of the model stays at its reference position (``qpos0``). Limits and the home pose are
 read from the model: ``jnt_range`` where ``jnt_limited`` (an unlimited hinge gets
@@ -11,6 +12,7 @@ keyframe if there is one, else ``qpos0`` clipped into the limits. The task is th
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -18,11 +20,11 @@ import mujoco
 import numpy as np
 
 from .errors import InvalidInputError
-from .mujoco_backend import MujocoRobot, _Workspace
+from .mujoco_backend import MujocoRobot
 from .robot import Robot
-from .robot_spec import RobotSpec, TaskRow
+from .robot_spec import ReachDefaults, RobotSpec, TaskRow
 
-__all__ = ["MJCF_TASKS", "MjcfRobot", "load_mjcf"]
+__all__ = ["MJCF_TASKS", "load_mjcf", "reach_defaults_for"]
 
 #: Task variants of a loaded MJCF arm.
 MJCF_TASKS = ("position",)
@@ -145,28 +147,26 @@ def _home(
     return [float(v) for v in np.clip(qpos[qadr], lower, upper)]
 
 
-class MjcfRobot(MujocoRobot):
-    """A serial arm of a user's MJCF: MuJoCo kinematics of the site, the chosen joints moving.
-
-    Attributes:
-        model: The compiled :class:`mujoco.MjModel`.
-        path: The MJCF file.
-        joint_names: The moving joints, from the base outwards.
-        qpos_adr: Their addresses in ``qpos`` (every other entry stays at ``qpos0``).
-    """
-
-    def __init__(self, spec: RobotSpec, model: mujoco.MjModel, path: Path, joints: list[int]):
-        Robot.__init__(self, spec)
-        self.model = model
-        self.path = path
-        self.site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, spec.site)
-        self.joint_names = tuple(_name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints)
-        self.qpos_adr = np.array([int(model.jnt_qposadr[j]) for j in joints])
-        self.dof_adr = np.array([int(model.jnt_dofadr[j]) for j in joints])
-        self._pos_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "pos"]
-        self._rot_rows = []
-        self._is_hinge = np.array([spec.joint_types[k] == "revolute" for k in range(self.n)])
-        self._local = _Workspace(model)
+def reach_defaults_for(robot: Robot, samples: int = 4000) -> ReachDefaults:
+    """Reach-env defaults for an arm without its own, scaled by its reach ``r`` (the largest
+    ``|k(q)|`` over ``samples`` configurations within the limits, seed 0), as the PUMA's are to
+    its 1 m: joint steps of 0.05 rad or m; IK tolerance ``0.002 r``; goals ``0.05 r .. 0.5 r``
+    away, drawn within 0.5 rad (or m) of the start per joint; workspace bound ``1.2 r``;
+    task-space steps and the RL tolerance ``0.03 r``; 50-step RL episodes."""
+    x = robot.fk(robot.random_q(np.random.default_rng(0), samples))
+    reach = float(np.max(np.abs(x)))
+    step = round(0.03 * reach, 4)
+    return ReachDefaults(
+        step_size=0.05,
+        tolerance=round(0.002 * reach, 5),
+        goal_distance=(round(0.05 * reach, 4), round(0.5 * reach, 4)),
+        goal_spread=0.5,
+        max_episode_steps=200,
+        workspace=round(1.2 * reach, 3),
+        task_step=(step,) * robot.m,
+        rl_tolerance=step,
+        rl_episode_steps=50,
+    )
 
 
 def load_mjcf(
@@ -174,7 +174,7 @@ def load_mjcf(
     site: str | None = None,
     task: str | None = "position",
     joints: Any = None,
-) -> MjcfRobot:
+) -> MujocoRobot:
     """Any serial-chain arm of an MJCF file, with the :class:`Robot` interface of the built-in
     robots (n, m, task names, limits, home, batch-first ``fk`` and ``jacobian``).
 
@@ -213,8 +213,11 @@ def load_mjcf(
         task=_POSITION,
         home=tuple(_home(model, qadr, lower, upper)),
         package="",
-        xml=str(file),
+        xml=str(file.resolve()),
         site=site_name,
         task_name=task,
+        joints=tuple(_name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in picked),
     )
-    return MjcfRobot(spec, model, file, picked)
+    robot = MujocoRobot(spec)
+    robot.spec = dataclasses.replace(spec, reach=reach_defaults_for(robot))
+    return robot

@@ -45,20 +45,34 @@ class MujocoRobot(Robot):
     def __init__(self, spec: RobotSpec) -> None:
         super().__init__(spec)
         self.model = mujoco.MjModel.from_xml_path(str(spec.xml_path()))
-        assert self.model.nq == self.n, (self.model.nq, self.n)
+        #: qpos / dof addresses of the moving joints: None when they are all of the model's
+        #: (the built-in robots); an arm loaded from a file holds its other joints at ``qpos0``.
+        self.qpos_adr: np.ndarray | None = None
+        self.dof_adr: np.ndarray | None = None
+        if spec.joints:
+            ids = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in spec.joints]
+            self.qpos_adr = np.array([int(self.model.jnt_qposadr[j]) for j in ids])
+            self.dof_adr = np.array([int(self.model.jnt_dofadr[j]) for j in ids])
+        else:
+            assert self.model.nq == self.n, (self.model.nq, self.n)
         self.site_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, spec.site)
         assert self.site_id >= 0, spec.site
         self._pos_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "pos"]
         self._rot_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "rot"]
         # joint axes in world frame are configuration dependent in general; for the winding
         # number of a planar rotation we use the joints that rotate about that world axis.
-        hinge = int(mujoco.mjtJoint.mjJNT_HINGE)
-        self._is_hinge = np.array([int(t) == hinge for t in self.model.jnt_type])
+        self._is_hinge = np.array([t == "revolute" for t in spec.joint_types])
         self._local = _Workspace(self.model)
-        #: qpos / dof addresses of the moving joints: None when they are all of the model's
-        #: (the built-in robots); a loaded MJCF arm holds its other joints at ``qpos0``.
-        self.qpos_adr: np.ndarray | None = None
-        self.dof_adr: np.ndarray | None = None
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The moving joints of the model, in the order of ``q``."""
+        if self.spec.joints:
+            return self.spec.joints
+        return tuple(
+            mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"#{j}"
+            for j in range(self.model.njnt)
+        )
 
     @property
     def data(self) -> mujoco.MjData:

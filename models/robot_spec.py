@@ -121,6 +121,8 @@ class RobotSpec:
         reach: Defaults of the reach env.
         select: Defaults of the method-selector env.
         goal_grid: The paper's goal offsets for Tables 2-4 (eqs 22-24), or None.
+        joints: The moving joints by name, for a robot loaded from an MJCF file whose model
+            has others (held at ``qpos0``); empty: every joint of the model moves.
     """
 
     name: str
@@ -143,6 +145,7 @@ class RobotSpec:
     reach: ReachDefaults | None = None
     select: SelectDefaults | None = None
     goal_grid: GoalGrid | None = None
+    joints: tuple[str, ...] = ()
 
     @property
     def n(self) -> int:

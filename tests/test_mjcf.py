@@ -155,3 +155,68 @@ def test_missing_and_broken_files(tmp_path):
         load(broken)
     with pytest.raises(InvalidInputError, match="registered robot"):
         load("puma", site="tip")
+
+
+@pytest.mark.parametrize(("path", "site"), [(ARM6, "tool"), (ARM7, "flange")])
+def test_reach_v0_on_a_file_arm_passes_both_checkers_and_pinv_reaches_its_goals(path, site):
+    """``gym.make("jacobian_ik/Reach-v0", robot=path, site=...)``: Gymnasium's and SB3's
+    checkers pass with every warning an error, in joint and task control; the pinv policy
+    reaches >= 90 % of 60 seeded goals within the 200-step limit."""
+    import warnings
+
+    import gymnasium as gym
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    import jacobian_ik.envs
+    from jacobian_ik.envs import ANY_REACH_ID, JacobianPolicy
+
+    gym.register_envs(jacobian_ik.envs)
+    for control in ("joint", "task"):
+        env = gym.make(ANY_REACH_ID, robot=str(path), site=site, control=control)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(env.unwrapped, skip_render_check=True)
+            sb3_check_env(env.unwrapped, warn=True)
+    env = gym.make(ANY_REACH_ID, robot=path, site=site)
+    assert env.unwrapped.robot.n == (6 if path == ARM6 else 7)
+    policy = JacobianPolicy(env, "pinv")
+    solved = 0
+    for seed in range(60):
+        obs, _ = env.reset(seed=seed)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+            done = terminated or truncated
+        solved += bool(info["is_success"])
+    assert solved >= 54
+
+
+def test_reach_v0_renders_a_file_arm_with_its_goal_in_view():
+    """rgb_array frames of a file arm (its MJCF plus a goal marker): the marker is visible
+    (MuJoCo segmentation) in >= 90 % of 40 seeded resets."""
+    import gymnasium as gym
+
+    from jacobian_ik.envs import ANY_REACH_ID
+
+    env = gym.make(ANY_REACH_ID, robot=ARM7, site="flange", render_mode="rgb_array", width=240,
+                   height=240)  # fmt: skip
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (240, 240, 3) and frame.std() > 5
+    seen = 0
+    for seed in range(40):
+        env.reset(seed=100 + seed)
+        seen += env.unwrapped._renderer.goal_pixels(env.unwrapped.q, env.unwrapped.goal) > 0
+    assert seen >= 36
+
+
+def test_reach_v0_takes_a_registered_robot_by_name():
+    import gymnasium as gym
+
+    from jacobian_ik.envs import ANY_REACH_ID
+
+    env = gym.make(ANY_REACH_ID, robot="scara")
+    assert env.unwrapped.robot.name == "scara" and env.unwrapped.backend == "analytic"
+    with pytest.raises(InvalidInputError, match="mujoco"):
+        gym.make(ANY_REACH_ID, robot=ARM6, site="tool", backend="analytic")

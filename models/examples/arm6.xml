@@ -7,7 +7,6 @@
   <option gravity="0 0 0"/>
   <default><geom type="capsule" size="0.03" density="1000" rgba="0.6 0.65 0.7 1"/></default>
   <worldbody>
-    <geom type="plane" size="1 1 0.01" rgba="0.9 0.9 0.9 1"/>
     <body name="link1" pos="0 0 0">
       <joint name="joint1" type="hinge" axis="0 0 1" limited="true" range="-6.283185307 6.283185307"/>
       <geom fromto="0 0 0 0 0 0.089159" />
