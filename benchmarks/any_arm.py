@@ -1,5 +1,5 @@
 """The paper's question on modern arms: every method of the solver on the example 6- and 7-joint
-arms (``models/examples/``, loaded from their MJCF files), position task.
+arms (``models/examples/``, loaded from their MJCF files), position and full-pose tasks.
 
     python benchmarks/any_arm.py [--tasks 500] [--seed 2026]
 
@@ -25,8 +25,11 @@ ARMS = [("arm6 (UR5 DH, 6 joints)", EXAMPLES / "arm6.xml", "tool"),
 BUDGET = 1000
 
 
-def rows(path: Path, site: str, tasks: int, seed: int) -> list[tuple[str, float, float, float]]:
-    robot = load(path, site=site)
+def rows(
+    path: Path, site: str, task: str, tasks: int, seed: int
+) -> list[tuple[str, float, float, float]]:
+    """(method, solved %, mean iterations with failures at the budget, over solved tasks)."""
+    robot = load(path, site=site, task=task)
     rng = np.random.default_rng(seed)
     goals = robot.fk(robot.random_q(rng, tasks))
     q0 = robot.random_q(rng, tasks)
@@ -47,13 +50,15 @@ def main() -> None:
     parser.add_argument("--tasks", type=int, default=500)
     parser.add_argument("--seed", type=int, default=2026)
     args = parser.parse_args()
-    for title, path, site in ARMS:
-        print(f"{title}: {args.tasks} goals, seed {args.seed}, tol 1e-4 m")
-        print("| method | solved % | mean it (failures at 1000) | mean it (solved) |")
-        print("|---|---|---|---|")
-        for label, success, mean_it, solved_it in rows(path, site, args.tasks, args.seed):
-            print(f"| {label} | {success:.1f} | {mean_it:.1f} | {solved_it:.1f} |")
-        print()
+    for task in ("position", "pose"):
+        for title, path, site in ARMS:
+            unit = "m" if task == "position" else "(m and rad: |e| of position and rotation vector)"
+            print(f"{title}, {task} task: {args.tasks} goals, seed {args.seed}, tol 1e-4 {unit}\n")
+            print("| method | solved % | mean it (failures at 1000) | mean it (solved) |")
+            print("|---|---|---|---|")
+            for label, success, mean_it, it in rows(path, site, task, args.tasks, args.seed):
+                print(f"| {label} | {success:.1f} | {mean_it:.1f} | {it:.1f} |")
+            print()
 
 
 if __name__ == "__main__":

@@ -378,6 +378,11 @@ def _robot_of(robot: str | RobotSpec, backend: str) -> Robot:
     """The kinematics: ``load(name, backend)``, or MuJoCo's for a spec of a file."""
     if not isinstance(robot, RobotSpec):
         return load(robot, backend=backend)
+    if any(row.kind == "rotvec" for row in robot.task):
+        raise InvalidInputError(
+            "the reach envs take position tasks; full-pose goals (task='pose') are solved by "
+            "jacobian_ik.solvers.solve but not yet an env option"
+        )
     if backend != "mujoco":
         raise InvalidInputError("a robot loaded from an MJCF file needs backend='mujoco'")
     from ..models.mujoco_backend import MujocoRobot

@@ -7,7 +7,7 @@ other joint of the model stays at its reference position (``qpos0``). Limits and
 read from the model: ``jnt_range`` where ``jnt_limited`` (an unlimited hinge gets
 ``[-pi, pi]`` for sampling and counts as unlimited, as the paper's free joints), the ``home``
 keyframe if there is one, else ``qpos0`` clipped into the limits. The task is the site's position
-(x, y, z) in the world frame.
+(x, y, z) in the world frame, or its full pose (``task="pose"``: position and orientation).
 """
 
 from __future__ import annotations
@@ -27,9 +27,10 @@ from .robot_spec import ReachDefaults, RobotSpec, TaskRow
 __all__ = ["MJCF_TASKS", "load_mjcf", "reach_defaults_for"]
 
 #: Task variants of a loaded MJCF arm.
-MJCF_TASKS = ("position",)
+MJCF_TASKS = ("position", "pose")
 
 _POSITION = (TaskRow("x", "pos", 0), TaskRow("y", "pos", 1), TaskRow("z", "pos", 2))
+_POSE = (*_POSITION, *(TaskRow(f"r{a}", "rotvec", i) for i, a in enumerate("xyz")))
 _KINDS = {
     int(mujoco.mjtJoint.mjJNT_HINGE): "revolute",
     int(mujoco.mjtJoint.mjJNT_SLIDE): "prismatic",
@@ -181,7 +182,11 @@ def load_mjcf(
     Args:
         path: The MJCF file.
         site: The end-effector site (None: the model's only site).
-        task: ``"position"`` (the site's x, y, z; the default).
+        task: ``"position"`` (the site's x, y, z; the default) or ``"pose"`` (position and
+            orientation: ``fk`` gives x, y, z and the unit quaternion (w, x, y, z) of the site
+            frame, 7 entries; the task error is the position difference and the world-frame
+            rotation vector of ``R_goal R^T``, and the Jacobian stacks the site's linear and
+            angular Jacobians, 6 rows).
         joints: Names of the moving joints (None: every joint on the chain from the world to
             the site); each must be a hinge or slide joint on that chain. The model's other
             joints stay at their reference (``qpos0``).
@@ -210,7 +215,7 @@ def load_mjcf(
         lower=tuple(lower),
         upper=tuple(upper),
         limited=tuple(limited),
-        task=_POSITION,
+        task=_POSE if task == "pose" else _POSITION,
         home=tuple(_home(model, qadr, lower, upper)),
         package="",
         xml=str(file.resolve()),

@@ -59,6 +59,7 @@ class MujocoRobot(Robot):
         assert self.site_id >= 0, spec.site
         self._pos_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "pos"]
         self._rot_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "rot"]
+        self._rotvec_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "rotvec"]
         # joint axes in world frame are configuration dependent in general; for the winding
         # number of a planar rotation we use the joints that rotate about that world axis.
         self._is_hinge = np.array([t == "revolute" for t in spec.joint_types])
@@ -112,6 +113,12 @@ class MujocoRobot(Robot):
         for row, axis in self._pos_rows:
             x_out[row] = pos[axis]
             j_out[row] = jacp[axis]
+        if self._rotvec_rows:  # a pose: x = (position, quaternion w x y z), J's angular rows
+            quat = np.empty(4)  # (per call: the robot is shared by threads)
+            mujoco.mju_mat2Quat(quat, data.site_xmat[self.site_id])
+            x_out[3:7] = quat
+            for row, axis in self._rotvec_rows:
+                j_out[row] = jacr[axis]
         if self._rot_rows:
             mat = data.site_xmat[self.site_id].reshape(3, 3)
             for row, axis in self._rot_rows:
@@ -125,11 +132,11 @@ class MujocoRobot(Robot):
 
     def _fk_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         flat = q.reshape(-1, self.n)
-        xs = np.empty((flat.shape[0], self.m))
+        xs = np.empty((flat.shape[0], self.goal_dim))
         js = np.empty((flat.shape[0], self.m, self.n))
         ws = self._local  # this thread's MjData and buffers, looked up once per call
         work = (ws.data, ws.jacp, ws.jacr)
         for k in range(flat.shape[0]):
             self._one(flat[k], xs[k], js[k], work)
         lead = q.shape[:-1]
-        return xs.reshape(*lead, self.m), js.reshape(*lead, self.m, self.n)
+        return xs.reshape(*lead, self.goal_dim), js.reshape(*lead, self.m, self.n)

@@ -11,7 +11,23 @@ from .checks import MAX_ABS, real_array, real_values
 from .errors import InvalidInputError
 from .robot_spec import RobotSpec, TaskRow
 
-__all__ = ["MAX_ABS", "Robot", "RobotSpec", "TaskRow"]
+__all__ = ["MAX_ABS", "Robot", "RobotSpec", "TaskRow", "rotation_error"]
+
+
+def rotation_error(q_goal: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Rotation vector ``(..., 3)`` of ``R(q_goal) R(q)^T`` for unit quaternions (w, x, y, z):
+    the axis times the angle in [0, pi] (the shorter way round; the sign of a quaternion does
+    not matter)."""
+    w1, v1 = q_goal[..., :1], q_goal[..., 1:]
+    w2, v2 = q[..., :1], -q[..., 1:]  # the conjugate of q
+    w = w1 * w2 - np.sum(v1 * v2, axis=-1, keepdims=True)
+    v = w1 * v2 + w2 * v1 + np.cross(v1, v2)
+    v = np.where(w < 0, -v, v)
+    w = np.abs(w)
+    s = np.linalg.norm(v, axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(s, w)
+    scale = np.where(s > 1e-12, angle / np.maximum(s, 1e-300), 2.0 / np.maximum(w, 1e-300))
+    return scale * v
 
 
 class Robot(ABC):
@@ -41,6 +57,10 @@ class Robot(ABC):
         self.home = np.array(spec.home, dtype=float)
         self.revolute = np.array([t == "revolute" for t in spec.joint_types])
         self.angular_task = np.array([row.kind == "rot" for row in spec.task])
+        #: A full-pose task: ``fk`` and goals are position + unit quaternion (w, x, y, z),
+        #: ``goal_dim`` = 7 entries, while the task error and the Jacobian have m = 6 rows.
+        self.pose = any(row.kind == "rotvec" for row in spec.task)
+        self.goal_dim = self.m + 1 if self.pose else self.m
         for arr in (self.lower, self.upper, self.limited, self.home, self.revolute):
             arr.setflags(write=False)
 
@@ -62,14 +82,36 @@ class Robot(ABC):
         return real_array(arr, name)
 
     def check_x(self, x: ArrayLike, name: str = "goal") -> np.ndarray:
-        """``x`` as a float array of shape ``(..., m)``, checked as :meth:`check_q`."""
+        """``x`` as a float array of shape ``(..., goal_dim)``, checked as :meth:`check_q`; a
+        pose goal's quaternion must be of unit length (within 1e-6) and is normalised."""
         arr = real_values(x, name)
-        if arr.ndim == 0 or arr.shape[-1] != self.m:
+        if arr.ndim == 0 or arr.shape[-1] != self.goal_dim:
+            what = "x, y, z, qw, qx, qy, qz" if self.pose else ", ".join(self.task_names)
             raise InvalidInputError(
-                f"`{name}` must have shape (..., {self.m}) for {self.name!r} "
-                f"(task {', '.join(self.task_names)}), got {arr.shape}"
+                f"`{name}` must have shape (..., {self.goal_dim}) for {self.name!r} "
+                f"(task {what}), got {arr.shape}"
             )
-        return real_array(arr, name)
+        arr = real_array(arr, name)
+        if self.pose:
+            norm = np.linalg.norm(arr[..., 3:], axis=-1, keepdims=True)
+            if np.any(np.abs(norm - 1.0) > 1e-6):
+                raise InvalidInputError(
+                    f"`{name}`: the quaternion (w, x, y, z) after the position must have unit "
+                    f"length, got lengths within [{norm.min():.6g}, {norm.max():.6g}]"
+                )
+            arr = np.concatenate([arr[..., :3], arr[..., 3:] / norm], axis=-1)
+        return arr
+
+    def task_error(self, x: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """The task error ``e (..., m)`` from the task value ``x`` to ``goal`` (both
+        ``(..., goal_dim)``, broadcast): ``goal - x`` (raw differences, as the paper), or for a
+        pose the position difference and the rotation vector (log map) of ``R_goal R^T``, the
+        world-frame rotation that takes the site's orientation to the goal's."""
+        if not self.pose:
+            return goal - x
+        return np.concatenate(
+            [goal[..., :3] - x[..., :3], rotation_error(goal[..., 3:], x[..., 3:])], axis=-1
+        )
 
     def within_limits(self, q: ArrayLike, atol: float = 0.0) -> np.ndarray:
         """True where every limited joint of ``q`` lies in ``[lower, upper]`` (shape ``(...)``)."""
@@ -87,7 +129,8 @@ class Robot(ABC):
         return rng.uniform(self.lower, self.upper, size=(*shape, self.n))
 
     def fk(self, q: ArrayLike) -> np.ndarray:
-        """Forward kinematics k(q), shape ``(..., m)`` [m, rad]."""
+        """Forward kinematics k(q), shape ``(..., goal_dim)`` [m, rad] (``goal_dim`` = m, or 7
+        for a pose: position and unit quaternion (w, x, y, z))."""
         return self._fk(self.check_q(q))
 
     def jacobian(self, q: ArrayLike) -> np.ndarray:
@@ -95,7 +138,7 @@ class Robot(ABC):
         return self._fk_jacobian(self.check_q(q))[1]
 
     def fk_jacobian(self, q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-        """Both k(q) ``(..., m)`` and J(q) ``(..., m, n)`` from one evaluation."""
+        """Both k(q) ``(..., goal_dim)`` and J(q) ``(..., m, n)`` from one evaluation."""
         return self._fk_jacobian(self.check_q(q))
 
     def _fk(self, q: np.ndarray) -> np.ndarray:

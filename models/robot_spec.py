@@ -32,7 +32,10 @@ class TaskRow:
 
     Attributes:
         name: Coordinate name, e.g. ``"x"`` or ``"theta"``.
-        kind: ``"pos"`` for a Cartesian position [m] or ``"rot"`` for the rotation angle
+        kind: ``"pos"`` for a Cartesian position [m], ``"rotvec"`` for a component of the
+            world-frame rotation error of a full-pose task [rad] (the goal then holds the unit
+            quaternion (w, x, y, z) after the position: see :attr:`Robot.goal_dim`), or
+            ``"rot"`` for the rotation angle
             about a world axis [rad].
         axis: World axis index, 0 = x, 1 = y, 2 = z.
     """

@@ -66,7 +66,7 @@ class _State:
 def _start(robot: Robot, q: np.ndarray, xf: np.ndarray, tol: float, record: bool) -> _State:
     n_tasks = q.shape[0]
     x, jac = robot.fk_jacobian(q)
-    err = np.linalg.norm(xf - x, axis=-1)
+    err = np.linalg.norm(robot.task_error(x, xf), axis=-1)
     active = err > tol
     status = np.full(n_tasks, rules.MAX_ITER, dtype=np.int64)
     status[~active] = rules.CONVERGED
@@ -116,7 +116,7 @@ def iterate(
         if opts.record:
             st.traj_q.append(st.q.copy())
             st.traj_x.append(st.x.copy())
-    error = np.linalg.norm(xf - st.x, axis=-1)  # st.x is k(st.q)
+    error = np.linalg.norm(robot.task_error(st.x, xf), axis=-1)  # st.x is k(st.q)
     traj = (st.traj_q, st.traj_x) if opts.record else (None, None)
     return Attempt(st.q, st.iterations, st.status, error, st.fallbacks, *traj)
 
@@ -134,7 +134,7 @@ def _iteration(
 ) -> None:
     """One update of the active tasks ``idx``."""
     qa, ja = st.q[idx], st.jac[idx]
-    e = xf[idx] - st.x[idx]
+    e = robot.task_error(st.x[idx], xf[idx])
     lam = adaptive_damping(st.err[idx]) if opts.adaptive else float(opts.damping)
     direction = _direction(robot, meth, opts.alpha, qa, ja, e, lam, joint_limits)
     mm, ok, d, u, past_limit = direction
@@ -219,7 +219,7 @@ def _update(
     if wild.any():
         q_new[wild] = qa[wild]
     x_new, j_new = robot._fk_jacobian(q_new)  # finite and within MAX_ABS by construction
-    return q_new, x_new, j_new, np.linalg.norm(xf - x_new, axis=-1)
+    return q_new, x_new, j_new, np.linalg.norm(robot.task_error(x_new, xf), axis=-1)
 
 
 def _backtrack(

@@ -72,7 +72,7 @@ def draw_starts(robot: Robot, count: int, restarts: int, seed: int | None) -> np
 def nearest_first(robot: Robot, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
     """``starts (K, R, n)`` reordered per task by ``|k(start) - goal|`` (stable: ties keep the
     drawing order), the order in which both engines try them."""
-    dist = np.linalg.norm(robot.fk(starts) - goals[:, None, :], axis=-1)
+    dist = np.linalg.norm(robot.task_error(robot.fk(starts), goals[:, None, :]), axis=-1)
     order = np.argsort(dist, axis=-1, kind="stable")
     return np.take_along_axis(starts, order[..., None], axis=1)
 

@@ -213,7 +213,7 @@ def _tasks(
     goal = cast(np.ndarray, robot.check_x(goal, "goal"))
     lead = q0.shape[:-1]
     if goal.shape[:-1] == lead:  # the common case, without broadcasting overhead
-        return q0.reshape(-1, robot.n).copy(), goal.reshape(-1, robot.m), lead
+        return q0.reshape(-1, robot.n).copy(), goal.reshape(-1, robot.goal_dim), lead
     try:
         lead = np.broadcast_shapes(q0.shape[:-1], goal.shape[:-1])
     except ValueError:
@@ -222,7 +222,7 @@ def _tasks(
             f"{q0.shape[:-1]} and {goal.shape[:-1]} do not broadcast"
         ) from None
     q = np.broadcast_to(q0, (*lead, robot.n)).reshape(-1, robot.n).copy()
-    return q, np.broadcast_to(goal, (*lead, robot.m)).reshape(-1, robot.m), lead
+    return q, np.broadcast_to(goal, (*lead, robot.goal_dim)).reshape(-1, robot.goal_dim), lead
 
 
 def _options(method: str | None, **kwargs: Any) -> SolveOptions:
@@ -313,7 +313,7 @@ def _result(robot: Robot, best: Attempt, lead: tuple[int, ...], seconds: float) 
         traj_q, traj_x = np.stack(best.trajectory), np.stack(best.task_trajectory)
         steps = traj_q.shape[0]  # T + 1 (explicit: an empty batch has no -1 to infer)
         trajectory = np.moveaxis(traj_q, 0, -2).reshape(*lead, steps, robot.n)
-        task_trajectory = np.moveaxis(traj_x, 0, -2).reshape(*lead, steps, robot.m)
+        task_trajectory = np.moveaxis(traj_x, 0, -2).reshape(*lead, steps, robot.goal_dim)
     return SolveResult(
         q=best.q.reshape(*lead, robot.n),
         iterations=best.iterations.reshape(lead),

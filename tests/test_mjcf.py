@@ -38,20 +38,28 @@ def _tr(x, y, z):
     return out
 
 
-def ur5_fk(q):
+def ur5_frame(q):
     """Standard DH: T = prod Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i)."""
     T = np.eye(4)
     for qi, (d, a, alpha) in zip(q, UR5):
         T = T @ _rz(qi) @ _tr(0, 0, d) @ _tr(a, 0, 0) @ _rx(alpha)
-    return T[:3, 3]
+    return T
 
 
-def panda_fk(q):
+def panda_frame(q):
     """Modified DH: T = prod Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(q_i) Tz(d_i), then the flange."""
     T = np.eye(4)
     for qi, (a, d, alpha) in zip(q, PANDA):
         T = T @ _rx(alpha) @ _tr(a, 0, 0) @ _rz(qi) @ _tr(0, 0, d)
-    return (T @ _tr(0, 0, 0.107))[:3, 3]
+    return T @ _tr(0, 0, 0.107)
+
+
+def ur5_fk(q):
+    return ur5_frame(q)[:3, 3]
+
+
+def panda_fk(q):
+    return panda_frame(q)[:3, 3]
 
 
 @pytest.mark.parametrize(
@@ -220,3 +228,105 @@ def test_reach_v0_takes_a_registered_robot_by_name():
     assert env.unwrapped.robot.name == "scara" and env.unwrapped.backend == "analytic"
     with pytest.raises(InvalidInputError, match="mujoco"):
         gym.make(ANY_REACH_ID, robot=ARM6, site="tool", backend="analytic")
+
+
+# ------------------------------------------------------------------ full-pose tasks (m = 6)
+def test_rotation_error_is_the_log_map_of_r_goal_r_transposed(rng):
+    """rotation_error(q_goal, q) equals scipy's rotation vector of R_goal R^T (an independent
+    construction), whatever the quaternions' signs, for random rotations and near-identity and
+    near-pi ones."""
+    from scipy.spatial.transform import Rotation
+
+    from jacobian_ik.models.robot import rotation_error
+
+    a = Rotation.random(200, random_state=1)
+    b = Rotation.random(200, random_state=2)
+    small = a * Rotation.from_rotvec(1e-9 * rng.normal(size=(200, 3)))
+    half_turn = a * Rotation.from_rotvec(np.pi * (1 - 1e-9) * _unit(rng.normal(size=(200, 3))))
+    for goal in (b, small, half_turn):
+        want = (goal * a.inv()).as_rotvec()
+        qg = np.roll(goal.as_quat(), 1, axis=-1)  # scipy: (x, y, z, w)
+        q = np.roll(a.as_quat(), 1, axis=-1)
+        signs = np.where(rng.random((200, 1)) < 0.5, -1.0, 1.0)
+        got = rotation_error(signs * qg, q)
+        np.testing.assert_allclose(got, want, atol=1e-8)
+
+
+def _unit(v):
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+@pytest.mark.parametrize(
+    ("path", "site", "frame"), [(ARM6, "tool", ur5_frame), (ARM7, "flange", panda_frame)]
+)
+def test_pose_task_fk_and_jacobian(path, site, frame, rng):
+    """task="pose": fk is position + unit quaternion (7 entries) whose rotation is the DH
+    frame's (an independent product), the Jacobian 6 x n; near q0 the task error towards k(q0)
+    changes by -J dq (finite differences of the error)."""
+    from scipy.spatial.transform import Rotation
+
+    robot = load(path, site=site, task="pose")
+    q = robot.random_q(rng, 10)
+    quat = np.roll(Rotation.from_matrix([frame(v)[:3, :3] for v in q]).as_quat(), 1, axis=-1)
+    got = robot.fk(q)[:, 3:]
+    np.testing.assert_allclose(np.abs(np.sum(got * quat, axis=-1)), 1.0, atol=1e-10)
+    assert (robot.m, robot.goal_dim) == (6, 7) and robot.task_names[3:] == ("rx", "ry", "rz")
+    q0 = robot.random_q(rng, 5)
+    x0 = robot.fk(q0)
+    np.testing.assert_allclose(robot.fk(q0)[:, :3], load(path, site=site).fk(q0), atol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(x0[:, 3:], axis=-1), 1.0, atol=1e-12)
+    h = 1e-6
+    for q, x in zip(q0, x0):
+        J = robot.jacobian(q)
+        for j in range(robot.n):
+            dq = h * np.eye(robot.n)[j]
+            de = robot.task_error(robot.fk(q + dq), x) - robot.task_error(robot.fk(q - dq), x)
+            np.testing.assert_allclose(-de / (2 * h), J[:, j], atol=1e-7)
+
+
+@pytest.mark.parametrize(("path", "site"), [(ARM6, "tool"), (ARM7, "flange")])
+def test_solve_reaches_random_pose_goals_with_restarts(path, site):
+    """``solve`` computes the error through the robot (position difference and rotation
+    vector): >= 99 % of 200 random reachable poses with restarts=20, each a real solution."""
+    robot = load(path, site=site, task="pose")
+    rng = np.random.default_rng(17)
+    goals = robot.fk(robot.random_q(rng, 200))
+    res = solve(robot, robot.random_q(rng, 200), goals, tol=1e-6, restarts=20, seed=3)
+    ok = np.asarray(res.status) == "converged"
+    assert ok.mean() >= 0.99
+    err = np.linalg.norm(robot.task_error(robot.fk(res.q[ok]), goals[ok]), axis=-1)
+    assert err.max() <= 1e-6 and robot.within_limits(res.q, atol=1e-12).all()
+
+
+def test_pose_goals_are_checked():
+    robot = load(ARM6, site="tool", task="pose")
+    with pytest.raises(InvalidInputError, match=r"shape \(\.\.\., 7\)"):
+        solve(robot, robot.home, [0.3, 0.1, 0.2])
+    with pytest.raises(InvalidInputError, match="unit"):
+        solve(robot, robot.home, [0.3, 0.1, 0.2, 1.0, 0.5, 0.0, 0.0])
+    with pytest.raises(InvalidInputError, match="position tasks"):
+        import gymnasium as gym
+
+        gym.make("jacobian_ik/Reach-v0", robot=ARM6, site="tool", task="pose")
+
+
+def test_the_measures_run_on_a_pose_task(rng):
+    """Eq 15 and the task-space angle on the 6-joint arm's pose task (m = 6): equal to the
+    angles computed here from their definitions, for every method."""
+    from jacobian_ik.solvers import METHODS, method_matrix
+    from jacobian_ik.solvers.paper.measures import angle_15, task_angle
+
+    robot = load(ARM6, site="tool", task="pose")
+    q = robot.random_q(rng, 50)
+    goal = robot.fk(robot.random_q(rng, 50))
+    e = robot.task_error(robot.fk(q), goal)
+    J = robot.jacobian(q)
+    M = J @ np.swapaxes(J, -1, -2)
+    for name in METHODS:
+        B = method_matrix(name, M, **({"alpha": "a1"} if METHODS[name].uses_alpha else {}))
+        a, b = np.linalg.solve(M, e[..., None])[..., 0], (B @ e[..., None])[..., 0]
+        cos15 = np.sum(a * b, -1) / np.linalg.norm(a, axis=-1) / np.linalg.norm(b, axis=-1)
+        np.testing.assert_allclose(angle_15(M, B, e), np.arccos(np.clip(cos15, -1, 1)), atol=1e-6)
+        u = (M @ b[..., None])[..., 0]
+        cos_t = np.sum(e * u, -1) / np.linalg.norm(e, axis=-1) / np.linalg.norm(u, axis=-1)
+        np.testing.assert_allclose(task_angle(M, B, e), np.arccos(np.clip(cos_t, -1, 1)), atol=1e-6)
