@@ -37,6 +37,7 @@ from .wrappers import RecordMethod, VectorRecordMethod
 
 __all__ = [
     "ANY_REACH_ID",
+    "ANY_SELECT_ID",
     "DEFAULTS",
     "ENV_IDS",
     "GATES",
@@ -126,4 +127,14 @@ ANY_REACH_ID = "jacobian_ik/Reach-v0"
 if ANY_REACH_ID not in gym.registry:
     gym.register(
         id=ANY_REACH_ID, entry_point="jacobian_ik.envs.reach:make_reach", max_episode_steps=200
+    )
+
+#: The method-selector env of any robot (:func:`jacobian_ik.envs.select_env.make_select`; the
+#: family's version, 1; 300 iterations per episode).
+ANY_SELECT_ID = f"jacobian_ik/MethodSelect-v{VERSIONS['MethodSelect']}"
+if ANY_SELECT_ID not in gym.registry:
+    gym.register(
+        id=ANY_SELECT_ID,
+        entry_point="jacobian_ik.envs.select_env:make_select",
+        max_episode_steps=300,
     )

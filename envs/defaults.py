@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping
 from typing import Generic, TypeVar
 
-from ..models import DEFAULT_ROBOT, ROBOTS, InvalidInputError, RobotSpec
+from ..models import DEFAULT_ROBOT, ROBOTS, InvalidInputError, Robot, RobotSpec, load
 from ..models import ReachDefaults as ReachDefaults
 from ..models import SelectDefaults as SelectDefaults
 
@@ -23,7 +23,10 @@ __all__ = [
     "ReachDefaults",
     "SelectDefaults",
     "reach_defaults",
+    "reach_defaults_of",
+    "robot_of",
     "select_defaults",
+    "select_defaults_of",
 ]
 
 #: The selector's default action set: action 0 is the transpose, action 1 mLM.
@@ -76,3 +79,38 @@ def reach_defaults(robot: str) -> ReachDefaults:
 def select_defaults(robot: str) -> SelectDefaults:
     """Selector defaults of ``robot``, or InvalidInputError listing the known robots."""
     return _lookup(SELECT_DEFAULTS, robot, "selector")
+
+
+def reach_defaults_of(robot: str | RobotSpec) -> ReachDefaults:
+    """The reach defaults of a registered robot (by name) or of a spec (an arm of a file)."""
+    if isinstance(robot, RobotSpec):
+        if robot.reach is None:
+            raise InvalidInputError(f"robot {robot.name!r} has no reach defaults (spec.reach)")
+        return robot.reach
+    return reach_defaults(robot)
+
+
+def select_defaults_of(robot: str | RobotSpec) -> SelectDefaults:
+    """The selector defaults of a registered robot (by name) or of a spec."""
+    if isinstance(robot, RobotSpec):
+        if robot.select is None:
+            raise InvalidInputError(f"robot {robot.name!r} has no selector defaults")
+        return robot.select
+    return select_defaults(robot)
+
+
+def robot_of(robot: str | RobotSpec, backend: str) -> Robot:
+    """The kinematics of an env: ``load(name, backend)``, or MuJoCo's for the spec of an arm
+    loaded from a file (position tasks: the envs do not take full-pose goals yet)."""
+    if not isinstance(robot, RobotSpec):
+        return load(robot, backend=backend)
+    if any(row.kind == "rotvec" for row in robot.task):
+        raise InvalidInputError(
+            "the envs take position tasks; full-pose goals (task='pose') are solved by "
+            "jacobian_ik.solvers.solve but not yet an env option"
+        )
+    if backend != "mujoco":
+        raise InvalidInputError("a robot loaded from an MJCF file needs backend='mujoco'")
+    from ..models.mujoco_backend import MujocoRobot
+
+    return MujocoRobot(robot)

@@ -11,10 +11,10 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
 
-from ..models import BACKENDS, ROBOTS, InvalidInputError, Robot, RobotSpec, load
+from ..models import BACKENDS, ROBOTS, InvalidInputError, RobotSpec, load
 from ..solvers import METHODS
 from . import rewards
-from .defaults import DEFAULT_ROBOT, ReachDefaults, reach_defaults
+from .defaults import DEFAULT_ROBOT, reach_defaults, reach_defaults_of, robot_of
 from .fast import StepKernel
 from .layout import ObsLayout
 from .policy import jacobian_step
@@ -182,7 +182,7 @@ class ReachEnv(TrailRendering, gym.Env):
         controller: str = "levenberg",
         task_step: float | ArrayLike | None = None,
     ) -> None:
-        defaults = _defaults_of(robot)
+        defaults = reach_defaults_of(robot)
         self.control = check_choice("control", control, CONTROLS)
         self.controller = check_controller(controller)
         check_choice("backend", backend, BACKENDS)
@@ -191,7 +191,7 @@ class ReachEnv(TrailRendering, gym.Env):
         self.width, self.height = check_render(render_mode, width, height, modes)
         self.robot_name = robot.name if isinstance(robot, RobotSpec) else robot
         self.backend = backend
-        self.robot = _robot_of(robot, backend)
+        self.robot = robot_of(robot, backend)
         self.step_size = check_positive(
             "step_size", defaults.step_size if step_size is None else step_size
         )
@@ -363,31 +363,6 @@ class ReachEnv(TrailRendering, gym.Env):
 def check_controller(controller: object) -> str:
     """A method name of :data:`jacobian_ik.solvers.METHODS` for ``controller``."""
     return check_choice("controller", controller, tuple(METHODS))
-
-
-def _defaults_of(robot: str | RobotSpec) -> ReachDefaults:
-    """The reach defaults of a registered robot (by name) or of a spec (a loaded MJCF arm)."""
-    if isinstance(robot, RobotSpec):
-        if robot.reach is None:
-            raise InvalidInputError(f"robot {robot.name!r} has no reach defaults (spec.reach)")
-        return robot.reach
-    return reach_defaults(robot)
-
-
-def _robot_of(robot: str | RobotSpec, backend: str) -> Robot:
-    """The kinematics: ``load(name, backend)``, or MuJoCo's for a spec of a file."""
-    if not isinstance(robot, RobotSpec):
-        return load(robot, backend=backend)
-    if any(row.kind == "rotvec" for row in robot.task):
-        raise InvalidInputError(
-            "the reach envs take position tasks; full-pose goals (task='pose') are solved by "
-            "jacobian_ik.solvers.solve but not yet an env option"
-        )
-    if backend != "mujoco":
-        raise InvalidInputError("a robot loaded from an MJCF file needs backend='mujoco'")
-    from ..models.mujoco_backend import MujocoRobot
-
-    return MujocoRobot(robot)
 
 
 def make_reach(

@@ -10,6 +10,7 @@ episodic decision problem that an agent (``jacobian-ik train``) or a hand-writte
 
 from __future__ import annotations
 
+import os
 from collections import deque
 from collections.abc import Sequence
 from typing import Any, ClassVar
@@ -18,9 +19,15 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..models import BACKENDS, load
+from ..models import BACKENDS, ROBOTS, RobotSpec, load
 from ..solvers.step import STEP_SPACES
-from .defaults import DEFAULT_METHODS, DEFAULT_ROBOT, reach_defaults, select_defaults
+from .defaults import (
+    DEFAULT_METHODS,
+    DEFAULT_ROBOT,
+    reach_defaults_of,
+    robot_of,
+    select_defaults_of,
+)
 from .layout import task_bounds
 from .rewards import COSTS, action_costs, select_reward
 from .sampling import rng_rollback, sample_goal
@@ -124,7 +131,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
 
     def __init__(
         self,
-        robot: str = DEFAULT_ROBOT,
+        robot: str | RobotSpec = DEFAULT_ROBOT,
         methods: Sequence[str] = DEFAULT_METHODS,
         backend: str = "analytic",
         step: float | str | None = None,
@@ -140,7 +147,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         height: int = 480,
         engine: str = "auto",
     ) -> None:
-        reach, defaults = reach_defaults(robot), select_defaults(robot)
+        reach, defaults = reach_defaults_of(robot), select_defaults_of(robot)
         check_choice("backend", backend, BACKENDS)
         methods = check_methods(methods)
         alpha = check_alpha(alpha)
@@ -148,7 +155,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         check_choice("step_space", step_space, STEP_SPACES)
         modes = tuple(self.metadata["render_modes"])
         self.width, self.height = check_render(render_mode, width, height, modes)
-        self.robot_name = robot
+        self.robot_name = robot.name if isinstance(robot, RobotSpec) else robot
         self.backend = backend
         self.methods = methods
         self.cost = check_choice("cost", cost, COSTS)
@@ -162,7 +169,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         self.goal_spread = check_positive(
             "goal_spread", reach.goal_spread if goal_spread is None else goal_spread
         )
-        self.robot = load(robot, backend=backend)
+        self.robot = robot_of(robot, backend)
         #: Bounds of goals passed as reset options (the reach env's observation bounds).
         self.task_high = task_bounds(self.robot, reach.workspace)
         self.core = SelectCore(
@@ -244,3 +251,21 @@ class MethodSelectEnv(TrailRendering, gym.Env):
 
     def _render_state(self) -> tuple[np.ndarray, np.ndarray, Any]:
         return self.core.q[0], self.core.goal[0], self.trail
+
+
+def make_select(
+    robot: str | os.PathLike[str] = DEFAULT_ROBOT,
+    site: str | None = None,
+    task: str | None = None,
+    joints: Any = None,
+    **kwargs: Any,
+) -> MethodSelectEnv:
+    """``jacobian_ik/MethodSelect-v1``: the method-selector env of a registered robot (by name)
+    or of any serial arm of an MJCF file (a path, with ``site``, ``task`` and ``joints`` as
+    :func:`jacobian_ik.models.load`; the MuJoCo backend; defaults scaled by its reach,
+    :func:`jacobian_ik.models.mjcf.select_defaults_for`). Its version is the family's (1)."""
+    if isinstance(robot, str) and robot in ROBOTS and site is None and joints is None:
+        return MethodSelectEnv(robot=robot, **kwargs)
+    arm = load(robot, site=site, task=task, joints=joints)
+    kwargs.setdefault("backend", "mujoco")
+    return MethodSelectEnv(robot=arm.spec, **kwargs)

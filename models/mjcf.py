@@ -22,9 +22,9 @@ import numpy as np
 from .errors import InvalidInputError
 from .mujoco_backend import MujocoRobot
 from .robot import Robot
-from .robot_spec import ReachDefaults, RobotSpec, TaskRow
+from .robot_spec import ReachDefaults, RobotSpec, SelectDefaults, TaskRow
 
-__all__ = ["MJCF_TASKS", "load_mjcf", "reach_defaults_for"]
+__all__ = ["MJCF_TASKS", "load_mjcf", "reach_defaults_for", "select_defaults_for"]
 
 #: Task variants of a loaded MJCF arm.
 MJCF_TASKS = ("position", "pose")
@@ -170,6 +170,14 @@ def reach_defaults_for(robot: Robot, samples: int = 4000) -> ReachDefaults:
     )
 
 
+def select_defaults_for(robot: Robot) -> SelectDefaults:
+    """Method-selector defaults scaled by the reach ``r`` as the PUMA's: task-space step bound
+    ``0.05 r`` per iteration, tolerance ``0.002 r``, 300 iterations."""
+    reach = robot.spec.reach.workspace / 1.2 if robot.spec.reach is not None else 1.0
+    return SelectDefaults(step=round(0.05 * reach, 4), tolerance=round(0.002 * reach, 5),
+                          max_episode_steps=300)  # fmt: skip
+
+
 def load_mjcf(
     path: str | Path,
     site: str | None = None,
@@ -225,4 +233,5 @@ def load_mjcf(
     )
     robot = MujocoRobot(spec)
     robot.spec = dataclasses.replace(spec, reach=reach_defaults_for(robot))
+    robot.spec = dataclasses.replace(robot.spec, select=select_defaults_for(robot))
     return robot

@@ -330,3 +330,34 @@ def test_the_measures_run_on_a_pose_task(rng):
         u = (M @ b[..., None])[..., 0]
         cos_t = np.sum(e * u, -1) / np.linalg.norm(e, axis=-1) / np.linalg.norm(u, axis=-1)
         np.testing.assert_allclose(task_angle(M, B, e), np.arccos(np.clip(cos_t, -1, 1)), atol=1e-6)
+
+
+def test_the_selector_env_on_a_file_arm():
+    """``gym.make("jacobian_ik/MethodSelect-v1", robot=path, site=...)``: both checkers pass;
+    the transpose gate solves most of 30 seeded tasks within the budget (each step a real
+    MuJoCo iteration of the chosen method); a registered name still works."""
+    import warnings
+
+    import gymnasium as gym
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    from jacobian_ik.envs import ANY_SELECT_ID, GatePolicy
+
+    env = gym.make(ANY_SELECT_ID, robot=ARM6, site="tool")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=True)
+    policy = GatePolicy.for_env(env.unwrapped, "transpose")
+    solved = 0
+    for seed in range(30):
+        obs, _ = env.reset(seed=seed)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+            done = terminated or truncated
+        solved += bool(terminated)
+        assert info["distance"] >= 0 and np.isfinite(info["distance"])
+    assert solved >= 24
+    assert gym.make(ANY_SELECT_ID, robot="puma").unwrapped.robot.name == "puma"
