@@ -72,7 +72,8 @@ def table(records: list[GridRecord]) -> str:
             if r is None or r.test_success is None:
                 cells.append("–")
                 continue
-            steps = "" if r.test_mean_steps is None else f", {r.test_mean_steps:.1f} steps"
+            mean = r.test_mean_steps
+            steps = "" if mean is None or not np.isfinite(mean) else f", {mean:.1f} steps"
             cells.append(f"{100 * r.test_success:.1f} %{steps}")
         lines.append(f"| {robot} | " + " | ".join(cells) + " |")
     return "\n".join(lines)

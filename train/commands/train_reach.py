@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..reach_training import ReachTrainConfig, train_reach
+from ..reach_training import ReachTrainConfig, episode_steps, train_reach
 
 __all__ = ["command_line", "run"]
 
@@ -21,7 +21,7 @@ def command_line(config: ReachTrainConfig, out: str) -> str:
         f"--controller {config.controller}",
         f"--tolerance {config.tolerance}",
         *([f"--reward {config.reward_type}"] if config.reward_type else []),
-        f"--episode-steps {config.max_episode_steps}",
+        f"--episode-steps {episode_steps(config.robot, config.max_episode_steps)}",
         f"--timesteps {config.timesteps}",
         f"--seed {config.seed}",
         f"--eval-freq {config.eval_freq}",
@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     import gymnasium as gym
 
     from ...envs import ENV_IDS
-    from ..reach_training import episode_steps, reach_env_kwargs
+    from ..reach_training import reach_env_kwargs
 
     config = ReachTrainConfig(
         robot=args.robot,
