@@ -13,6 +13,7 @@ keyframe if there is one, else ``qpos0`` clipped into the limits. The task is th
 from __future__ import annotations
 
 import dataclasses
+import os
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +42,7 @@ _TYPE_NAMES = {
 }
 
 
-def _model(path: str | Path) -> mujoco.MjModel:
+def _model(path: str | os.PathLike[str]) -> mujoco.MjModel:
     """The compiled MJCF, or InvalidInputError with MuJoCo's own message."""
     file = Path(path)
     if not file.is_file():
@@ -78,7 +79,7 @@ def _chain(model: mujoco.MjModel, body: int) -> list[int]:
     while body > 0:
         bodies.append(body)
         body = int(model.body_parentid[body])
-    joints = []
+    joints: list[int] = []
     for b in reversed(bodies):
         start, count = int(model.body_jntadr[b]), int(model.body_jntnum[b])
         joints.extend(range(start, start + count) if start >= 0 else [])
@@ -179,7 +180,7 @@ def select_defaults_for(robot: Robot) -> SelectDefaults:
 
 
 def load_mjcf(
-    path: str | Path,
+    path: str | os.PathLike[str],
     site: str | None = None,
     task: str | None = "position",
     joints: Any = None,

@@ -150,7 +150,7 @@ def _trainable(params: dict[str, Any]) -> None:
     trial = params["trial"]
     config = ReachTrainConfig(**trial["config"])
     out = Path(trial["out"])
-    config.command = command_line(config, out)
+    config.command = command_line(config, str(out))
     train_reach(config, out, progress_bar=False)
     test = held_out_test(out)
     tune.report({"seconds": config.seconds, "test_success": test["success"]})
