@@ -104,6 +104,8 @@ def robot_of(robot: str | RobotSpec, backend: str) -> Robot:
     loaded from a file (position tasks: the envs do not take full-pose goals yet)."""
     if not isinstance(robot, RobotSpec):
         return load(robot, backend=backend)
+    if robot.package:  # a registered robot's spec (a task variant): its own backends
+        return load(robot.name, backend=backend, task=robot.task_name or None)
     if any(row.kind == "rotvec" for row in robot.task):
         raise InvalidInputError(
             "the envs take position tasks; full-pose goals (task='pose') are solved by "

@@ -139,7 +139,9 @@ class ReachEnv(TrailRendering, gym.Env):
       ``reward_type="log"``.
 
     Args:
-        robot: A robot name of :data:`jacobian_ik.models.ROBOTS`.
+        robot: A robot name of :data:`jacobian_ik.models.ROBOTS`, or a
+            :class:`~jacobian_ik.models.RobotSpec` (an arm loaded from a file, or a task
+            variant; what ``Reach-v0`` / ``MethodSelect-v1`` pass).
         backend: Kinematics backend, ``"analytic"`` or ``"mujoco"``.
         step_size: Joint step bound per env step [rad or m] (default per robot).
         tolerance: Success threshold on ``|e|`` [task units], or ``"ik"`` (the default per
@@ -378,7 +380,9 @@ def make_reach(
     :func:`jacobian_ik.models.mjcf.reach_defaults_for`). The other options are
     :class:`ReachEnv`'s."""
     if isinstance(robot, str) and robot in ROBOTS and site is None and joints is None:
-        return ReachEnv(robot=robot, **kwargs)
+        if task is None:
+            return ReachEnv(robot=robot, **kwargs)
+        return ReachEnv(robot=ROBOTS[robot].with_task(task), **kwargs)  # a task variant
     arm = load(robot, site=site, task=task, joints=joints)
     kwargs.setdefault("backend", "mujoco")
     return ReachEnv(robot=arm.spec, **kwargs)

@@ -108,7 +108,9 @@ class MethodSelectEnv(TrailRendering, gym.Env):
       is clipped onto it; a reset that raises leaves the generator as it was.
 
     Args:
-        robot: A robot name of :data:`jacobian_ik.models.ROBOTS`.
+        robot: A robot name of :data:`jacobian_ik.models.ROBOTS`, or a
+            :class:`~jacobian_ik.models.RobotSpec` (an arm loaded from a file, or a task
+            variant; what ``Reach-v0`` / ``MethodSelect-v1`` pass).
         methods: The action set, 1 to 8 distinct method names.
         backend: ``"analytic"`` or ``"mujoco"``.
         step: Bound ``h`` (default per robot, :data:`jacobian_ik.envs.SELECT_DEFAULTS`);
@@ -265,7 +267,9 @@ def make_select(
     :func:`jacobian_ik.models.load`; the MuJoCo backend; defaults scaled by its reach,
     :func:`jacobian_ik.models.mjcf.select_defaults_for`). Its version is the family's (1)."""
     if isinstance(robot, str) and robot in ROBOTS and site is None and joints is None:
-        return MethodSelectEnv(robot=robot, **kwargs)
+        if task is None:
+            return MethodSelectEnv(robot=robot, **kwargs)
+        return MethodSelectEnv(robot=ROBOTS[robot].with_task(task), **kwargs)  # a task variant
     arm = load(robot, site=site, task=task, joints=joints)
     kwargs.setdefault("backend", "mujoco")
     return MethodSelectEnv(robot=arm.spec, **kwargs)

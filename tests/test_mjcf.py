@@ -361,3 +361,24 @@ def test_the_selector_env_on_a_file_arm():
         assert info["distance"] >= 0 and np.isfinite(info["distance"])
     assert solved >= 24
     assert gym.make(ANY_SELECT_ID, robot="puma").unwrapped.robot.name == "puma"
+
+
+def test_reach_v0_passes_a_registered_robots_task_variant_on():
+    """robot="scara", task="xyphi": the env's kinematics are that variant (eq 23's
+    coordinates), on the analytic backend."""
+    import gymnasium as gym
+
+    from jacobian_ik.envs import ANY_REACH_ID
+
+    env = gym.make(ANY_REACH_ID, robot="scara", task="xyphi")
+    assert env.unwrapped.robot.task_names == ("x", "y", "phi")
+    assert env.unwrapped.robot.backend == "analytic"
+    reference = gym.make(ANY_REACH_ID, robot="scara", task="xyphi", engine="numpy")
+    obs, _ = env.reset(seed=0)
+    ref, _ = reference.reset(seed=0)
+    for _ in range(10):  # the compiled step follows the variant too
+        action = env.action_space.sample()
+        obs, reward, *_ = env.step(action)
+        ref, ref_reward, *_ = reference.step(action)
+        np.testing.assert_array_equal(obs, ref)
+        assert reward == ref_reward
