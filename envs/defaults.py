@@ -99,17 +99,18 @@ def select_defaults_of(robot: str | RobotSpec) -> SelectDefaults:
     return select_defaults(robot)
 
 
-def robot_of(robot: str | RobotSpec, backend: str) -> Robot:
+def robot_of(robot: str | RobotSpec, backend: str, pose: bool = False) -> Robot:
     """The kinematics of an env: ``load(name, backend)``, or MuJoCo's for the spec of an arm
-    loaded from a file (position tasks: the envs do not take full-pose goals yet)."""
+    loaded from a file; a full-pose task only where the env takes one (``pose``: the reach
+    env)."""
     if not isinstance(robot, RobotSpec):
         return load(robot, backend=backend)
     if robot.package:  # a registered robot's spec (a task variant): its own backends
         return load(robot.name, backend=backend, task=robot.task_name or None)
-    if any(row.kind == "rotvec" for row in robot.task):
+    if not pose and any(row.kind == "rotvec" for row in robot.task):
         raise InvalidInputError(
-            "the envs take position tasks; full-pose goals (task='pose') are solved by "
-            "jacobian_ik.solvers.solve but not yet an env option"
+            "the method-selector env takes position tasks; full-pose goals (task='pose') are "
+            "solved by jacobian_ik.solvers.solve and the reach env (Reach-v0)"
         )
     if backend != "mujoco":
         raise InvalidInputError("a robot loaded from an MJCF file needs backend='mujoco'")

@@ -24,8 +24,18 @@ def joint_indices(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
 
 
 def task_bounds(robot: Robot, workspace: float) -> np.ndarray:
-    """Bound on ``|x_i|`` per task coordinate ``(m,)``: pi on angular rows, else ``workspace``."""
+    """Bound on ``|x_i|`` per task coordinate ``(goal_dim,)``: pi on angular rows, else
+    ``workspace`` (a pose: ``workspace`` on the position, 1 on the quaternion)."""
+    if robot.pose:
+        return np.concatenate([np.full(3, float(workspace)), np.ones(4)])
     return np.where(robot.angular_task, np.pi, workspace)
+
+
+def error_bounds(robot: Robot, workspace: float) -> np.ndarray:
+    """Bound on ``|e_i|`` per task-error row ``(m,)``: pi on angular rows (and a pose's
+    rotation vector), else twice ``workspace``."""
+    angular = robot.angular_task | np.array([row.kind == "rotvec" for row in robot.spec.task])
+    return np.where(angular, np.pi, 2.0 * workspace)
 
 
 class ObsLayout:
@@ -62,11 +72,11 @@ class ObsLayout:
         joint_high = np.concatenate([np.ones(2 * self.rev.size), robot.upper[self.lim]])
         self.joint_space = _box(joint_low, joint_high)
         self.task_space = _box(-self.task_high, self.task_high)
-        err_high = np.where(robot.angular_task, np.pi, 2.0 * workspace)
+        err_high = error_bounds(robot, workspace)
         flat_high = np.concatenate([joint_high, self.task_high, self.task_high, err_high])
         flat_low = np.concatenate([joint_low, -self.task_high, -self.task_high, -err_high])
         self.flat_space = _box(flat_low, flat_high)
-        self.size = self.n_joint + 3 * robot.m
+        self.size = self.n_joint + 2 * robot.goal_dim + robot.m
 
     def space(self, goal_conditioned: bool) -> spaces.Space:
         """The single-env observation space."""
@@ -89,8 +99,7 @@ class ObsLayout:
         self, q: np.ndarray, x: np.ndarray, goal: np.ndarray, goal_conditioned: bool
     ) -> np.ndarray | dict[str, np.ndarray]:
         """Observation(s) for ``q (..., n)``, ``x (..., m)``, ``goal (..., m)`` as float32."""
-        ang = self.robot.angular_task
-        xw = wrap_task(x, ang)
+        xw = wrap_task(x, self.robot)
         joint = self.joint_features(q)
         if goal_conditioned:
             return {
@@ -98,7 +107,7 @@ class ObsLayout:
                 "achieved_goal": xw.astype(np.float32),
                 "desired_goal": goal.astype(np.float32),
             }
-        err = task_error(x, goal, ang)
+        err = task_error(x, goal, self.robot)
         return np.concatenate([joint, xw, goal, err], axis=-1).astype(np.float32)
 
     def decode(self, obs: ArrayLike | dict[str, ArrayLike]) -> tuple[np.ndarray, np.ndarray]:
@@ -122,7 +131,7 @@ class ObsLayout:
             joint = np.asarray(obs["observation"], dtype=float)
             ach = np.asarray(obs["achieved_goal"], dtype=float)
             des = np.asarray(obs["desired_goal"], dtype=float)
-            return joint, task_error(ach, des, self.robot.angular_task)
+            return joint, task_error(ach, des, self.robot)
         flat = np.asarray(obs, dtype=float)
         if flat.shape[-1] != self.size:
             raise InvalidInputError(

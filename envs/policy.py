@@ -147,8 +147,8 @@ class JacobianPolicy:
         """The observation validated and as float64 (flat or goal-conditioned dict)."""
         lay = self.layout
         if isinstance(observation, Mapping):
-            sizes = {"observation": lay.n_joint, "achieved_goal": lay.robot.m}
-            sizes["desired_goal"] = lay.robot.m
+            sizes = {"observation": lay.n_joint, "achieved_goal": lay.robot.goal_dim}
+            sizes["desired_goal"] = lay.robot.goal_dim
             return check_dict_observation(observation, sizes)
         return check_observation("observation", observation, lay.size)
 

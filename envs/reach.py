@@ -193,7 +193,7 @@ class ReachEnv(TrailRendering, gym.Env):
         self.width, self.height = check_render(render_mode, width, height, modes)
         self.robot_name = robot.name if isinstance(robot, RobotSpec) else robot
         self.backend = backend
-        self.robot = robot_of(robot, backend)
+        self.robot = robot_of(robot, backend, pose=True)
         self.step_size = check_positive(
             "step_size", defaults.step_size if step_size is None else step_size
         )
@@ -335,7 +335,7 @@ class ReachEnv(TrailRendering, gym.Env):
 
     def _get_reward(self, obs: Any) -> tuple[float, dict[str, Any]]:
         assert self.goal is not None
-        dist = float(task_distance(self.x, self.goal, self.robot.angular_task))
+        dist = float(task_distance(self.x, self.goal, self.robot))
         info = self._info(dist)
         if self.goal_conditioned:
             reward = float(self.goal_reward(obs["achieved_goal"], obs["desired_goal"], info))
@@ -351,10 +351,8 @@ class ReachEnv(TrailRendering, gym.Env):
         With ``goal_conditioned=True`` this is also ``compute_reward`` (what SB3's HER calls).
         The goals must be finite, within ``+-1e9`` and broadcast; ``info`` is not read.
         """
-        ach, des = check_goal_pair(achieved_goal, desired_goal, self.robot.m)
-        return rewards.goal_reward(
-            ach, des, self.robot.angular_task, self.tolerance, self.reward_type
-        )
+        ach, des = check_goal_pair(achieved_goal, desired_goal, self.robot.goal_dim)
+        return rewards.goal_reward(ach, des, self.robot, self.tolerance, self.reward_type)
 
     # -- rendering ----------------------------------------------------------------------------
 

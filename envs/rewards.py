@@ -56,11 +56,12 @@ def step_reward(dist: float, tolerance: float, reward_type: str) -> float:
 def goal_reward(
     achieved_goal: ArrayLike,
     desired_goal: ArrayLike,
-    angular: np.ndarray,
+    angular: Any,
     tolerance: float,
     reward_type: str,
 ) -> np.ndarray:
-    """:func:`distance_reward` of (relabelled) goals ``(..., m)`` -> ``(...)`` (HER's rule)."""
+    """:func:`distance_reward` of (relabelled) goals ``(..., m)`` -> ``(...)`` (HER's rule);
+    ``angular`` as :func:`jacobian_ik.envs.sampling.task_distance` takes it."""
     dist = task_distance(
         np.asarray(achieved_goal, dtype=float), np.asarray(desired_goal, dtype=float), angular
     )

@@ -38,20 +38,31 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
 
 
-def task_error(x: np.ndarray, goal: np.ndarray, angular: np.ndarray) -> np.ndarray:
-    """``goal - x`` ``(..., m)`` with the angular rows wrapped into ``[-pi, pi)``."""
+def task_error(x: np.ndarray, goal: np.ndarray, angular: np.ndarray | Robot) -> np.ndarray:
+    """``goal - x`` ``(..., m)`` with the angular rows wrapped into ``[-pi, pi)``. ``angular``
+    is the robot's ``angular_task`` mask, or the robot itself: a full-pose robot's error is its
+    own (:meth:`jacobian_ik.models.Robot.task_error`: position difference and rotation vector)."""
+    if isinstance(angular, Robot):
+        if angular.pose:
+            return angular.task_error(x, goal)
+        angular = angular.angular_task
     e = goal - x
     return np.where(angular, wrap_angle(e), e)
 
 
-def task_distance(x: np.ndarray, goal: np.ndarray, angular: np.ndarray) -> np.ndarray:
+def task_distance(x: np.ndarray, goal: np.ndarray, angular: np.ndarray | Robot) -> np.ndarray:
     """``|goal - x|`` ``(...)`` with the angular rows wrapped (one formula for every batch size)."""
     e = task_error(x, goal, angular)
     return np.sqrt(np.sum(e * e, axis=-1))
 
 
-def wrap_task(x: np.ndarray, angular: np.ndarray) -> np.ndarray:
-    """Task positions ``(..., m)`` with the angular rows wrapped into ``[-pi, pi)``."""
+def wrap_task(x: np.ndarray, angular: np.ndarray | Robot) -> np.ndarray:
+    """Task positions ``(..., m)`` with the angular rows wrapped into ``[-pi, pi)`` (a pose,
+    position and quaternion, is returned as it is)."""
+    if isinstance(angular, Robot):
+        if angular.pose:
+            return x
+        angular = angular.angular_task
     return np.where(angular, wrap_angle(x), x)
 
 
@@ -104,20 +115,20 @@ def sample_goals(
     low, high = distance
     lo = np.where(robot.limited, np.maximum(robot.lower, q0 - spread), q0 - spread)
     hi = np.where(robot.limited, np.minimum(robot.upper, q0 + spread), q0 + spread)
-    goals = np.empty((q0.shape[0], robot.m))
+    goals = np.empty((q0.shape[0], robot.goal_dim))
     pending = np.arange(q0.shape[0])
     for _ in range(max_batches):
         if pending.size == 0:
             return goals
         qg = np.stack([rngs[i].uniform(lo[i], hi[i], size=(batch, robot.n)) for i in pending])
         flat = qg.reshape(-1, robot.n)
-        xg = (robot.fk(flat) if fk is None else fk(flat)).reshape(pending.size, batch, robot.m)
-        dist = task_distance(x0[pending, None, :], xg, robot.angular_task)
+        xg = (robot.fk(flat) if fk is None else fk(flat)).reshape(pending.size, batch, -1)
+        dist = task_distance(x0[pending, None, :], xg, robot)
         ok = (dist >= low) & (dist <= high)
         found = ok.any(axis=1)
         first = np.argmax(ok, axis=1)
         rows = np.flatnonzero(found)
-        goals[pending[rows]] = wrap_task(xg[rows, first[rows]], robot.angular_task)
+        goals[pending[rows]] = wrap_task(xg[rows, first[rows]], robot)
         pending = pending[~found]
     if pending.size == 0:
         return goals

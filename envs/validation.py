@@ -231,19 +231,19 @@ def check_goal(
 ) -> np.ndarray:
     """A goal ``(m,)`` (or ``(rows, m)``) of ``robot``, angles wrapped, within ``+-task_high``."""
     x = finite_array("goal", goal)
-    shapes = _shapes(robot.m, rows)
+    shapes = _shapes(robot.goal_dim, rows)
     if x.shape not in shapes:
         raise InvalidInputError(
             f"`goal` must have shape {_shape_text(shapes)} ({', '.join(robot.task_names)}) for "
             f"{robot.name!r}, got {x.shape}"
         )
-    x = wrap_task(x, robot.angular_task)
+    x = wrap_task(robot.check_x(x), robot) if robot.pose else wrap_task(x, robot.angular_task)
     if np.any(np.abs(x) > task_high):
         raise InvalidInputError(
             f"`goal` must lie within the observation bounds +-{task_high.tolist()}, "
             f"got {x.tolist()}"
         )
-    return x if rows is None else np.broadcast_to(x, (rows, robot.m)).copy()
+    return x if rows is None else np.broadcast_to(x, (rows, robot.goal_dim)).copy()
 
 
 def check_task_options(

@@ -124,8 +124,8 @@ class ReachVectorEnv(VectorEnv):
         self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any
     ) -> np.ndarray:
         """Vectorised reward for goals ``(..., m)`` (as :meth:`ReachEnv.compute_reward`)."""
-        ach, des = check_goal_pair(achieved_goal, desired_goal, self.robot.m)
-        return goal_reward(ach, des, self.robot.angular_task, self.tolerance, self.reward_type)
+        ach, des = check_goal_pair(achieved_goal, desired_goal, self.robot.goal_dim)
+        return goal_reward(ach, des, self.robot, self.tolerance, self.reward_type)
 
     # -- helpers ------------------------------------------------------------------------------
 
@@ -161,7 +161,7 @@ class ReachVectorEnv(VectorEnv):
     ) -> tuple[Any, dict[str, Any], np.ndarray]:
         if obs is None or dist is None:
             obs = self.layout.build(self.q, self.x, self.goal, self.goal_conditioned)
-            dist = task_distance(self.x, self.goal, self.robot.angular_task)
+            dist = task_distance(self.x, self.goal, self.robot)
         success = dist <= self.tolerance
         info: dict[str, Any] = {"distance": dist, "is_success": success, "q": self.q.copy()}
         if self.goal_conditioned:
@@ -232,7 +232,7 @@ class ReachVectorEnv(VectorEnv):
         if obs is not None and dist is not None and reset_rows.size:
             r = reset_rows
             obs[r] = self.layout.build(self.q[r], self.x[r], self.goal[r], False)
-            dist[r] = task_distance(self.x[r], self.goal[r], self.robot.angular_task)
+            dist[r] = task_distance(self.x[r], self.goal[r], self.robot)
         obs, info, reward = self._obs_info(obs, dist)
         terminated = info["is_success"] & moving
         truncated = np.zeros(self.num_envs, dtype=bool)

@@ -154,7 +154,8 @@ def reach_defaults_for(robot: Robot, samples: int = 4000) -> ReachDefaults:
     ``|k(q)|`` over ``samples`` configurations within the limits, seed 0), as the PUMA's are to
     its 1 m: joint steps of 0.05 rad or m; IK tolerance ``0.002 r``; goals ``0.05 r .. 0.5 r``
     away, drawn within 0.5 rad (or m) of the start per joint; workspace bound ``1.2 r``;
-    task-space steps and the RL tolerance ``0.03 r``; 50-step RL episodes."""
+    task-space steps of ``0.03 r`` (0.1 rad on a pose's rotation rows) and the RL tolerance
+    ``0.03 r``; 50-step RL episodes."""
     x = robot.fk(robot.random_q(np.random.default_rng(0), samples))
     reach = float(np.max(np.abs(x)))
     step = round(0.03 * reach, 4)
@@ -165,7 +166,7 @@ def reach_defaults_for(robot: Robot, samples: int = 4000) -> ReachDefaults:
         goal_spread=0.5,
         max_episode_steps=200,
         workspace=round(1.2 * reach, 3),
-        task_step=(step,) * robot.m,
+        task_step=tuple(0.1 if row.kind == "rotvec" else step for row in robot.spec.task),
         rl_tolerance=step,
         rl_episode_steps=50,
     )

@@ -307,7 +307,7 @@ def test_pose_goals_are_checked():
     with pytest.raises(InvalidInputError, match="position tasks"):
         import gymnasium as gym
 
-        gym.make("jacobian_ik/Reach-v0", robot=ARM6, site="tool", task="pose")
+        gym.make("jacobian_ik/MethodSelect-v1", robot=ARM6, site="tool", task="pose")
 
 
 def test_the_measures_run_on_a_pose_task(rng):
@@ -382,3 +382,47 @@ def test_reach_v0_passes_a_registered_robots_task_variant_on():
         ref, ref_reward, *_ = reference.step(action)
         np.testing.assert_array_equal(obs, ref)
         assert reward == ref_reward
+
+
+@pytest.mark.parametrize(("path", "site"), [(ARM6, "tool"), (ARM7, "flange")])
+def test_reach_v0_on_a_pose_task(path, site):
+    """task="pose" in the reach env: observations hold the position and quaternion of the site
+    and of the goal and the 6-row error; both checkers pass in joint and task control, flat and
+    goal-conditioned; the pinv policy reaches >= 90 % of 40 pose goals, and task-space control
+    (a position displacement plus a rotation vector) driven along the error reaches them all."""
+    import warnings
+
+    import gymnasium as gym
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    from jacobian_ik.envs import ANY_REACH_ID, JacobianPolicy
+
+    for control in ("joint", "task"):
+        for goal_conditioned in (False, True):
+            env = gym.make(ANY_REACH_ID, robot=path, site=site, task="pose", control=control,
+                           goal_conditioned=goal_conditioned)  # fmt: skip
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                check_env(env.unwrapped, skip_render_check=True)
+                sb3_check_env(env.unwrapped, warn=True)
+    env = gym.make(ANY_REACH_ID, robot=path, site=site, task="pose")
+    robot = env.unwrapped.robot
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_allclose(obs[-6:], robot.task_error(env.unwrapped.x, env.unwrapped.goal),
+                               rtol=1e-6, atol=1e-6)  # fmt: skip
+    policy = JacobianPolicy(env, "pinv")
+    task = gym.make(ANY_REACH_ID, robot=path, site=site, task="pose", control="task")
+    step = task.unwrapped.task_step
+    solved = [0, 0]
+    for seed in range(40):
+        for k, (e, act) in enumerate(
+            [(env, lambda o: policy.predict(o)[0]), (task, lambda o: np.clip(o[-6:] / step, -1, 1))]
+        ):
+            o, _ = e.reset(seed=seed)
+            done = False
+            while not done:
+                o, _, terminated, truncated, _ = e.step(act(o))
+                done = terminated or truncated
+            solved[k] += bool(terminated)
+    assert solved[0] >= 36 and solved[1] == 40
