@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from .defaults import DEFAULTS
+from ..models import RobotSpec
+from .defaults import DEFAULTS, reach_defaults_of
 from .policy import JacobianPolicy
 from .vector import ReachVectorEnv
 
@@ -56,7 +57,7 @@ class EvalRow:
 
 
 def evaluate(
-    robot: str,
+    robot: str | RobotSpec,
     method: str,
     alpha: str | None = None,
     episodes: int = 200,
@@ -66,8 +67,10 @@ def evaluate(
     max_episode_steps: int | None = None,
 ) -> EvalRow:
     """Run ``episodes`` episodes (task ``i`` from seed ``seed + i``) with one scripted policy
-    (joint control; ``tolerance`` and ``max_episode_steps`` default to the robot's)."""
-    limit = DEFAULTS[robot].max_episode_steps if max_episode_steps is None else max_episode_steps
+    (joint control; ``tolerance`` and ``max_episode_steps`` default to the robot's). ``robot``
+    is a registered name or a spec (an arm loaded from a file, ``backend="mujoco"``)."""
+    default = reach_defaults_of(robot).max_episode_steps
+    limit = default if max_episode_steps is None else max_episode_steps
     env = ReachVectorEnv(
         episodes, max_episode_steps=limit, robot=robot, backend=backend, tolerance=tolerance
     )

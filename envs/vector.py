@@ -109,7 +109,7 @@ class ReachVectorEnv(VectorEnv):
         #: The compiled step of the template, or None for the numpy path.
         self.kernel = t.kernel
 
-        n, m, k = self.robot.n, self.robot.m, self.num_envs
+        n, m, k = self.robot.n, self.robot.goal_dim, self.num_envs
         self.q = np.tile(self.robot.home, (k, 1))
         self.x = self.robot.fk(self.q)
         self.goal = np.full((k, m), np.nan)

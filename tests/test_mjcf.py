@@ -426,3 +426,25 @@ def test_reach_v0_on_a_pose_task(path, site):
                 done = terminated or truncated
             solved[k] += bool(terminated)
     assert solved[0] >= 36 and solved[1] == 40
+
+
+def test_evaluate_runs_the_scripted_policies_on_a_file_arm(tmp_path, capsys):
+    """``jacobian-ik evaluate --mjcf PATH --site S [--task pose]`` runs every scripted policy on
+    the file's arm (MuJoCo); --site without --mjcf and --mjcf with --agent are refused."""
+    import json
+
+    from jacobian_ik.envs.evaluate import POLICIES
+    from jacobian_ik.train.cli import main
+
+    out = tmp_path / "e.json"
+    argv = ["evaluate", "--mjcf", str(ARM6), "--site", "tool", "--task", "pose", "--episodes", "8"]
+    assert main([*argv, "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["backend"] == "mujoco" and doc["robot"].startswith("arm6")
+    assert len(doc["rows"]) == len(POLICIES)
+    lev = next(r for r in doc["rows"] if r["policy"] == "levenberg")
+    assert lev["success"] >= 0.75
+    assert main(["evaluate", "--site", "tool"]) == 2
+    assert "--mjcf" in capsys.readouterr().err
+    assert main(["evaluate", "--mjcf", str(ARM6), "--agent"]) == 2
+    assert main(["evaluate", "--mjcf", str(tmp_path / "none.xml")]) == 2

@@ -32,6 +32,7 @@ from ..models import InvalidInputError
 __all__ = [
     "MAX_SEED",
     "check",
+    "existing_file",
     "finite_float",
     "gl_problem",
     "model_file",
@@ -174,6 +175,14 @@ def _sb3_zip(path: Path, text: str) -> None:
             raise argparse.ArgumentTypeError(
                 f"{text!r} is not a saved SB3 model (a zip without SB3's 'data' entry)"
             )
+
+
+def existing_file(text: str) -> str:
+    """An existing file (its content is checked by whatever reads it)."""
+    path = _nonempty(text)
+    if not path.is_file():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a file")
+    return text
 
 
 def model_file(text: str) -> str:

@@ -19,6 +19,7 @@ from typing import NoReturn
 from ..models import BACKENDS, DEFAULT_ROBOT, ROBOTS
 from . import __version__
 from .arguments import (
+    existing_file,
     finite_float,
     model_file,
     model_path,
@@ -212,6 +213,23 @@ def _add_evaluate(sub) -> None:
         metavar="DIR",
         help=f"record one episode per method into DIR{_DIR}; needs moviepy, and "
         "MUJOCO_GL=egl where there is no display",
+    )
+    p.add_argument(
+        "--mjcf",
+        type=existing_file,
+        default=None,
+        metavar="PATH",
+        help="evaluate an arm of an MJCF file instead of --robot (MuJoCo kinematics; with "
+        "--site, --task)",
+    )
+    p.add_argument(
+        "--site", default=None, help="--mjcf: the end-effector site (default: its only one)"
+    )
+    p.add_argument(
+        "--task",
+        default=None,
+        choices=("position", "pose"),
+        help="--mjcf: position or full pose (default: position)",
     )
     agent = p.add_mutually_exclusive_group()
     agent.add_argument(

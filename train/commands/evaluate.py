@@ -10,10 +10,11 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from ...envs import DEFAULTS, ENV_IDS, JacobianPolicy
+from ...envs import ENV_IDS, JacobianPolicy
+from ...envs.defaults import reach_defaults_of
 from ...envs.evaluate import POLICIES, EvalRow, evaluate
 from ...envs.reach import resolve_tolerance
-from ...models import InvalidInputError
+from ...models import InvalidInputError, RobotSpec, load
 from ..arguments import gl_problem, require
 from ..progress import progress_bar
 from ..tables import format_table, save_figure
@@ -115,14 +116,28 @@ def _agent(args: argparse.Namespace) -> tuple[Any, dict[str, Any]] | None:
     return model, config
 
 
+def _robot(args: argparse.Namespace) -> tuple[str | RobotSpec, str, str]:
+    """The robot to evaluate (a registered name, or the spec of ``--mjcf``), its backend and
+    its name; checked before any work."""
+    if args.mjcf is None:
+        if args.site is not None or args.task is not None:
+            raise InvalidInputError("--site and --task go with --mjcf")
+        if args.robot not in ENV_IDS:
+            raise InvalidInputError(f"unknown robot {args.robot!r}; known: {', '.join(ENV_IDS)}")
+        return args.robot, args.backend, args.robot
+    if args.model is not None or args.agent or args.video:
+        raise InvalidInputError("--mjcf: --model, --agent and --video take a registered --robot")
+    spec = load(args.mjcf, site=args.site, task=args.task).spec
+    return spec, "mujoco", f"{spec.name} ({args.mjcf}, site {spec.site})"
+
+
 def run(args: argparse.Namespace) -> int:
     """The ``evaluate`` subcommand: table, optional JSON, plot and videos. Returns 0."""
-    if args.robot not in ENV_IDS:
-        raise InvalidInputError(f"unknown robot {args.robot!r}; known: {', '.join(ENV_IDS)}")
+    robot, backend, name = _robot(args)
     if args.video:
         _check_video(args.robot, args.backend)
     agent = _agent(args)
-    d = DEFAULTS[args.robot]
+    d = reach_defaults_of(robot)
     settings: dict[str, Any] = {}
     if agent is not None:
         from ..reach_training import reach_env_kwargs
@@ -132,9 +147,7 @@ def run(args: argparse.Namespace) -> int:
     bar = progress_bar(len(POLICIES) + (agent is not None), "evaluate", unit="policy")
     rows = []
     for m, a in POLICIES:
-        rows.append(
-            evaluate(args.robot, m, a, int(args.episodes), int(args.seed), args.backend, **settings)
-        )
+        rows.append(evaluate(robot, m, a, int(args.episodes), int(args.seed), backend, **settings))
         bar.update()
     tolerance, limit = d.tolerance, d.max_episode_steps
     if agent is not None:
@@ -150,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
         tolerance, limit = resolve_tolerance(args.robot, kw["tolerance"]), kw["max_episode_steps"]
     bar.close()
     title = (
-        f"{args.robot} ({args.backend}): {args.episodes} episodes, seed {args.seed}, "
+        f"{name} ({backend}): {args.episodes} episodes, seed {args.seed}, "
         f"step {d.step_size}, tolerance {tolerance}, limit {limit} steps"
     )
     if agent is not None:
@@ -162,8 +175,8 @@ def run(args: argparse.Namespace) -> int:
     print(evaluate_table(rows))
     if args.json_path:
         payload = {
-            "robot": args.robot,
-            "backend": args.backend,
+            "robot": name,
+            "backend": backend,
             "episodes": args.episodes,
             "seed": args.seed,
             "defaults": asdict(d),
