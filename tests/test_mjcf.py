@@ -448,3 +448,60 @@ def test_evaluate_runs_the_scripted_policies_on_a_file_arm(tmp_path, capsys):
     assert "--mjcf" in capsys.readouterr().err
     assert main(["evaluate", "--mjcf", str(ARM6), "--agent"]) == 2
     assert main(["evaluate", "--mjcf", str(tmp_path / "none.xml")]) == 2
+
+
+def _users_arm(path: Path) -> None:
+    """An arm no file of the package describes: six hinges about z, y, y, z, y, z (a wrist
+    offset, a slide-free chain), links of 0.12-0.35 m, limits of +-170 deg, a tool site."""
+    rng = np.random.default_rng(11)
+    axes = ["0 0 1", "0 1 0", "0 1 0", "0 0 1", "0 1 0", "0 0 1"]
+    body, close = [], []
+    for i, axis in enumerate(axes):
+        off = rng.uniform(0.12, 0.35)
+        pos = "0 0 0.1" if i == 0 else (f"{off:.3f} 0 0" if i in (2, 3) else f"0 0 {off:.3f}")
+        body.append(f'<body name="b{i}" pos="{pos}"><joint name="q{i}" type="hinge" '
+                    f'axis="{axis}" range="-2.967 2.967"/><geom size="0.03"/>')  # fmt: skip
+        close.append("</body>")
+    tool = '<site name="tool" pos="0.05 0.02 0.1"/>'
+    path.write_text(
+        '<mujoco><compiler angle="radian" autolimits="true"/><worldbody>'
+        + "".join(body) + tool + "".join(close) + "</worldbody></mujoco>"
+    )  # fmt: skip
+
+
+def test_issue_16_acceptance_on_a_users_own_arm(tmp_path):
+    """A user's own MJCF (written here, shipped nowhere): loads for position and pose, solve
+    with restarts=20 reaches >= 99 % of random reachable position and pose goals, Reach-v0
+    passes both checkers and its pinv policy reaches >= 90 % of its goals."""
+    import warnings
+
+    import gymnasium as gym
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    from jacobian_ik.envs import ANY_REACH_ID, JacobianPolicy
+
+    path = tmp_path / "my_arm.xml"
+    _users_arm(path)
+    rng = np.random.default_rng(5)
+    for task in ("position", "pose"):
+        robot = load(path, site="tool", task=task)
+        assert robot.n == 6 and robot.m == (3 if task == "position" else 6)
+        goals = robot.fk(robot.random_q(rng, 200))
+        res = solve(robot, robot.random_q(rng, 200), goals, tol=1e-6, restarts=20, seed=1)
+        assert np.mean(np.asarray(res.status) == "converged") >= 0.99
+    env = gym.make(ANY_REACH_ID, robot=str(path), site="tool")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=True)
+    policy = JacobianPolicy(env, "pinv")
+    solved = 0
+    for seed in range(50):
+        obs, _ = env.reset(seed=seed)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+            done = terminated or truncated
+        solved += bool(terminated)
+    assert solved >= 45
