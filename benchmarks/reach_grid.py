@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from jacobian_ik.train.reach_grid import GRID, GridRecord, run_reach_grid, shipped_choice
+from jacobian_ik.train.selector import _interval as seed_task_interval
 
 ROBOTS = ["planar3", "planar4", "scara", "puma"]
 ROOT = Path(__file__).resolve().parents[1]
@@ -32,14 +33,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _load(out: Path) -> list[GridRecord]:
     return [GridRecord(**r) for r in json.loads((out / "grid.json").read_text())]
-
-
-def _interval(values: np.ndarray) -> tuple[float, float]:
-    """95 % percentile bootstrap of the mean success of ``values (seeds, goals)``, seeds and
-    goals resampled independently (as the selector's intervals)."""
-    from jacobian_ik.train.selector import _interval as interval
-
-    return interval(values)
 
 
 def _per_goal(record: GridRecord) -> np.ndarray | None:
@@ -63,7 +56,8 @@ def table(records: list[GridRecord]) -> str:
         goals = [g for g in (_per_goal(r) for r in seeds) if g is not None]
         ci = ""
         if len(goals) == len(seeds) and seeds:
-            low, high = _interval(np.array(goals, dtype=float))
+            # the selector's 95 % bootstrap: seeds and goals resampled independently
+            low, high = seed_task_interval(np.array(goals, dtype=float))
             ci = f" [{100 * low:.1f}, {100 * high:.1f}]"
         each = ", ".join(f"{100 * s:.1f}" for s in success)
         cells = [f"**{100 * float(np.median(success)):.1f} %** ({each}){ci}"]

@@ -8,8 +8,9 @@ the robot's folder); every module of :mod:`jacobian_ik.envs` gets them from here
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Iterator, Mapping
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 from ..models import DEFAULT_ROBOT, ROBOTS, InvalidInputError, Robot, RobotSpec, load
 from ..models import ReachDefaults as ReachDefaults
@@ -22,11 +23,10 @@ __all__ = [
     "SELECT_DEFAULTS",
     "ReachDefaults",
     "SelectDefaults",
+    "any_robot",
     "reach_defaults",
-    "reach_defaults_of",
     "robot_of",
     "select_defaults",
-    "select_defaults_of",
 ]
 
 #: The selector's default action set: action 0 is the transpose, action 1 mLM.
@@ -63,6 +63,11 @@ SELECT_DEFAULTS: Mapping[str, SelectDefaults] = _SpecView(lambda spec: spec.sele
 
 
 def _lookup(view: Mapping[str, T], robot: object, what: str) -> T:
+    if isinstance(robot, RobotSpec):  # an arm loaded from a file, or a task variant
+        value = view._read(robot) if isinstance(view, _SpecView) else None
+        if value is None:
+            raise InvalidInputError(f"robot {robot.name!r} has no {what} defaults")
+        return value
     try:
         return view[robot]  # type: ignore[index]
     except (KeyError, TypeError):
@@ -71,32 +76,27 @@ def _lookup(view: Mapping[str, T], robot: object, what: str) -> T:
         ) from None
 
 
-def reach_defaults(robot: str) -> ReachDefaults:
-    """Reach defaults of ``robot``, or InvalidInputError listing the known robots."""
+def reach_defaults(robot: str | RobotSpec) -> ReachDefaults:
+    """Reach defaults of ``robot`` (a registered name or a spec), or InvalidInputError listing
+    the known robots."""
     return _lookup(DEFAULTS, robot, "reach")
 
 
-def select_defaults(robot: str) -> SelectDefaults:
-    """Selector defaults of ``robot``, or InvalidInputError listing the known robots."""
+def select_defaults(robot: str | RobotSpec) -> SelectDefaults:
+    """Selector defaults of ``robot`` (a registered name or a spec), or InvalidInputError
+    listing the known robots."""
     return _lookup(SELECT_DEFAULTS, robot, "selector")
 
 
-def reach_defaults_of(robot: str | RobotSpec) -> ReachDefaults:
-    """The reach defaults of a registered robot (by name) or of a spec (an arm of a file)."""
-    if isinstance(robot, RobotSpec):
-        if robot.reach is None:
-            raise InvalidInputError(f"robot {robot.name!r} has no reach defaults (spec.reach)")
-        return robot.reach
-    return reach_defaults(robot)
-
-
-def select_defaults_of(robot: str | RobotSpec) -> SelectDefaults:
-    """The selector defaults of a registered robot (by name) or of a spec."""
-    if isinstance(robot, RobotSpec):
-        if robot.select is None:
-            raise InvalidInputError(f"robot {robot.name!r} has no selector defaults")
-        return robot.select
-    return select_defaults(robot)
+def any_robot(
+    robot: str | os.PathLike[str], site: str | None, task: str | None, joints: Any
+) -> tuple[str | RobotSpec, str | None]:
+    """What ``Reach-v0`` and ``MethodSelect-v0`` build their env on, and the backend they
+    default to: a registered name as it is (None: the env's default backend), its task variant
+    as a spec, or the spec of an arm of an MJCF file (``jacobian_ik.models.load``; MuJoCo)."""
+    if isinstance(robot, str) and robot in ROBOTS and site is None and joints is None:
+        return (robot, None) if task is None else (ROBOTS[robot].with_task(task), None)
+    return load(robot, site=site, task=task, joints=joints).spec, "mujoco"
 
 
 def robot_of(robot: str | RobotSpec, backend: str, pose: bool = False) -> Robot:

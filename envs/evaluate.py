@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..models import RobotSpec
-from .defaults import DEFAULTS, reach_defaults_of
+from .defaults import DEFAULTS, reach_defaults
 from .policy import JacobianPolicy
 from .vector import ReachVectorEnv
 
@@ -69,7 +69,7 @@ def evaluate(
     """Run ``episodes`` episodes (task ``i`` from seed ``seed + i``) with one scripted policy
     (joint control; ``tolerance`` and ``max_episode_steps`` default to the robot's). ``robot``
     is a registered name or a spec (an arm loaded from a file, ``backend="mujoco"``)."""
-    default = reach_defaults_of(robot).max_episode_steps
+    default = reach_defaults(robot).max_episode_steps
     limit = default if max_episode_steps is None else max_episode_steps
     env = ReachVectorEnv(
         episodes, max_episode_steps=limit, robot=robot, backend=backend, tolerance=tolerance

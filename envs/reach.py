@@ -11,10 +11,10 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
 
-from ..models import BACKENDS, ROBOTS, InvalidInputError, RobotSpec, load
+from ..models import BACKENDS, InvalidInputError, RobotSpec
 from ..solvers import METHODS
 from . import rewards
-from .defaults import DEFAULT_ROBOT, reach_defaults, reach_defaults_of, robot_of
+from .defaults import DEFAULT_ROBOT, any_robot, reach_defaults, robot_of
 from .fast import StepKernel
 from .layout import ObsLayout
 from .policy import jacobian_step
@@ -184,7 +184,7 @@ class ReachEnv(TrailRendering, gym.Env):
         controller: str = "levenberg",
         task_step: float | ArrayLike | None = None,
     ) -> None:
-        defaults = reach_defaults_of(robot)
+        defaults = reach_defaults(robot)
         self.control = check_choice("control", control, CONTROLS)
         self.controller = check_controller(controller)
         check_choice("backend", backend, BACKENDS)
@@ -377,13 +377,10 @@ def make_reach(
     :func:`jacobian_ik.models.load`; the MuJoCo backend; defaults scaled by its reach,
     :func:`jacobian_ik.models.mjcf.reach_defaults_for`). The other options are
     :class:`ReachEnv`'s."""
-    if isinstance(robot, str) and robot in ROBOTS and site is None and joints is None:
-        if task is None:
-            return ReachEnv(robot=robot, **kwargs)
-        return ReachEnv(robot=ROBOTS[robot].with_task(task), **kwargs)  # a task variant
-    arm = load(robot, site=site, task=task, joints=joints)
-    kwargs.setdefault("backend", "mujoco")
-    return ReachEnv(robot=arm.spec, **kwargs)
+    target, backend = any_robot(robot, site, task, joints)
+    if backend is not None:
+        kwargs.setdefault("backend", backend)
+    return ReachEnv(robot=target, **kwargs)
 
 
 def resolve_tolerance(robot: str, tolerance: object) -> float:

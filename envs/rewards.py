@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..models import Robot
 from .sampling import task_distance
 
 __all__ = [
@@ -56,14 +57,13 @@ def step_reward(dist: float, tolerance: float, reward_type: str) -> float:
 def goal_reward(
     achieved_goal: ArrayLike,
     desired_goal: ArrayLike,
-    angular: Any,
+    robot: Robot,
     tolerance: float,
     reward_type: str,
 ) -> np.ndarray:
-    """:func:`distance_reward` of (relabelled) goals ``(..., m)`` -> ``(...)`` (HER's rule);
-    ``angular`` as :func:`jacobian_ik.envs.sampling.task_distance` takes it."""
+    """:func:`distance_reward` of (relabelled) goals ``(..., m)`` -> ``(...)`` (HER's rule)."""
     dist = task_distance(
-        np.asarray(achieved_goal, dtype=float), np.asarray(desired_goal, dtype=float), angular
+        np.asarray(achieved_goal, dtype=float), np.asarray(desired_goal, dtype=float), robot
     )
     return distance_reward(dist, tolerance, reward_type)
 

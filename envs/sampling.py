@@ -38,32 +38,28 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
 
 
-def task_error(x: np.ndarray, goal: np.ndarray, angular: np.ndarray | Robot) -> np.ndarray:
-    """``goal - x`` ``(..., m)`` with the angular rows wrapped into ``[-pi, pi)``. ``angular``
-    is the robot's ``angular_task`` mask, or the robot itself: a full-pose robot's error is its
-    own (:meth:`jacobian_ik.models.Robot.task_error`: position difference and rotation vector)."""
-    if isinstance(angular, Robot):
-        if angular.pose:
-            return angular.task_error(x, goal)
-        angular = angular.angular_task
+def task_error(x: np.ndarray, goal: np.ndarray, robot: Robot) -> np.ndarray:
+    """The env's task error ``(..., m)``: ``goal - x`` with ``robot``'s angular rows wrapped
+    into ``[-pi, pi)``; a full-pose robot's own error
+    (:meth:`jacobian_ik.models.Robot.task_error`: position difference and rotation vector)."""
+    if robot.pose:
+        return robot.task_error(x, goal)
     e = goal - x
-    return np.where(angular, wrap_angle(e), e)
+    return np.where(robot.angular_task, wrap_angle(e), e)
 
 
-def task_distance(x: np.ndarray, goal: np.ndarray, angular: np.ndarray | Robot) -> np.ndarray:
-    """``|goal - x|`` ``(...)`` with the angular rows wrapped (one formula for every batch size)."""
-    e = task_error(x, goal, angular)
+def task_distance(x: np.ndarray, goal: np.ndarray, robot: Robot) -> np.ndarray:
+    """``|e|`` ``(...)`` of :func:`task_error` (one formula for every batch size)."""
+    e = task_error(x, goal, robot)
     return np.sqrt(np.sum(e * e, axis=-1))
 
 
-def wrap_task(x: np.ndarray, angular: np.ndarray | Robot) -> np.ndarray:
-    """Task positions ``(..., m)`` with the angular rows wrapped into ``[-pi, pi)`` (a pose,
-    position and quaternion, is returned as it is)."""
-    if isinstance(angular, Robot):
-        if angular.pose:
-            return x
-        angular = angular.angular_task
-    return np.where(angular, wrap_angle(x), x)
+def wrap_task(x: np.ndarray, robot: Robot) -> np.ndarray:
+    """Task positions ``(..., m)`` with ``robot``'s angular rows wrapped into ``[-pi, pi)`` (a
+    pose, position and quaternion, is returned as it is)."""
+    if robot.pose:
+        return x
+    return np.where(robot.angular_task, wrap_angle(x), x)
 
 
 def sample_goal(

@@ -164,7 +164,7 @@ class SelectCore:
         robot, n_tasks = self.robot, self.q.shape[0]  # numpy: every row (the same numbers)
         x, jac = robot.fk_jacobian(self.q)
         self.x[:] = x
-        self.e[:] = task_error(x, self.goal, robot.angular_task)
+        self.e[:] = task_error(x, self.goal, robot)
         self.dist[:] = np.sqrt(dot(self.e, self.e))
         lam = adaptive_damping(self.dist, V1_DAMPING_SCALE)  # levenberg/lm candidates
         self.M[:] = gram(jac)

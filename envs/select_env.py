@@ -19,14 +19,15 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..models import BACKENDS, ROBOTS, RobotSpec, load
+from ..models import BACKENDS, RobotSpec
 from ..solvers.step import STEP_SPACES
 from .defaults import (
     DEFAULT_METHODS,
     DEFAULT_ROBOT,
-    reach_defaults_of,
+    any_robot,
+    reach_defaults,
     robot_of,
-    select_defaults_of,
+    select_defaults,
 )
 from .layout import task_bounds
 from .rewards import COSTS, action_costs, select_reward
@@ -149,7 +150,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         height: int = 480,
         engine: str = "auto",
     ) -> None:
-        reach, defaults = reach_defaults_of(robot), select_defaults_of(robot)
+        reach, defaults = reach_defaults(robot), select_defaults(robot)
         check_choice("backend", backend, BACKENDS)
         methods = check_methods(methods)
         alpha = check_alpha(alpha)
@@ -266,10 +267,7 @@ def make_select(
     or of any serial arm of an MJCF file (a path, with ``site``, ``task`` and ``joints`` as
     :func:`jacobian_ik.models.load`; the MuJoCo backend; defaults scaled by its reach,
     :func:`jacobian_ik.models.mjcf.select_defaults_for`). Its version is the family's (1)."""
-    if isinstance(robot, str) and robot in ROBOTS and site is None and joints is None:
-        if task is None:
-            return MethodSelectEnv(robot=robot, **kwargs)
-        return MethodSelectEnv(robot=ROBOTS[robot].with_task(task), **kwargs)  # a task variant
-    arm = load(robot, site=site, task=task, joints=joints)
-    kwargs.setdefault("backend", "mujoco")
-    return MethodSelectEnv(robot=arm.spec, **kwargs)
+    target, backend = any_robot(robot, site, task, joints)
+    if backend is not None:
+        kwargs.setdefault("backend", backend)
+    return MethodSelectEnv(robot=target, **kwargs)

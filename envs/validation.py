@@ -237,7 +237,7 @@ def check_goal(
             f"`goal` must have shape {_shape_text(shapes)} ({', '.join(robot.task_names)}) for "
             f"{robot.name!r}, got {x.shape}"
         )
-    x = wrap_task(robot.check_x(x), robot) if robot.pose else wrap_task(x, robot.angular_task)
+    x = wrap_task(robot.check_x(x) if robot.pose else x, robot)  # (unit quaternion of a pose)
     if np.any(np.abs(x) > task_high):
         raise InvalidInputError(
             f"`goal` must lie within the observation bounds +-{task_high.tolist()}, "

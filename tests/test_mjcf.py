@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support import check_both, rx, rz, solved, tr
 
 from jacobian_ik.models import InvalidInputError, load
 from jacobian_ik.solvers import solve
@@ -22,27 +23,11 @@ PANDA = [(0, 0.333, 0), (0, 0, -np.pi / 2), (0, 0.316, np.pi / 2), (0.0825, 0, n
          (-0.0825, 0.384, -np.pi / 2), (0, 0, np.pi / 2), (0.088, 0, np.pi / 2)]  # fmt: skip
 
 
-def _rz(t):
-    c, s = np.cos(t), np.sin(t)
-    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-
-
-def _rx(t):
-    c, s = np.cos(t), np.sin(t)
-    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
-
-
-def _tr(x, y, z):
-    out = np.eye(4)
-    out[:3, 3] = (x, y, z)
-    return out
-
-
 def ur5_frame(q):
     """Standard DH: T = prod Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i)."""
     T = np.eye(4)
     for qi, (d, a, alpha) in zip(q, UR5):
-        T = T @ _rz(qi) @ _tr(0, 0, d) @ _tr(a, 0, 0) @ _rx(alpha)
+        T = T @ rz(qi) @ tr(0, 0, d) @ tr(a, 0, 0) @ rx(alpha)
     return T
 
 
@@ -50,8 +35,8 @@ def panda_frame(q):
     """Modified DH: T = prod Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(q_i) Tz(d_i), then the flange."""
     T = np.eye(4)
     for qi, (a, d, alpha) in zip(q, PANDA):
-        T = T @ _rx(alpha) @ _tr(a, 0, 0) @ _rz(qi) @ _tr(0, 0, d)
-    return T @ _tr(0, 0, 0.107)
+        T = T @ rx(alpha) @ tr(a, 0, 0) @ rz(qi) @ tr(0, 0, d)
+    return T @ tr(0, 0, 0.107)
 
 
 def ur5_fk(q):
@@ -170,11 +155,7 @@ def test_reach_v0_on_a_file_arm_passes_both_checkers_and_pinv_reaches_its_goals(
     """``gym.make("jacobian_ik/Reach-v0", robot=path, site=...)``: Gymnasium's and SB3's
     checkers pass with every warning an error, in joint and task control; the pinv policy
     reaches >= 90 % of 60 seeded goals within the 200-step limit."""
-    import warnings
-
     import gymnasium as gym
-    from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
     import jacobian_ik.envs
     from jacobian_ik.envs import ANY_REACH_ID, JacobianPolicy
@@ -182,22 +163,11 @@ def test_reach_v0_on_a_file_arm_passes_both_checkers_and_pinv_reaches_its_goals(
     gym.register_envs(jacobian_ik.envs)
     for control in ("joint", "task"):
         env = gym.make(ANY_REACH_ID, robot=str(path), site=site, control=control)
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            check_env(env.unwrapped, skip_render_check=True)
-            sb3_check_env(env.unwrapped, warn=True)
+        check_both(env)
     env = gym.make(ANY_REACH_ID, robot=path, site=site)
     assert env.unwrapped.robot.n == (6 if path == ARM6 else 7)
     policy = JacobianPolicy(env, "pinv")
-    solved = 0
-    for seed in range(60):
-        obs, _ = env.reset(seed=seed)
-        done = False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
-            done = terminated or truncated
-        solved += bool(info["is_success"])
-    assert solved >= 54
+    assert solved(env, lambda obs: policy.predict(obs)[0], range(60)) >= 54
 
 
 def test_reach_v0_renders_a_file_arm_with_its_goal_in_view():
@@ -336,30 +306,23 @@ def test_the_selector_env_on_a_file_arm():
     """``gym.make("jacobian_ik/MethodSelect-v1", robot=path, site=...)``: both checkers pass;
     the transpose gate solves most of 30 seeded tasks within the budget (each step a real
     MuJoCo iteration of the chosen method); a registered name still works."""
-    import warnings
-
     import gymnasium as gym
-    from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
     from jacobian_ik.envs import ANY_SELECT_ID, GatePolicy
 
     env = gym.make(ANY_SELECT_ID, robot=ARM6, site="tool")
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(env.unwrapped, skip_render_check=True)
-        sb3_check_env(env.unwrapped, warn=True)
+    check_both(env)
     policy = GatePolicy.for_env(env.unwrapped, "transpose")
-    solved = 0
+    n_solved = 0
     for seed in range(30):
         obs, _ = env.reset(seed=seed)
         done = False
         while not done:
             obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
             done = terminated or truncated
-        solved += bool(terminated)
+        n_solved += bool(terminated)
         assert info["distance"] >= 0 and np.isfinite(info["distance"])
-    assert solved >= 24
+    assert n_solved >= 24
     assert gym.make(ANY_SELECT_ID, robot="puma").unwrapped.robot.name == "puma"
 
 
@@ -390,11 +353,7 @@ def test_reach_v0_on_a_pose_task(path, site):
     and of the goal and the 6-row error; both checkers pass in joint and task control, flat and
     goal-conditioned; the pinv policy reaches >= 90 % of 40 pose goals, and task-space control
     (a position displacement plus a rotation vector) driven along the error reaches them all."""
-    import warnings
-
     import gymnasium as gym
-    from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
     from jacobian_ik.envs import ANY_REACH_ID, JacobianPolicy
 
@@ -402,10 +361,7 @@ def test_reach_v0_on_a_pose_task(path, site):
         for goal_conditioned in (False, True):
             env = gym.make(ANY_REACH_ID, robot=path, site=site, task="pose", control=control,
                            goal_conditioned=goal_conditioned)  # fmt: skip
-            with warnings.catch_warnings():
-                warnings.simplefilter("error")
-                check_env(env.unwrapped, skip_render_check=True)
-                sb3_check_env(env.unwrapped, warn=True)
+            check_both(env)
     env = gym.make(ANY_REACH_ID, robot=path, site=site, task="pose")
     robot = env.unwrapped.robot
     obs, _ = env.reset(seed=0)
@@ -414,18 +370,8 @@ def test_reach_v0_on_a_pose_task(path, site):
     policy = JacobianPolicy(env, "pinv")
     task = gym.make(ANY_REACH_ID, robot=path, site=site, task="pose", control="task")
     step = task.unwrapped.task_step
-    solved = [0, 0]
-    for seed in range(40):
-        for k, (e, act) in enumerate(
-            [(env, lambda o: policy.predict(o)[0]), (task, lambda o: np.clip(o[-6:] / step, -1, 1))]
-        ):
-            o, _ = e.reset(seed=seed)
-            done = False
-            while not done:
-                o, _, terminated, truncated, _ = e.step(act(o))
-                done = terminated or truncated
-            solved[k] += bool(terminated)
-    assert solved[0] >= 36 and solved[1] == 40
+    assert solved(env, lambda o: policy.predict(o)[0], range(40)) >= 36
+    assert solved(task, lambda o: np.clip(o[-6:] / step, -1, 1), range(40)) == 40
 
 
 def test_evaluate_runs_the_scripted_policies_on_a_file_arm(tmp_path, capsys):
@@ -473,11 +419,7 @@ def test_issue_16_acceptance_on_a_users_own_arm(tmp_path):
     """A user's own MJCF (written here, shipped nowhere): loads for position and pose, solve
     with restarts=20 reaches >= 99 % of random reachable position and pose goals, Reach-v0
     passes both checkers and its pinv policy reaches >= 90 % of its goals."""
-    import warnings
-
     import gymnasium as gym
-    from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
     from jacobian_ik.envs import ANY_REACH_ID, JacobianPolicy
 
@@ -491,17 +433,6 @@ def test_issue_16_acceptance_on_a_users_own_arm(tmp_path):
         res = solve(robot, robot.random_q(rng, 200), goals, tol=1e-6, restarts=20, seed=1)
         assert np.mean(np.asarray(res.status) == "converged") >= 0.99
     env = gym.make(ANY_REACH_ID, robot=str(path), site="tool")
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(env.unwrapped, skip_render_check=True)
-        sb3_check_env(env.unwrapped, warn=True)
+    check_both(env)
     policy = JacobianPolicy(env, "pinv")
-    solved = 0
-    for seed in range(50):
-        obs, _ = env.reset(seed=seed)
-        done = False
-        while not done:
-            obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
-            done = terminated or truncated
-        solved += bool(terminated)
-    assert solved >= 45
+    assert solved(env, lambda obs: policy.predict(obs)[0], range(50)) >= 45

@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from support import rx, rz, tr
 
 from jacobian_ik.models import BACKENDS, ROBOTS, InvalidInputError, JacobianIKError, load
 
@@ -47,19 +48,6 @@ def _dh_puma(q: np.ndarray) -> np.ndarray:
     """PUMA positional kinematics written out from the standard DH table (independent of eq 20
     as coded in the package): alpha = (-90, 0, 90, -90, 90) deg, a2 = .432, d2 = .0745,
     d4 = .432, tool d6 = .056 along the last z."""
-
-    def rz(t):
-        c, s = np.cos(t), np.sin(t)
-        return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-
-    def rx(t):
-        c, s = np.cos(t), np.sin(t)
-        return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
-
-    def tr(x, y, z):
-        t = np.eye(4)
-        t[:3, 3] = x, y, z
-        return t
 
     alpha = np.deg2rad([-90, 0, 90, -90, 90])
     d = [0, 0.0745, 0, 0.432, 0]

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from ...envs import ENV_IDS, JacobianPolicy
-from ...envs.defaults import reach_defaults_of
+from ...envs.defaults import reach_defaults
 from ...envs.evaluate import POLICIES, EvalRow, evaluate
 from ...envs.reach import resolve_tolerance
 from ...models import InvalidInputError, RobotSpec, load
@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
     if args.video:
         _check_video(args.robot, args.backend)
     agent = _agent(args)
-    d = reach_defaults_of(robot)
+    d = reach_defaults(robot)
     settings: dict[str, Any] = {}
     if agent is not None:
         from ..reach_training import reach_env_kwargs

@@ -196,15 +196,14 @@ def _figures_dir(args: argparse.Namespace) -> Path | None:
 
 
 def _compute_all(
-    args: argparse.Namespace, tables: set[int], result: dict[str, Any], bar: Any
-) -> tuple[dict[int, Any], Any]:
-    """Table 1 (recorded in ``result``), Table 5 (timed alone, first), then Tables 2-4 and 6."""
-    if 1 in tables:
-        result["_t1"] = paper.table1()
-        bar.update()
+    args: argparse.Namespace, tables: set[int], bar: Any
+) -> tuple[Any, dict[int, Any], Any]:
+    """Table 1, Table 5 (timed alone, first), then Tables 2-4 and 6."""
+    t1 = paper.table1() if 1 in tables else None
+    bar.update(1 in tables)
     table5 = paper.table5(seed=args.seed) if 5 in tables else None
     bar.update(5 in tables)
-    return _computed(tables, args.seed, bar), table5
+    return t1, _computed(tables, args.seed, bar), table5
 
 
 def run(args: argparse.Namespace) -> int:
@@ -214,12 +213,11 @@ def run(args: argparse.Namespace) -> int:
     tables = set(args.table or range(1, 7))
     result: dict[str, Any] = {}
     with progress_bar(len(tables) + (out is not None), "reproduce", unit="part") as bar:
-        done, table5 = _compute_all(args, tables, result, bar)
+        t1, done, table5 = _compute_all(args, tables, bar)
         if out is not None:
             written = _figures(out, args.seed, done)
             bar.update()
-    if 1 in tables:  # printed once the bar is gone (stdout and stderr share a terminal)
-        t1 = result.pop("_t1")
+    if t1 is not None:  # printed once the bar is gone (stdout and stderr share a terminal)
         _print_table1(t1)
         result.update(_table1_record(t1))
     _print_stats_tables(done, result)
