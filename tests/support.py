@@ -34,6 +34,24 @@ def solved(env: Any, act: Callable[[Any], Any], seeds: Iterable[int]) -> int:
     return count
 
 
+def forget_robot(name: str) -> None:
+    """Undo a test's registration of robot ``name``: the registry entry, the envs' id records
+    and the Gymnasium ids (``unregister`` alone keeps the ids, as documented)."""
+    import sys
+
+    import gymnasium as gym
+
+    from jacobian_ik.models import ROBOTS
+
+    ROBOTS.pop(name, None)
+    envs = sys.modules.get("jacobian_ik.envs")
+    if envs is not None:
+        envs.ENV_IDS.pop(name, None)
+        envs.SELECT_IDS.pop(name, None)
+    for env_id in [k for k in gym.registry if f"-{name.capitalize()}-" in k]:
+        del gym.registry[env_id]
+
+
 def rz(t: float) -> np.ndarray:
     c, s = np.cos(t), np.sin(t)
     return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])

@@ -12,6 +12,7 @@ import re
 from pathlib import Path
 
 import pytest
+from support import forget_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -49,8 +50,9 @@ def test_every_python_example_runs_and_prints_what_it_says(
     monkeypatch, page: str, index: int, code: str
 ):
     """(Run from the repository root, as a reader would; a robot an example registers is
-    unregistered afterwards, so the examples leave the registry as they found it.)"""
-    from jacobian_ik.models import ROBOTS, unregister
+    forgotten afterwards, env ids included, so the examples leave the registries as they found
+    them.)"""
+    from jacobian_ik.models import ROBOTS
 
     monkeypatch.chdir(ROOT)
     monkeypatch.setattr("sys.path", list(__import__("sys").path))
@@ -66,7 +68,7 @@ def test_every_python_example_runs_and_prints_what_it_says(
             exec(compile(code, f"{page}[{index}]", "exec"), {"__name__": "__example__"})
     finally:
         for name in set(ROBOTS) - before:
-            unregister(name)
+            forget_robot(name)
     printed = out.getvalue().splitlines()
     for want in expected:
         assert any(_same(line, want) for line in printed), (want, printed)

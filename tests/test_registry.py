@@ -9,6 +9,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from support import forget_robot
 
 from jacobian_ik.models import BACKENDS, ROBOTS, InvalidInputError, load, register, unregister
 from jacobian_ik.models.registry import BUILTIN
@@ -29,13 +30,7 @@ def planar2():
         yield spec
     finally:
         sys.path.remove(str(FIXTURES))
-        ROBOTS.pop("planar2", None)
-        envs = sys.modules.get("jacobian_ik.envs")
-        if envs is not None:
-            envs.ENV_IDS.pop("planar2", None)
-            envs.SELECT_IDS.pop("planar2", None)
-        for env_id in [k for k in gym.registry if "Planar2" in k]:
-            del gym.registry[env_id]
+        forget_robot("planar2")
 
 
 def test_builtin_robots_are_registered_in_order() -> None:
