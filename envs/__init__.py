@@ -129,9 +129,10 @@ if ANY_REACH_ID not in gym.registry:
         id=ANY_REACH_ID, entry_point="jacobian_ik.envs.reach:make_reach", max_episode_steps=200
     )
 
-#: The method-selector env of any robot (:func:`jacobian_ik.envs.select_env.make_select`; the
-#: family's version, 1; 300 iterations per episode).
-ANY_SELECT_ID = f"jacobian_ik/MethodSelect-v{VERSIONS['MethodSelect']}"
+#: The method-selector env of any robot (:func:`jacobian_ik.envs.select_env.make_select`; 300
+#: iterations per episode). A new env name, so its first version: v0, with the dynamics of the
+#: per-robot ``MethodSelect-<Robot>-v1`` ids.
+ANY_SELECT_ID = "jacobian_ik/MethodSelect-v0"
 if ANY_SELECT_ID not in gym.registry:
     gym.register(
         id=ANY_SELECT_ID,

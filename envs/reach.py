@@ -141,7 +141,7 @@ class ReachEnv(TrailRendering, gym.Env):
     Args:
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`, or a
             :class:`~jacobian_ik.models.RobotSpec` (an arm loaded from a file, or a task
-            variant; what ``Reach-v0`` / ``MethodSelect-v1`` pass).
+            variant; what ``Reach-v0`` / ``MethodSelect-v0`` pass).
         backend: Kinematics backend, ``"analytic"`` or ``"mujoco"``.
         step_size: Joint step bound per env step [rad or m] (default per robot).
         tolerance: Success threshold on ``|e|`` [task units], or ``"ik"`` (the default per

@@ -92,6 +92,9 @@ class MethodSelectEnv(TrailRendering, gym.Env):
 
     ## Version History
 
+    ``jacobian_ik/MethodSelect-v0`` (any robot, ``robot=<name or MJCF path>``; 0.3.0 onwards)
+    is this class at the per-robot v1 below: its own first version.
+
     * v1 (0.3.0): a compiled engine (``engine="auto"``: :mod:`jacobian_ik.envs.select_fast`
       for the transpose and mLM on the analytic kinematics, the numpy core otherwise) and a
       native vector entry point (:class:`jacobian_ik.envs.MethodSelectVectorEnv`). For both
@@ -111,7 +114,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
     Args:
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`, or a
             :class:`~jacobian_ik.models.RobotSpec` (an arm loaded from a file, or a task
-            variant; what ``Reach-v0`` / ``MethodSelect-v1`` pass).
+            variant; what ``Reach-v0`` / ``MethodSelect-v0`` pass).
         methods: The action set, 1 to 8 distinct method names.
         backend: ``"analytic"`` or ``"mujoco"``.
         step: Bound ``h`` (default per robot, :data:`jacobian_ik.envs.SELECT_DEFAULTS`);
@@ -263,10 +266,11 @@ def make_select(
     joints: Any = None,
     **kwargs: Any,
 ) -> MethodSelectEnv:
-    """``jacobian_ik/MethodSelect-v1``: the method-selector env of a registered robot (by name)
+    """``jacobian_ik/MethodSelect-v0``: the method-selector env of a registered robot (by name)
     or of any serial arm of an MJCF file (a path, with ``site``, ``task`` and ``joints`` as
     :func:`jacobian_ik.models.load`; the MuJoCo backend; defaults scaled by its reach,
-    :func:`jacobian_ik.models.mjcf.select_defaults_for`). Its version is the family's (1)."""
+    :func:`jacobian_ik.models.mjcf.select_defaults_for`). The any-robot id is a new env name,
+    so v0; its dynamics are those of the per-robot ``MethodSelect-<Robot>-v1`` ids."""
     target, backend = any_robot(robot, site, task, joints)
     if backend is not None:
         kwargs.setdefault("backend", backend)

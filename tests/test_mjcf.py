@@ -277,7 +277,7 @@ def test_pose_goals_are_checked():
     with pytest.raises(InvalidInputError, match="position tasks"):
         import gymnasium as gym
 
-        gym.make("jacobian_ik/MethodSelect-v1", robot=ARM6, site="tool", task="pose")
+        gym.make("jacobian_ik/MethodSelect-v0", robot=ARM6, site="tool", task="pose")
 
 
 def test_the_measures_run_on_a_pose_task(rng):
@@ -303,7 +303,7 @@ def test_the_measures_run_on_a_pose_task(rng):
 
 
 def test_the_selector_env_on_a_file_arm():
-    """``gym.make("jacobian_ik/MethodSelect-v1", robot=path, site=...)``: both checkers pass;
+    """``gym.make("jacobian_ik/MethodSelect-v0", robot=path, site=...)``: both checkers pass;
     the transpose gate solves most of 30 seeded tasks within the budget (each step a real
     MuJoCo iteration of the chosen method); a registered name still works."""
     import gymnasium as gym
