@@ -95,3 +95,31 @@ def test_eq15_grid_is_angle_15_and_task_angle_bit_for_bit(method: str, rng) -> N
         descent_check(robot, q, e_all, b, at_q=robot.fk_jacobian(q)),
         descent_check(robot, q, e_all, b),
     )
+
+
+@pytest.mark.parametrize("robot_name", ["planar3", "scara", "puma"])
+def test_compiled_eq15_grid_is_the_numpy_grid_bit_for_bit(robot_name: str, rng) -> None:
+    """The compiled cosines (``Eq15Grid(compiled=True)``, the default with numba) give exactly
+    the numpy expressions' angles, eq 15 and the task angle, for every row of Tables 2-4 (the
+    transpose's B is a broadcast view, the others arrays) on m = 2 and m = 3: reproduce's
+    numbers do not depend on which path ran. (A numpy whose einsum sums in another order would
+    fail here, not change the tables silently.)"""
+    from jacobian_ik.models.compiled import AVAILABLE
+    from jacobian_ik.solvers.paper.paper_data import STATS_ROWS
+
+    if not AVAILABLE:
+        pytest.skip("numba is off")
+    robot = load(robot_name)
+    q = robot.random_q(rng, 30)
+    jac = robot.jacobian(q)
+    M = jac @ np.swapaxes(jac, -1, -2)
+    e = goal_offsets(robot_name)[::5]
+    fast, ref = Eq15Grid(M, e), Eq15Grid(M, e, compiled=False)
+    assert fast.compiled and not ref.compiled
+    for label, method, alpha in STATS_ROWS:
+        b, _ = get_method(method).matrix(M, alpha=alpha or "a1")
+        np.testing.assert_array_equal(fast.angles(b), ref.angles(b), err_msg=label)
+        np.testing.assert_array_equal(fast.task_angles(b), ref.task_angles(b), err_msg=label)
+    zero = np.zeros_like(M)  # B e = 0: the angle is pi/2 on both paths, never NaN
+    np.testing.assert_array_equal(fast.angles(zero), np.full(fast.x_ref.shape[:2], np.pi / 2))
+    np.testing.assert_array_equal(fast.task_angles(zero), ref.task_angles(zero))

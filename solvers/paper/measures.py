@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...models import ROBOTS, InvalidInputError, Robot, spec
-from ...models.compiled import fast_fk
+from ...models.compiled import AVAILABLE, fast_fk, nb
 
 __all__ = [
     "AngleStats",
@@ -66,21 +66,78 @@ class Eq15Grid:
     :meth:`task_angles` is :func:`task_angle` to rounding (two products instead of one).
     """
 
-    def __init__(self, M: np.ndarray, e: np.ndarray) -> None:
+    def __init__(self, M: np.ndarray, e: np.ndarray, compiled: bool | None = None) -> None:
         self.M = M
         self.e = e
         self.x_ref = np.linalg.solve(M[:, None], e[None, ..., None])[..., 0]
         self.ref_norm = np.linalg.norm(self.x_ref, axis=-1)
+        #: Cosines by the compiled loops (:func:`_grid_cosines`; the arccos stays numpy's),
+        #: bit for bit the numpy expressions' (tested), 5-10x faster: default where numba is.
+        self.compiled = (AVAILABLE and M.shape[-1] in (2, 3)) if compiled is None else compiled
 
     def angles(self, B: np.ndarray) -> np.ndarray:
         """Eq 15 angles [rad] ``(C, G)`` of the method matrices ``B (C, m, m)``."""
+        B = np.ascontiguousarray(B, dtype=float)  # (einsum's summation order follows the layout)
+        if self.compiled:
+            return self._arccos(B, task=False)
         x_met = np.einsum("cij,gj->cgi", B, self.e)
         return angle_between(self.x_ref, x_met, self.ref_norm)
 
     def task_angles(self, B: np.ndarray) -> np.ndarray:
         """:func:`task_angle` [rad] ``(C, G)`` of the method matrices ``B (C, m, m)``."""
+        B = np.ascontiguousarray(B, dtype=float)
+        if self.compiled:
+            return self._arccos(B, task=True)
         u = np.einsum("cij,cgj->cgi", self.M, np.einsum("cjk,gk->cgj", B, self.e))
         return angle_between(np.broadcast_to(self.e, u.shape), u)
+
+    def _arccos(self, B: np.ndarray, task: bool) -> np.ndarray:
+        cos = np.empty(self.x_ref.shape[:2])
+        m = np.ascontiguousarray(self.M, dtype=float)
+        _grid_cosines(B, m, self.e, self.x_ref, self.ref_norm, task, cos)
+        return np.arccos(np.clip(cos, -1.0, 1.0, out=cos), out=cos)
+
+
+if nb is not None:
+
+    @nb.njit(cache=True, inline="always")
+    def _pair_sum(a, b, m):
+        """sum_j a(j) b(j) for m = 2 or 3 in the order of numpy's einsum on contiguous
+        operands (two accumulators: (p0 + p2) + p1)."""
+        if m == 3:
+            return (a[0] * b[0] + a[2] * b[2]) + a[1] * b[1]
+        return a[0] * b[0] + a[1] * b[1]
+
+    # Serial and without the GIL: reproduce runs Tables 2-4 on two Python threads already (a
+    # parallel kernel launched from two threads at once is not safe on every threading layer).
+    @nb.njit(cache=True, nogil=True)
+    def _grid_cosines(B, M, e, ref, ref_norm, task, out):
+        """``out[c, g]`` = the cosine :func:`angle_between` takes the arccos of: between
+        ``x_ref`` and ``B e`` (eq 15) or, with ``task``, between ``e`` and ``M B e``; every sum in
+        numpy's order (``np.linalg.norm``: in index order; ``einsum``: :func:`_pair_sum`)."""
+        C, G, m = ref.shape
+        for c in range(C):
+            v = np.empty(3)
+            w = np.empty(3)
+            for g in range(G):
+                for i in range(m):
+                    v[i] = _pair_sum(B[c, i], e[g], m)  # B e
+                if task:
+                    for i in range(m):
+                        w[i] = _pair_sum(M[c, i], v, m)  # M B e
+                    a, b = e[g], w
+                    na = 0.0
+                    for i in range(m):
+                        na += a[i] * a[i]
+                    na = np.sqrt(na)
+                else:
+                    a, b, na = ref[c, g], v, ref_norm[c, g]
+                nb_ = 0.0
+                for i in range(m):
+                    nb_ += b[i] * b[i]
+                nb_ = np.sqrt(nb_)
+                dot = _pair_sum(a, b, m)
+                out[c, g] = dot / (na * nb_) if (na > 0 and nb_ > 0) else 0.0
 
 
 def task_angle(M: np.ndarray, B: np.ndarray, e: np.ndarray) -> np.ndarray:
