@@ -83,7 +83,7 @@ if nb is not None:
     from numba import types
 
     from ..models.compiled import FKJ_ADDRESS, as_fkj
-    from .kernel_methods import direction, full_scale
+    from .kernel_methods import LEVENBERG, LM, direction, dls_direction, full_scale
 
     _F = types.float64
     _RO_VECTOR = types.Array(_F, 1, "C", readonly=True)
@@ -244,6 +244,7 @@ if nb is not None:
         )
         cols[:] = True
         ok, past = False, False
+        dls = (code == LEVENBERG or code == LM) and 2 <= e.shape[0] <= 3
         for attempt in range(2):  # one call site of direction (each inlined copy compiles)
             locked = attempt == 1
             # lock only from a direction that was formed: where B is undefined numpy's d is 0
@@ -254,7 +255,10 @@ if nb is not None:
                 and _lock(q, d, lower, upper, limited, lock_atol, push_rtol, cols)
             ):
                 break
-            ok_now = direction(J, e, lam, meth, cols, locked, buffers, guards)
+            if not locked and dls:  # the unlocked damped least squares, written out
+                ok_now = dls_direction(J, e, lam, code == LM, tiny_trace, buffers)
+            else:
+                ok_now = direction(J, e, lam, meth, cols, locked, buffers, guards)
             past = locked and ok and not ok_now  # B defined before locking but not after
             ok = ok_now
         if not ok:

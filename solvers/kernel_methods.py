@@ -300,3 +300,69 @@ if nb is not None:
                 s += M[i, k] * be[k]
             u[i] = s
         return True
+
+    @nb.njit(cache=True, inline="always")
+    def dls_direction(J, e, lam, lm, tiny_trace, work):
+        """:func:`direction` of levenberg (``lm`` False) or lm with every joint free, for
+        m = 2 or 3, written out: the same operations in the same order (so the same bits), without
+        the general path's column mask, method dispatch and m-loops. ``work`` as there; True where
+        B is defined and B e finite."""
+        M, _, _, B, _, be, d, u = work
+        m, n = J.shape
+        for i in range(m):
+            for k in range(i, m):
+                s = 0.0
+                for j in range(n):
+                    s += J[i, j] * J[k, j]
+                M[i, k] = s
+                M[k, i] = s
+        if m == 3:
+            a0 = M[0, 0] + lam * (M[0, 0] if lm else 1.0)
+            a4 = M[1, 1] + lam * (M[1, 1] if lm else 1.0)
+            a8 = M[2, 2] + lam * (M[2, 2] if lm else 1.0)
+            a1, a2, a5 = M[0, 1], M[0, 2], M[1, 2]
+            trace = 0.0 + a0 + a4 + a8
+            c0 = a4 * a8 - a5 * a5
+            c1 = a2 * a5 - a1 * a8
+            c2 = a1 * a5 - a2 * a4
+            det = a0 * c0 + a1 * c1 + a2 * c2
+            if not (trace > tiny_trace and det > 0.0):
+                return False
+            inv = 1.0 / det
+            B[0, 0] = c0 * inv
+            B[0, 1] = B[1, 0] = c1 * inv
+            B[0, 2] = B[2, 0] = c2 * inv
+            B[1, 1] = (a0 * a8 - a2 * a2) * inv
+            B[1, 2] = B[2, 1] = (a1 * a2 - a0 * a5) * inv
+            B[2, 2] = (a0 * a4 - a1 * a1) * inv
+        else:
+            a0 = M[0, 0] + lam * (M[0, 0] if lm else 1.0)
+            a3 = M[1, 1] + lam * (M[1, 1] if lm else 1.0)
+            a1 = M[0, 1]
+            trace = 0.0 + a0 + a3
+            det = a0 * a3 - a1 * a1
+            if not (trace > tiny_trace and det > 0.0):
+                return False
+            inv = 1.0 / det
+            B[0, 0] = a3 * inv
+            B[1, 1] = a0 * inv
+            B[0, 1] = -a1 * inv
+            B[1, 0] = -a1 * inv
+        for i in range(m):
+            s = 0.0
+            for k in range(m):
+                s += B[i, k] * e[k]
+            if not np.isfinite(s):
+                return False
+            be[i] = s
+        for j in range(n):
+            s = 0.0
+            for i in range(m):
+                s += J[i, j] * be[i]
+            d[j] = s
+        for i in range(m):
+            s = 0.0
+            for k in range(m):
+                s += M[i, k] * be[k]
+            u[i] = s
+        return True
