@@ -435,9 +435,10 @@ class Pace:
     CPU-bound process a parallel call waits for whichever thread the OS has descheduled (a
     time slice is milliseconds, as long as a whole call), and two threads ran at about half the
     speed of one. So each kind of call keeps the seconds per iteration of its last ``WINDOW``
-    serial and parallel calls and takes the driver with the lower median; now and then it tries
-    the other one, so that a change of load is noticed (a median, so one noisy call does not
-    decide): ``PROBE`` calls after the choice last changed, then after twice as many calls each
+    serial and parallel calls and takes the driver with the lower mean (the expected time of the
+    next call; over a window, so that one call does not decide alone unless it is several times
+    slower); now and then it tries the other one, so that a change of load is noticed: ``PROBE``
+    calls after the choice last changed, then after twice as many calls each
     time the choice holds, up to every ``PROBE_MAX``-th call (a probe of the slower driver cost
     ~6 % of the quiet throughput when it came every 8th call). The drivers give the same results
     bit for bit (tested), so the choice changes only the time. Batches under ``PARALLEL_MIN``
@@ -450,7 +451,7 @@ class Pace:
     #: The longest interval between two probes (reached while the choice holds).
     PROBE_MAX = 64
 
-    #: Calls per driver whose median decides.
+    #: Calls per driver whose mean decides.
     WINDOW = 3
 
     def __init__(self) -> None:
@@ -476,7 +477,12 @@ class Pace:
         for mode in ("parallel", "serial"):  # fill both windows first
             if len(self.times[mode]) < self.WINDOW:
                 return mode
-        serial, parallel = (_median(self.times[m]) for m in ("serial", "parallel"))
+        # the mean, the expected time of the next call: next to a busy process parallel calls
+        # are bimodal (fast while the other process waits, several times slower when a thread is
+        # descheduled), and by the median a lucky window switched to them for calls that then
+        # ran at 0.84-0.91x one thread (peers.py, loaded); by its slowest call parallel was
+        # never taken on this shared machine's slow days, when two threads still gain 1.1-1.5x
+        serial, parallel = (_mean(self.times[m]) for m in ("serial", "parallel"))
         best = "parallel" if parallel <= serial else "serial"
         if best != self.best:  # the choice changed: probe again soon
             self.best, self.interval = best, self.PROBE
@@ -495,11 +501,9 @@ class Pace:
             self.times[mode].append(seconds / max(int(iterations), 1))
 
 
-def _median(values: deque[float]) -> float:
-    """The median of a short window (``np.median`` costs ~40 us a call, the sort ~1 us)."""
-    ordered = sorted(values)
-    half = len(ordered) // 2
-    return ordered[half] if len(ordered) % 2 else 0.5 * (ordered[half - 1] + ordered[half])
+def _mean(values: deque[float]) -> float:
+    """The mean of a short window (``np.mean`` costs ~10 us a call, this ~0.3 us)."""
+    return sum(values) / len(values)
 
 
 #: The thread policy of each entry point (solve_kernel, restart_kernel).

@@ -386,9 +386,9 @@ def test_thread_count_changes_nothing_but_the_driver():
 
 def test_pace_takes_the_faster_driver_and_probes_the_other():
     """Each driver's window filled first (a driver's first call is not counted), then the one
-    with the lower median seconds per iteration, the other as a probe PROBE calls after the
-    choice changed and then at doubling intervals up to PROBE_MAX while it holds; small batches
-    and one thread are always serial."""
+    with the lower mean seconds per iteration (a bimodal parallel window loses), the other
+    as a probe PROBE calls after the choice changed and then at doubling intervals up to
+    PROBE_MAX while it holds; small batches and one thread are always serial."""
     pace, window = fast.Pace(), fast.Pace.WINDOW
     assert pace.choose(fast.PARALLEL_MIN - 1, 2) == "serial"
     assert pace.choose(10_000, 1) == "serial"
@@ -406,12 +406,20 @@ def test_pace_takes_the_faster_driver_and_probes_the_other():
     assert gaps[:4] == [probe, 2 * probe, 4 * probe, fast.Pace.PROBE_MAX]
     assert set(gaps[4:]) == {fast.Pace.PROBE_MAX}
     assert probes[0] <= fast.Pace.PROBE  # the first probe: PROBE calls after the switch
-    pace.record("parallel", 0.5, 1000)  # one fast call does not decide (the median does)
+    pace.record("parallel", 0.5, 1000)  # one fast call does not decide (the window's mean does)
     after = [pace.choose(10_000, 2) for _ in range(fast.Pace.PROBE_MAX)]
     assert after.count("parallel") == 1  # the one probe of the interval
     for _ in range(window):  # the load goes away: parallel becomes the faster one
         pace.record("parallel", 0.1, 1000)
     assert pace.choose(10_000, 2) == "parallel"
+    bimodal = fast.Pace()  # parallel mostly faster but once slow (a descheduled thread): serial
+    bimodal.record("serial", 1.0, 1000)  # (the first call of each driver is not counted)
+    bimodal.record("parallel", 1.0, 1000)
+    for k in range(window):
+        bimodal.record("serial", 1.0, 1000)
+        bimodal.record("parallel", 3.0 if k == 1 else 0.5, 1000)
+    calls = fast.Pace.PROBE - 1
+    assert [bimodal.choose(10_000, 2) for _ in range(calls)] == ["serial"] * calls
 
 
 def test_restarts_try_the_nearest_start_first():
