@@ -344,3 +344,45 @@ def test_gym_make_gives_the_selector_env(robot_name: str):
         o1, r1, *_, i1 = env.step(action)
         o2, r2, *_, i2 = direct.step(action)
         assert r1 == r2 and i1["method"] == i2["method"] == direct.methods[action]
+
+
+def test_paired_success_difference_and_its_interval():
+    """The agent row's paired difference with the best single rule is the mean of (agent -
+    rule) task by task, its bootstrap interval contains it and is a percentile interval of that
+    difference (checked against a direct resampling of the tasks); one model bootstraps the
+    tasks alone, several the seeds too; equal rollouts give exactly 0 with a zero-width interval."""
+    from jacobian_ik.train.selector import _agent_row
+
+    rng = np.random.default_rng(0)
+    tasks = 1000
+    rule = rng.random(tasks) < 0.9
+    rule[:60] = False
+    agent = rule.copy()
+    agent[:60] = True  # the agent also solves 60 of the rule's failures ...
+    agent[np.flatnonzero(rule)[:10]] = False  # ... and misses 10 of its successes
+
+    def out(ok: np.ndarray) -> dict[str, np.ndarray]:
+        zeros = np.zeros(tasks, dtype=int)
+        iterations = np.where(ok, 20, 200)
+        return {
+            "success": ok,
+            "iterations": iterations,
+            "ops": 40 * iterations,
+            **dict(ascents=zeros, mlm_steps=zeros),
+        }
+
+    baselines = {"transpose": out(rule), "mlm": out(np.zeros(tasks, dtype=bool))}
+    row = _agent_row([out(agent)], 0, baselines)
+    expect = float(np.mean(agent.astype(float) - rule))
+    assert row.compared_with == "transpose" and row.success_diff == pytest.approx(expect)
+    low, high = row.success_diff_ci
+    assert low <= expect <= high and low > 0  # a clear gain: the interval excludes 0
+    diff = agent.astype(float) - rule
+    means = [diff[rng.integers(0, tasks, tasks)].mean() for _ in range(2000)]
+    assert low == pytest.approx(np.percentile(means, 2.5), abs=0.004)
+    assert high == pytest.approx(np.percentile(means, 97.5), abs=0.004)
+    seeds = _agent_row([out(agent), out(rule)], 0, baselines)  # second seed = the rule itself
+    assert seeds.success_diff == pytest.approx(expect / 2)
+    assert seeds.success_diff_ci[0] <= expect / 2 <= seeds.success_diff_ci[1]
+    same = _agent_row([out(rule)], 0, baselines)
+    assert same.success_diff == 0.0 and same.success_diff_ci == (0.0, 0.0)

@@ -29,7 +29,10 @@ the ceiling of any gate between the two; the ``distilled`` row (given the models
 gates, :mod:`jacobian_ik.train.distill`) is pooled like the agent's and its
 ``network_flops_per_step`` is the tree's decision cost. ``agent_only`` / ``other_only`` count
 the (seed, task) pairs that only the agent / only the best single rule (``compared_with``, the
-most successful of transpose, mLM, paper gate, safeguard) solves.
+most successful of transpose, mLM, paper gate, safeguard) solves; ``success_diff`` and
+``success_diff_ci`` are the mean paired difference of success (agent minus that rule, task by
+task) and its 95 % interval, bootstrapped like the others (one model: over the tasks alone).
+A difference whose interval contains 0 is no difference.
 """
 
 from __future__ import annotations
@@ -93,6 +96,8 @@ class SelectorRow:
     agent_only: int | None = None
     other_only: int | None = None
     compared_with: str | None = None
+    success_diff: float | None = None
+    success_diff_ci: tuple[float, float] | None = None
 
 
 def held_out_tasks(env: MethodSelectEnv, episodes: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -236,14 +241,25 @@ def _pooled(outs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
 
 def _interval(matrix: np.ndarray) -> tuple[float, float]:
     """95 % percentile bootstrap of the mean of ``matrix (seeds, tasks)``, seeds and tasks
-    resampled independently (``scipy.stats.bootstrap``)."""
+    resampled independently (``scipy.stats.bootstrap``); one seed: the tasks alone."""
     from scipy import stats
 
-    def mean(seeds: np.ndarray, tasks: np.ndarray) -> float:
-        return float(matrix[np.ix_(seeds.astype(int), tasks.astype(int))].mean())
+    if np.all(matrix == matrix.flat[0]):  # no spread: the interval is the value (not NaN)
+        return float(matrix.flat[0]), float(matrix.flat[0])
+    if matrix.shape[0] == 1:
+        samples: tuple[np.ndarray, ...] = (np.arange(matrix.shape[1]),)
+
+        def mean(*index: np.ndarray) -> float:
+            return float(matrix[0, index[-1].astype(int)].mean())
+
+    else:
+        samples = (np.arange(matrix.shape[0]), np.arange(matrix.shape[1]))
+
+        def mean(*index: np.ndarray) -> float:
+            return float(matrix[np.ix_(index[0].astype(int), index[1].astype(int))].mean())
 
     res = stats.bootstrap(
-        (np.arange(matrix.shape[0]), np.arange(matrix.shape[1])),
+        samples,
         mean,
         paired=False,
         vectorized=False,
@@ -272,6 +288,10 @@ def _agent_row(
         extra["compared_with"] = best
         extra["agent_only"] = int(sum(np.sum(o["success"] & ~other) for o in outs))
         extra["other_only"] = int(sum(np.sum(~o["success"] & other) for o in outs))
+        # the paired difference, task by task (the rule is deterministic: one column per task)
+        diff = np.array([o["success"].astype(float) - other for o in outs])
+        extra["success_diff"] = float(diff.mean())
+        extra["success_diff_ci"] = _interval(diff)
     if len(outs) > 1:
         from scipy import stats
 

@@ -79,6 +79,14 @@ def _summary(rows: list[SelectorRow]) -> str:
             f"\npaired with {agent.compared_with} (seed x task pairs): only the agent solves "
             f"{agent.agent_only}, only {agent.compared_with} solves {agent.other_only}"
         )
+    if agent.success_diff is not None and agent.success_diff_ci is not None:
+        low, high = agent.success_diff_ci
+        verdict = "better" if low > 0 else ("worse" if high < 0 else "no difference")
+        line += (
+            f"\nsuccess, agent minus {agent.compared_with} task by task: "
+            f"{100 * agent.success_diff:+.1f} points [95 % CI {100 * low:+.1f}, "
+            f"{100 * high:+.1f}]: {verdict}"
+        )
     return line
 
 
