@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from jacobian_ik.models import load
+from jacobian_ik.models import InvalidInputError, load
 from jacobian_ik.solvers import get_method
 from jacobian_ik.solvers.paper.measures import (
     Eq15Grid,
@@ -123,3 +123,5 @@ def test_compiled_eq15_grid_is_the_numpy_grid_bit_for_bit(robot_name: str, rng) 
     zero = np.zeros_like(M)  # B e = 0: the angle is pi/2 on both paths, never NaN
     np.testing.assert_array_equal(fast.angles(zero), np.full(fast.x_ref.shape[:2], np.pi / 2))
     np.testing.assert_array_equal(fast.task_angles(zero), ref.task_angles(zero))
+    with pytest.raises(InvalidInputError, match="compiled=True"):  # m = 4: no compiled sums
+        Eq15Grid(np.broadcast_to(np.eye(4), (3, 4, 4)), np.ones((2, 4)), compiled=True)

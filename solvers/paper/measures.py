@@ -72,8 +72,15 @@ class Eq15Grid:
         self.x_ref = np.linalg.solve(M[:, None], e[None, ..., None])[..., 0]
         self.ref_norm = np.linalg.norm(self.x_ref, axis=-1)
         #: Cosines by the compiled loops (:func:`_grid_cosines`; the arccos stays numpy's),
-        #: bit for bit the numpy expressions' (tested), 5-10x faster: default where numba is.
-        self.compiled = (AVAILABLE and M.shape[-1] in (2, 3)) if compiled is None else compiled
+        #: bit for bit the numpy expressions' (tested), 5-10x faster: the default where numba
+        #: is on and m is 2 or 3 (the loops' sums are written for those).
+        can = AVAILABLE and M.shape[-1] in (2, 3)
+        if compiled and not can:
+            raise InvalidInputError(
+                f"`compiled=True` needs numba and m = 2 or 3, got m = {M.shape[-1]}"
+                f"{'' if AVAILABLE else ' (numba is off)'}"
+            )
+        self.compiled = can if compiled is None else bool(compiled)
 
     def angles(self, B: np.ndarray) -> np.ndarray:
         """Eq 15 angles [rad] ``(C, G)`` of the method matrices ``B (C, m, m)``."""
@@ -110,15 +117,17 @@ if nb is not None:
 
     # Serial and without the GIL: reproduce runs Tables 2-4 on two Python threads already (a
     # parallel kernel launched from two threads at once is not safe on every threading layer).
-    @nb.njit(cache=True, nogil=True)
+    # (error_model="numpy": a product of two tiny norms that underflows to 0 divides as numpy
+    # does, to inf, instead of raising)
+    @nb.njit(cache=True, nogil=True, error_model="numpy")
     def _grid_cosines(B, M, e, ref, ref_norm, task, out):
         """``out[c, g]`` = the cosine :func:`angle_between` takes the arccos of: between
         ``x_ref`` and ``B e`` (eq 15) or, with ``task``, between ``e`` and ``M B e``; every sum in
         numpy's order (``np.linalg.norm``: in index order; ``einsum``: :func:`_pair_sum`)."""
         C, G, m = ref.shape
+        v = np.empty(3)
+        w = np.empty(3)
         for c in range(C):
-            v = np.empty(3)
-            w = np.empty(3)
             for g in range(G):
                 for i in range(m):
                     v[i] = _pair_sum(B[c, i], e[g], m)  # B e
