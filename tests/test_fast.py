@@ -453,3 +453,35 @@ def test_an_undefined_direction_locks_nothing_whatever_the_buffers_hold(method: 
     dirty = solve(robot, q0, goal, method, engine="numba")
     assert ref.status == fresh.status == dirty.status == "singular"
     assert ref.iterations == fresh.iterations == dirty.iterations
+
+
+@pytest.mark.parametrize("m", [2, 3])
+def test_written_out_dls_direction_is_the_general_direction_bit_for_bit(m: int):
+    """``kernel_methods.dls_direction`` (the unlocked levenberg/lm direction the kernel runs)
+    gives exactly the general ``direction``'s flag, M, B e, d and u with every joint free, over
+    random, rank-deficient, zero and non-finite Jacobians and damping 0 to 1."""
+    from jacobian_ik.solvers import kernel_methods as km
+
+    rng = np.random.default_rng(m)
+    n = m + 2
+    for trial in range(400):
+        J = rng.normal(size=(m, n)) * 10.0 ** rng.integers(-3, 3)
+        if trial % 7 == 1:
+            J[1] = J[0]  # rank-deficient
+        if trial % 11 == 2:
+            J[:] = 0.0
+        if trial % 13 == 3:
+            J[0, 0] = np.nan
+        e = rng.normal(size=m)
+        lam = (0.0, 1e-9, 0.1, 1.0)[trial % 4]
+        for code in (km.LEVENBERG, km.LM):
+            general = [np.zeros((m, m)) for _ in range(5)] + [np.zeros(m), np.zeros(n), np.zeros(m)]
+            written = [a.copy() for a in general]
+            cols = np.ones(n, dtype=bool)
+            rules = (1e-12, 1e-300)  # (SINGULAR_RTOL, TINY_TRACE): any values, the same for both
+            ok = km.direction(J, e, lam, (code, 1.0, True), cols, False, tuple(general), rules)
+            ok2 = km.dls_direction(J, e, lam, code == km.LM, rules[1], tuple(written))
+            assert ok == ok2, (trial, code)
+            if ok:
+                for k in (0, 5, 6, 7):  # M, B e, d, u
+                    np.testing.assert_array_equal(written[k], general[k], err_msg=str(trial))

@@ -125,3 +125,28 @@ def test_compiled_eq15_grid_is_the_numpy_grid_bit_for_bit(robot_name: str, rng) 
     np.testing.assert_array_equal(fast.task_angles(zero), ref.task_angles(zero))
     with pytest.raises(InvalidInputError, match="compiled=True"):  # m = 4: no compiled sums
         Eq15Grid(np.broadcast_to(np.eye(4), (3, 4, 4)), np.ones((2, 4)), compiled=True)
+
+
+def test_eq15_grid_takes_any_layout_and_broadcasts_one_b(rng) -> None:
+    """The grid gives the same bits whatever the layout of M and e (both taken as C-ordered:
+    einsum's summation order follows the layout), one B ``(m, m)`` or ``(1, m, m)`` is every
+    configuration's, and a B of another shape is refused naming ``B`` (the compiled loop would
+    read past its end)."""
+    robot = load("puma")
+    q = robot.random_q(rng, 12)
+    jac = robot.jacobian(q)
+    M = jac @ np.swapaxes(jac, -1, -2)
+    e = goal_offsets("puma")[::40]
+    b, _ = get_method("mlm").matrix(M)
+    for compiled in (True, False) if Eq15Grid(M, e).compiled else (False,):
+        base = Eq15Grid(M, e, compiled=compiled)
+        odd = Eq15Grid(np.asfortranarray(M), np.asfortranarray(e), compiled=compiled)
+        for name in ("angles", "task_angles"):
+            ref = getattr(base, name)(b)
+            np.testing.assert_array_equal(getattr(odd, name)(np.asfortranarray(b)), ref)
+        one = np.eye(3) * 2.0
+        full = np.broadcast_to(one, M.shape)
+        np.testing.assert_array_equal(base.angles(one), base.angles(full))
+        np.testing.assert_array_equal(base.angles(one[None]), base.angles(full))
+        with pytest.raises(InvalidInputError, match="`B`"):
+            base.angles(np.ones((2, 3, 3)))

@@ -386,3 +386,11 @@ def test_paired_success_difference_and_its_interval():
     assert seeds.success_diff_ci[0] <= expect / 2 <= seeds.success_diff_ci[1]
     same = _agent_row([out(rule)], 0, baselines)
     assert same.success_diff == 0.0 and same.success_diff_ci == (0.0, 0.0)
+
+
+def test_a_single_task_has_no_interval():
+    """With one task there is nothing to resample: no interval (None), not an error."""
+    from jacobian_ik.train.selector import _interval
+
+    assert _interval(np.array([[1.0], [0.0]])) is None
+    assert _interval(np.array([[1.0, 0.0, 1.0]])) is not None

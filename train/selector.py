@@ -239,11 +239,14 @@ def _pooled(outs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
     return {key: np.concatenate([out[key] for out in outs]) for key in outs[0]}
 
 
-def _interval(matrix: np.ndarray) -> tuple[float, float]:
+def _interval(matrix: np.ndarray) -> tuple[float, float] | None:
     """95 % percentile bootstrap of the mean of ``matrix (seeds, tasks)``, seeds and tasks
-    resampled independently (``scipy.stats.bootstrap``); one seed: the tasks alone."""
+    resampled independently (``scipy.stats.bootstrap``); one seed: the tasks alone. None for a
+    single task (nothing to resample)."""
     from scipy import stats
 
+    if matrix.shape[1] < 2:
+        return None
     if np.all(matrix == matrix.flat[0]):  # no spread: the interval is the value (not NaN)
         return float(matrix.flat[0]), float(matrix.flat[0])
     if matrix.shape[0] == 1:

@@ -61,12 +61,17 @@ class Eq15Grid:
 
     ``M (C, m, m)`` and ``e (G, m)``: the reference ``x_ref = M^-1 e`` (eq 14) of every pair and
     its norm are computed once; :meth:`angles` then needs only ``B e`` per method: the same
-    arithmetic as :func:`angle_15` on the broadcast arrays, bit for bit (tested), at a fraction
-    of the time (``jacobian-ik reproduce`` evaluates twelve rows on 1000 x 1296 pairs).
-    :meth:`task_angles` is :func:`task_angle` to rounding (two products instead of one).
+    arithmetic as :func:`angle_15` on the broadcast arrays, bit for bit for C-ordered method
+    matrices (tested; numpy's einsum sums in an order that follows the operands' layout, so
+    ``M``, ``e`` and every ``B`` are taken as C-ordered float arrays), at a fraction of the time
+    (``jacobian-ik reproduce`` evaluates twelve rows on 1000 x 1296 pairs). :meth:`task_angles`
+    is :func:`task_angle` to rounding (two products instead of one). ``B`` may be one matrix
+    ``(m, m)`` or ``(1, m, m)`` for all configurations (broadcast).
     """
 
     def __init__(self, M: np.ndarray, e: np.ndarray, compiled: bool | None = None) -> None:
+        M = np.ascontiguousarray(M, dtype=float)
+        e = np.ascontiguousarray(e, dtype=float)
         self.M = M
         self.e = e
         self.x_ref = np.linalg.solve(M[:, None], e[None, ..., None])[..., 0]
@@ -82,9 +87,21 @@ class Eq15Grid:
             )
         self.compiled = can if compiled is None else bool(compiled)
 
+    def _matrices(self, B: np.ndarray) -> np.ndarray:
+        """``B`` as C-ordered ``(C, m, m)`` floats (one matrix broadcast to every configuration);
+        InvalidInputError naming ``B`` for another shape."""
+        shape = self.M.shape
+        try:
+            full = np.broadcast_to(np.asarray(B, dtype=float), shape)
+        except ValueError:
+            raise InvalidInputError(
+                f"`B` must have shape {shape} or broadcast to it, got {np.shape(B)}"
+            ) from None
+        return np.ascontiguousarray(full)
+
     def angles(self, B: np.ndarray) -> np.ndarray:
         """Eq 15 angles [rad] ``(C, G)`` of the method matrices ``B (C, m, m)``."""
-        B = np.ascontiguousarray(B, dtype=float)  # (einsum's summation order follows the layout)
+        B = self._matrices(B)
         if self.compiled:
             return self._arccos(B, task=False)
         x_met = np.einsum("cij,gj->cgi", B, self.e)
@@ -92,7 +109,7 @@ class Eq15Grid:
 
     def task_angles(self, B: np.ndarray) -> np.ndarray:
         """:func:`task_angle` [rad] ``(C, G)`` of the method matrices ``B (C, m, m)``."""
-        B = np.ascontiguousarray(B, dtype=float)
+        B = self._matrices(B)
         if self.compiled:
             return self._arccos(B, task=True)
         u = np.einsum("cij,cgj->cgi", self.M, np.einsum("cjk,gk->cgj", B, self.e))
@@ -100,8 +117,7 @@ class Eq15Grid:
 
     def _arccos(self, B: np.ndarray, task: bool) -> np.ndarray:
         cos = np.empty(self.x_ref.shape[:2])
-        m = np.ascontiguousarray(self.M, dtype=float)
-        _grid_cosines(B, m, self.e, self.x_ref, self.ref_norm, task, cos)
+        _grid_cosines(B, self.M, self.e, self.x_ref, self.ref_norm, task, cos)
         return np.arccos(np.clip(cos, -1.0, 1.0, out=cos), out=cos)
 
 
