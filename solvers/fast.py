@@ -256,7 +256,7 @@ if nb is not None:
             ):
                 break
             if not locked and dls:  # the unlocked damped least squares, written out
-                ok_now = dls_direction(J, e, lam, code == LM, tiny_trace, buffers)
+                ok_now = dls_direction(J, e, lam, code == LM, tiny_trace, cols, buffers)
             else:
                 ok_now = direction(J, e, lam, meth, cols, locked, buffers, guards)
             past = locked and ok and not ok_now  # B defined before locking but not after

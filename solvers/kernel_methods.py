@@ -269,7 +269,6 @@ if nb is not None:
         code, value, by_trace = method
         M, F, A, B, T, be, d, u = work
         rtol, tiny_trace = rules
-        m, n = J.shape
         gram(J, cols, M)
         ok = False
         for attempt in range(2):
@@ -281,6 +280,13 @@ if nb is not None:
                 break
         if not ok:
             return False
+        return _motion(J, e, M, B, cols, be, d, u)
+
+    @nb.njit(cache=True, inline="always")
+    def _motion(J, e, M, B, cols, be, d, u):
+        """B e, d = J^T B e over the columns ``cols`` and u = M B e; False if B e is not
+        finite."""
+        m, n = J.shape
         for i in range(m):
             s = 0.0
             for k in range(m):
@@ -302,20 +308,14 @@ if nb is not None:
         return True
 
     @nb.njit(cache=True, inline="always")
-    def dls_direction(J, e, lam, lm, tiny_trace, work):
-        """:func:`direction` of levenberg (``lm`` False) or lm with every joint free, for
-        m = 2 or 3, written out: the same operations in the same order (so the same bits), without
-        the general path's column mask, method dispatch and m-loops. ``work`` as there; True where
-        B is defined and B e finite."""
+    def dls_direction(J, e, lam, lm, tiny_trace, cols, work):
+        """:func:`direction` of levenberg (``lm`` False) or lm with every joint free
+        (``cols`` all True), for m = 2 or 3, its matrix written out: the same operations in the
+        same order (so the same bits, tested) without the general path's method dispatch and
+        m-loops. ``work`` as there; True where B is defined and B e finite."""
         M, _, _, B, _, be, d, u = work
-        m, n = J.shape
-        for i in range(m):
-            for k in range(i, m):
-                s = 0.0
-                for j in range(n):
-                    s += J[i, j] * J[k, j]
-                M[i, k] = s
-                M[k, i] = s
+        m = J.shape[0]
+        gram(J, cols, M)
         if m == 3:
             a0 = M[0, 0] + lam * (M[0, 0] if lm else 1.0)
             a4 = M[1, 1] + lam * (M[1, 1] if lm else 1.0)
@@ -348,21 +348,4 @@ if nb is not None:
             B[1, 1] = a0 * inv
             B[0, 1] = -a1 * inv
             B[1, 0] = -a1 * inv
-        for i in range(m):
-            s = 0.0
-            for k in range(m):
-                s += B[i, k] * e[k]
-            if not np.isfinite(s):
-                return False
-            be[i] = s
-        for j in range(n):
-            s = 0.0
-            for i in range(m):
-                s += J[i, j] * be[i]
-            d[j] = s
-        for i in range(m):
-            s = 0.0
-            for k in range(m):
-                s += M[i, k] * be[k]
-            u[i] = s
-        return True
+        return _motion(J, e, M, B, cols, be, d, u)

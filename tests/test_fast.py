@@ -480,7 +480,7 @@ def test_written_out_dls_direction_is_the_general_direction_bit_for_bit(m: int):
             cols = np.ones(n, dtype=bool)
             rules = (1e-12, 1e-300)  # (SINGULAR_RTOL, TINY_TRACE): any values, the same for both
             ok = km.direction(J, e, lam, (code, 1.0, True), cols, False, tuple(general), rules)
-            ok2 = km.dls_direction(J, e, lam, code == km.LM, rules[1], tuple(written))
+            ok2 = km.dls_direction(J, e, lam, code == km.LM, rules[1], cols, tuple(written))
             assert ok == ok2, (trial, code)
             if ok:
                 for k in (0, 5, 6, 7):  # M, B e, d, u

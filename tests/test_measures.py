@@ -103,17 +103,21 @@ def test_compiled_eq15_grid_is_the_numpy_grid_bit_for_bit(robot_name: str, rng) 
     the numpy expressions' angles, eq 15 and the task angle, for every row of Tables 2-4 (the
     transpose's B is a broadcast view, the others arrays) on m = 2 and m = 3: reproduce's
     numbers do not depend on which path ran. (A numpy whose einsum sums in another order would
-    fail here, not change the tables silently.)"""
+    fail here, not change the tables silently.) With numba off (``JACOBIAN_IK_DISABLE_NUMBA``)
+    the numpy path is the default and the compiled one is refused."""
     from jacobian_ik.models.compiled import AVAILABLE
     from jacobian_ik.solvers.paper.paper_data import STATS_ROWS
 
-    if not AVAILABLE:
-        pytest.skip("numba is off")
     robot = load(robot_name)
     q = robot.random_q(rng, 30)
     jac = robot.jacobian(q)
     M = jac @ np.swapaxes(jac, -1, -2)
     e = goal_offsets(robot_name)[::5]
+    if not AVAILABLE:
+        assert not Eq15Grid(M, e).compiled
+        with pytest.raises(InvalidInputError, match="numba is off"):
+            Eq15Grid(M, e, compiled=True)
+        return
     fast, ref = Eq15Grid(M, e), Eq15Grid(M, e, compiled=False)
     assert fast.compiled and not ref.compiled
     for label, method, alpha in STATS_ROWS:
