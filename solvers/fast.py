@@ -431,18 +431,21 @@ if nb is not None:
 class Pace:
     """Which driver, serial or parallel, is faster on this machine now (the thread policy).
 
-    Two threads on two cores halve a batch's time on a quiet machine, but next to another
-    CPU-bound process a parallel call waits for whichever thread the OS has descheduled (a
-    time slice is milliseconds, as long as a whole call), and two threads ran at about half the
-    speed of one. So each kind of call keeps the seconds per iteration of its last ``WINDOW``
-    serial and parallel calls and takes the driver with the lower mean (the expected time of the
-    next call; over a window, so that one call does not decide alone unless it is several times
-    slower); now and then it tries the other one, so that a change of load is noticed: ``PROBE``
-    calls after the choice last changed, then after twice as many calls each
-    time the choice holds, up to every ``PROBE_MAX``-th call (a probe of the slower driver cost
-    ~6 % of the quiet throughput when it came every 8th call). The drivers give the same results
-    bit for bit (tested), so the choice changes only the time. Batches under ``PARALLEL_MIN``
-    tasks, or ``numba.set_num_threads(1)``, always run serially.
+        Two threads on two cores halve a batch's time on a quiet machine, but next to another
+        CPU-bound process a parallel call waits for whichever thread the OS has descheduled (a
+        time slice is milliseconds, as long as a whole call), and two threads ran at about half the
+        speed of one. So each kind of call keeps the seconds per iteration of its last ``WINDOW``
+        serial and parallel calls and takes the driver with the lower mean (the expected time of the
+        next call; over a window, so that one call does not decide alone unless it is several times
+        slower); now and then it tries the other one, so that a change of load is noticed (a probe
+    that beats the current choice is repeated on the next call, so that the mean soon reflects the
+    new conditions: with the mean alone, one old slow call kept the parallel driver off for all of a
+    quiet 90-call benchmark): ``PROBE``
+        calls after the choice last changed, then after twice as many calls each
+        time the choice holds, up to every ``PROBE_MAX``-th call (a probe of the slower driver cost
+        ~6 % of the quiet throughput when it came every 8th call). The drivers give the same results
+        bit for bit (tested), so the choice changes only the time. Batches under ``PARALLEL_MIN``
+        tasks, or ``numba.set_num_threads(1)``, always run serially.
     """
 
     #: Calls from a change of choice to the first probe of the other driver.
@@ -497,8 +500,15 @@ class Pace:
         """Add a call's wall time over the iterations it ran to ``mode``'s window (not the
         first call of a mode: it starts the threads)."""
         self.seen[mode] += 1
-        if self.seen[mode] > 1:
-            self.times[mode].append(seconds / max(int(iterations), 1))
+        if self.seen[mode] <= 1:
+            return
+        value = seconds / max(int(iterations), 1)
+        best = self.best
+        if best is not None and mode != best and self.times[best]:
+            if value < _mean(self.times[best]):  # a probe that beat the choice: probe again at
+                self.next_probe = self.calls + 1  # once, so that a window holding an old slow
+                # call is refreshed within WINDOW calls instead of after PROBE_MAX-long gaps
+        self.times[mode].append(value)
 
 
 def _mean(values: deque[float]) -> float:

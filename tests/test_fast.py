@@ -420,6 +420,16 @@ def test_pace_takes_the_faster_driver_and_probes_the_other():
         bimodal.record("parallel", 3.0 if k == 1 else 0.5, 1000)
     calls = fast.Pace.PROBE - 1
     assert [bimodal.choose(10_000, 2) for _ in range(calls)] == ["serial"] * calls
+    # the load goes: each probe now beats serial and is repeated at once, so the window holds
+    # only fast calls after WINDOW probes and parallel is chosen (not after PROBE_MAX gaps)
+    chosen = []
+    for _ in range(fast.Pace.PROBE + 2 * window + 2):
+        mode = bimodal.choose(10_000, 2)
+        chosen.append(mode)
+        bimodal.record(mode, {"parallel": 0.5, "serial": 1.0}[mode], 1000)
+    first = chosen.index("parallel")
+    assert chosen[first : first + window + 1] == ["parallel"] * (window + 1)
+    assert chosen[-1] == "parallel"
 
 
 def test_restarts_try_the_nearest_start_first():
