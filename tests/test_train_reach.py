@@ -113,6 +113,13 @@ def test_train_reach_runs_every_algorithm(tmp_path, extra: list[str]):
     assert main([*args, *extra, "--eval-episodes", "2", "--out", str(out), "--no-progress"]) == 0
     config = json.loads((out / "config.json").read_text())
     assert (out / "model.zip").is_file() and config["her"] == ("--her" in extra)
+    if "joint" in extra:  # joint control's own defaults: the log reward, a 3 x 256 network
+        from stable_baselines3 import TD3
+
+        assert config["reward_type"] == "log"  # recorded as trained
+        actor = TD3.load(str(out / "model.zip"), device="cpu").actor.mu
+        widths = [layer.out_features for layer in actor if hasattr(layer, "out_features")]
+        assert widths == [256, 256, 256, 5]  # the PUMA's 5 joints
 
 
 @pytest.mark.parametrize(
@@ -129,3 +136,49 @@ def test_train_reach_refuses_bad_options_before_any_work(tmp_path, capsys, args,
     assert main(["train-reach", *args, "--out", str(out)]) == 2
     assert named in capsys.readouterr().err
     assert not (out / "model.zip").exists()
+
+
+@pytest.mark.parametrize(
+    ("control", "her", "reward"),
+    [("task", False, "dense"), ("joint", False, "log"), ("task", True, "sparse"),
+     ("joint", True, "sparse")],
+)  # fmt: skip
+def test_the_default_reward_depends_on_control_and_her(control: str, her: bool, reward: str):
+    """A run that names no reward trains with the default of its control mode (an explicit
+    reward wins); the saved config rebuilds the same env."""
+    config = {"robot": "scara", "control": control, "controller": "levenberg", "tolerance": "rl"}
+    assert reach_env_kwargs({**config, "her": her})["reward_type"] == reward
+    explicit = {**config, "her": her, "reward_type": "dense"}
+    assert reach_env_kwargs(explicit)["reward_type"] == "dense"
+
+
+def test_the_grid_retrains_a_run_whose_algorithm_settings_changed(tmp_path):
+    """A finished grid run is kept only if it trained with the settings the grid would use now:
+    the same config fields and the same resolved algorithm keywords (joint control's network
+    included), so a change of the defaults retrains instead of reporting an old run."""
+    from dataclasses import asdict
+
+    from jacobian_ik.train.reach_grid import _finished, _resolved_kwargs
+    from jacobian_ik.train.reach_training import ReachTrainConfig
+
+    config = ReachTrainConfig(robot="planar4", control="joint", timesteps=100)
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "model.zip").write_bytes(b"")
+    (run / "test.json").write_text("{}")
+    saved = {**asdict(config), "algo_kwargs": _resolved_kwargs(config)}
+    (run / "config.json").write_text(json.dumps(saved))
+    assert _finished(run, config)
+    assert saved["algo_kwargs"]["policy_kwargs"]["net_arch"] == [256, 256, 256]
+    old = {
+        **saved,
+        "algo_kwargs": {**saved["algo_kwargs"], "policy_kwargs": {"net_arch": [64, 64]}},
+    }
+    (run / "config.json").write_text(json.dumps(old))
+    assert not _finished(run, config)
+    (run / "config.json").write_text(json.dumps({**saved, "seed": 1}))
+    assert not _finished(run, config)
+    (run / "config.json").write_text(json.dumps({**saved, "reward_type": "log"}))
+    assert _finished(run, config)  # the joint default, now named
+    (run / "config.json").write_text(json.dumps({**saved, "reward_type": "dense"}))
+    assert not _finished(run, config)

@@ -313,7 +313,7 @@ def _add_train_reach(sub) -> None:
         "--reward",
         default=None,
         choices=("dense", "sparse", "log"),
-        help="reward type (default: dense, sparse with --her)",
+        help="reward type (default: dense; log with --control joint; sparse with --her)",
     )
     p.add_argument(
         "--episode-steps",

@@ -4,8 +4,9 @@ their held-out results (``benchmarks/reach_grid.py`` runs it; the README and ``d
 Per robot the grid holds
 
 * ``task-rl``: task-space control (damped least squares), the RL tolerance, seeds 0, 1, 2;
-* ``joint-rl``: joint control at the RL tolerance, seed 0 (twice the budget: its curve rises
-  longer);
+* ``joint-rl``: joint control at the RL tolerance, seed 0, with joint control's own defaults
+  (:data:`.reach_training.JOINT_OFF_POLICY_KWARGS`, the log reward of
+  :func:`.reach_training.default_reward`; twice the budget: its curve rises longer);
 * ``task-ik``: task-space control at the IK-precision tolerance with the log-distance reward
   (``reward_type="log"``; the dense reward solved 2.5 % of planar3's validation goals), seed 0,
   twice the budget;
@@ -32,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .reach_training import ReachTrainConfig
+from .reach_training import ReachTrainConfig, reach_env_kwargs
 
 __all__ = [
     "GRID",
@@ -116,7 +117,7 @@ def held_out_test(
     """The run's ``model.zip`` on the held-out goals; writes and returns ``test.json`` (and the
     success per goal, ``test_goals.npy``)."""
     from ..envs.evaluate import agent_episodes
-    from .reach_training import load_reach_agent, reach_env_kwargs
+    from .reach_training import load_reach_agent
 
     agent, config = load_reach_agent(run / "model.zip")
     kwargs = reach_env_kwargs(config)
@@ -127,8 +128,9 @@ def held_out_test(
     return doc
 
 
-#: The settings a finished run must share with the grid's to be kept.
-_SAME = ("control", "controller", "tolerance", "reward_type", "timesteps", "seed", "algo")
+#: The settings a finished run must share with the grid's to be kept (and, resolved, its reward
+#: and algorithm keywords: :func:`_finished`).
+_SAME = ("control", "controller", "tolerance", "timesteps", "seed", "algo")
 
 
 def _finished(run: Path, config: ReachTrainConfig) -> bool:
@@ -137,7 +139,18 @@ def _finished(run: Path, config: ReachTrainConfig) -> bool:
     if not (path.is_file() and (run / "model.zip").is_file() and (run / "test.json").is_file()):
         return False
     saved = json.loads(path.read_text())
-    return all(saved.get(key) == getattr(config, key) for key in _SAME)
+    same = all(saved.get(key) == getattr(config, key) for key in _SAME)
+    reward = reach_env_kwargs(saved)["reward_type"] == reach_env_kwargs(config)["reward_type"]
+    return same and reward and saved.get("algo_kwargs") == _resolved_kwargs(config)
+
+
+def _resolved_kwargs(config: ReachTrainConfig) -> Any:
+    """The algorithm settings the run would train with, as ``config.json`` records them (so a
+    change of the defaults, e.g. :data:`.reach_training.JOINT_OFF_POLICY_KWARGS`, retrains)."""
+    from .reach_training import _algo
+
+    kwargs = {k: v for k, v in _algo(config)[1].items() if not k.startswith("replay_")}
+    return json.loads(json.dumps(kwargs, default=str))
 
 
 def _trainable(params: dict[str, Any]) -> None:

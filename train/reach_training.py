@@ -37,10 +37,12 @@ from ..models.checks import check_int
 from .training import _tensorboard_dir, _versions, algo_class
 
 __all__ = [
+    "JOINT_OFF_POLICY_KWARGS",
     "N_ENVS",
     "REACH_ALGOS",
     "ReachAgent",
     "ReachTrainConfig",
+    "default_reward",
     "episode_steps",
     "load_reach_agent",
     "normalizer_path",
@@ -66,6 +68,15 @@ OFF_POLICY_KWARGS: dict[str, Any] = {
     "policy_kwargs": {"net_arch": [64, 64]},
 }
 
+#: What joint control (``control="joint"``) changes in :data:`OFF_POLICY_KWARGS`, chosen on
+#: validation goals of training seed 0 at the RL tolerance, 100 k steps (docs, "Reach
+#: baselines"): a 256 x 256 x 256 network. The policy has to learn the inverse kinematics itself
+#: (the joint step that moves the end effector towards the goal, a function of q): with the
+#: 64 x 64 network of task control the planar4 reached 26 % and the PUMA 86 % validation success,
+#: with 256 x 256 80 % and 98 %, with 256 x 256 x 256 and the log reward (:func:`default_reward`)
+#: the planar4 96 %.
+JOINT_OFF_POLICY_KWARGS: dict[str, Any] = {"policy_kwargs": {"net_arch": [256, 256, 256]}}
+
 #: Training envs per algorithm (one gradient step per vector step for the off-policy ones).
 N_ENVS = {"sac": 4, "td3": 4, "tqc": 4, "ppo": 8}
 
@@ -86,7 +97,8 @@ class ReachTrainConfig:
         tolerance: ``"rl"`` (default), ``"ik"`` or a number.
         max_episode_steps: Episode length (TimeLimit); None: the robot's
             ``rl_episode_steps`` (:func:`episode_steps`).
-        reward_type: ``"dense"`` (default without HER) or ``"sparse"`` (the default with HER).
+        reward_type: ``"dense"``, ``"sparse"`` or ``"log"``; None: :func:`default_reward` (sparse
+            with HER, log for joint control, else dense).
         timesteps: Environment steps of training.
         seed: Seed of the agent and of the training goals (validation: ``seed + 10_000``).
         eval_freq: Validate every this many steps.
@@ -127,10 +139,27 @@ def episode_steps(robot: str, value: int | None) -> int:
     return 50 if preset is None else int(preset)
 
 
+def default_reward(control: str, her: bool) -> str:
+    """The reward of a run that names none: ``"sparse"`` with HER, else ``"log"`` for joint
+    control and ``"dense"`` for task control.
+
+    Chosen on validation goals of training seed 0 (planar4, joint control, RL tolerance, 100 k
+    steps, SAC): with the same 256 x 256 x 256 network the log reward (every halving of the
+    distance worth the same) reached 96 % at best and 92 % at the end, the dense one 88 % and
+    86 %; the joint policy's
+    failures were episodes hovering at one to two tolerances from the goal, which the dense
+    reward hardly distinguishes from success. Task control keeps the dense reward its settings
+    were chosen with.
+    """
+    if her:
+        return "sparse"
+    return "log" if control == "joint" else "dense"
+
+
 def reach_env_kwargs(config: ReachTrainConfig | dict[str, Any]) -> dict[str, Any]:
     """The ``gym.make`` options of the run's env (from a config or its ``config.json``)."""
     c = asdict(config) if isinstance(config, ReachTrainConfig) else dict(config)
-    reward = c.get("reward_type") or ("sparse" if c.get("her") else "dense")
+    reward = c.get("reward_type") or default_reward(c["control"], bool(c.get("her")))
     return {
         "control": c["control"],
         "controller": c["controller"],
@@ -164,7 +193,8 @@ def _algo(config: ReachTrainConfig) -> tuple[Any, dict[str, Any]]:
     cls = algo_class(config.algo)
     if config.algo == "ppo":  # (copies: SB3 writes into policy_kwargs)
         return cls, copy.deepcopy({**PPO_KWARGS, **config.algo_kwargs})
-    kwargs = copy.deepcopy({**OFF_POLICY_KWARGS, **config.algo_kwargs})
+    joint = JOINT_OFF_POLICY_KWARGS if config.control == "joint" else {}
+    kwargs = copy.deepcopy({**OFF_POLICY_KWARGS, **joint, **config.algo_kwargs})
     if config.her:
         from stable_baselines3 import HerReplayBuffer
 
@@ -223,6 +253,8 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
 
     _check(config)
     config.max_episode_steps = episode_steps(config.robot, config.max_episode_steps)
+    # recorded as trained (config.json then names the reward even if the defaults change)
+    config.reward_type = reach_env_kwargs(config)["reward_type"]
     torch.set_num_threads(1)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
