@@ -431,21 +431,20 @@ if nb is not None:
 class Pace:
     """Which driver, serial or parallel, is faster on this machine now (the thread policy).
 
-        Two threads on two cores halve a batch's time on a quiet machine, but next to another
-        CPU-bound process a parallel call waits for whichever thread the OS has descheduled (a
-        time slice is milliseconds, as long as a whole call), and two threads ran at about half the
-        speed of one. So each kind of call keeps the seconds per iteration of its last ``WINDOW``
-        serial and parallel calls and takes the driver with the lower mean (the expected time of the
-        next call; over a window, so that one call does not decide alone unless it is several times
-        slower); now and then it tries the other one, so that a change of load is noticed (a probe
-    that beats the current choice is repeated on the next call, so that the mean soon reflects the
-    new conditions: with the mean alone, one old slow call kept the parallel driver off for all of a
-    quiet 90-call benchmark): ``PROBE``
-        calls after the choice last changed, then after twice as many calls each
-        time the choice holds, up to every ``PROBE_MAX``-th call (a probe of the slower driver cost
-        ~6 % of the quiet throughput when it came every 8th call). The drivers give the same results
-        bit for bit (tested), so the choice changes only the time. Batches under ``PARALLEL_MIN``
-        tasks, or ``numba.set_num_threads(1)``, always run serially.
+    Two threads on two cores halve a batch's time on a quiet machine, but next to another
+    CPU-bound process a parallel call waits for whichever thread the OS has descheduled (a time
+    slice is milliseconds, as long as a whole call), and two threads ran at about half the speed
+    of one. So each kind of call keeps the seconds per iteration of its last ``WINDOW`` serial
+    and parallel calls and takes the driver with the lower mean (the expected time of the next
+    call; over a window, so that one call does not decide alone unless it is several times
+    slower). Now and then it tries the other one, so that a change of load is noticed: ``PROBE``
+    calls after the choice last changed, then after twice as many calls each time the choice
+    holds, up to every ``PROBE_MAX``-th call (a probe of the slower driver cost ~6 % of the quiet
+    throughput when it came every 8th call). A probe that beats the current choice is repeated on
+    the next call, so that the mean soon reflects the new conditions (with the mean alone, one old
+    slow call kept the parallel driver off for all of a quiet 90-call benchmark). The drivers give
+    the same results bit for bit (tested), so the choice changes only the time. Batches under
+    ``PARALLEL_MIN`` tasks, or ``numba.set_num_threads(1)``, always run serially.
     """
 
     #: Calls from a change of choice to the first probe of the other driver.

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .reach_training import ReachTrainConfig, reach_env_kwargs
+from .reach_training import ReachTrainConfig, reach_env_kwargs, resolved_kwargs
 
 __all__ = [
     "GRID",
@@ -145,12 +145,9 @@ def _finished(run: Path, config: ReachTrainConfig) -> bool:
 
 
 def _resolved_kwargs(config: ReachTrainConfig) -> Any:
-    """The algorithm settings the run would train with, as ``config.json`` records them (so a
-    change of the defaults, e.g. :data:`.reach_training.JOINT_OFF_POLICY_KWARGS`, retrains)."""
-    from .reach_training import _algo
-
-    kwargs = {k: v for k, v in _algo(config)[1].items() if not k.startswith("replay_")}
-    return json.loads(json.dumps(kwargs, default=str))
+    """:func:`.reach_training.resolved_kwargs` as read back from ``config.json`` (so a change
+    of the defaults, e.g. :data:`.reach_training.JOINT_OFF_POLICY_KWARGS`, retrains)."""
+    return json.loads(json.dumps(resolved_kwargs(config), default=str))
 
 
 def _trainable(params: dict[str, Any]) -> None:

@@ -47,6 +47,7 @@ __all__ = [
     "load_reach_agent",
     "normalizer_path",
     "reach_env_kwargs",
+    "resolved_kwargs",
     "shipped_reach_agent",
     "train_reach",
 ]
@@ -203,6 +204,18 @@ def _algo(config: ReachTrainConfig) -> tuple[Any, dict[str, Any]]:
     return cls, kwargs
 
 
+def _recorded(algo_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The algorithm keywords as ``config.json`` records them (a copy, without HER's replay
+    buffer class and options)."""
+    return copy.deepcopy({k: v for k, v in algo_kwargs.items() if not k.startswith("replay_")})
+
+
+def resolved_kwargs(config: ReachTrainConfig) -> dict[str, Any]:
+    """The algorithm keywords a run of ``config`` trains with (defaults, joint control's, the
+    run's own), as its ``config.json`` records them."""
+    return _recorded(_algo(config)[1])
+
+
 def _envs(config: ReachTrainConfig, gamma: float) -> tuple[Any, Any]:
     """The training envs (:data:`N_ENVS`) and the validation env (seeded ``seed + 10_000``),
     both behind ``VecNormalize`` when ``config.normalize`` (validation: frozen statistics,
@@ -260,9 +273,7 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
     out.mkdir(parents=True, exist_ok=True)
     cls, algo_kwargs = _algo(config)
     env, eval_env = _envs(config, float(algo_kwargs.get("gamma", 0.99)))
-    config.algo_kwargs = copy.deepcopy(
-        {k: v for k, v in algo_kwargs.items() if not k.startswith("replay_")}
-    )
+    config.algo_kwargs = _recorded(algo_kwargs)
     policy = "MultiInputPolicy" if config.her else "MlpPolicy"
     model = cls(
         policy,

@@ -249,17 +249,13 @@ def _interval(matrix: np.ndarray) -> tuple[float, float] | None:
         return None
     if np.all(matrix == matrix.flat[0]):  # no spread: the interval is the value (not NaN)
         return float(matrix.flat[0]), float(matrix.flat[0])
-    if matrix.shape[0] == 1:
-        samples: tuple[np.ndarray, ...] = (np.arange(matrix.shape[1]),)
+    one_seed = matrix.shape[0] == 1
+    tasks = np.arange(matrix.shape[1])
+    samples = (tasks,) if one_seed else (np.arange(matrix.shape[0]), tasks)
 
-        def mean(*index: np.ndarray) -> float:
-            return float(matrix[0, index[-1].astype(int)].mean())
-
-    else:
-        samples = (np.arange(matrix.shape[0]), np.arange(matrix.shape[1]))
-
-        def mean(*index: np.ndarray) -> float:
-            return float(matrix[np.ix_(index[0].astype(int), index[1].astype(int))].mean())
+    def mean(*index: np.ndarray) -> float:  # (seeds, tasks), or (tasks,) for one seed
+        seeds = np.zeros(1, dtype=int) if one_seed else index[0].astype(int)
+        return float(matrix[np.ix_(seeds, index[-1].astype(int))].mean())
 
     res = stats.bootstrap(
         samples,
