@@ -107,12 +107,17 @@ def test_an_agent_of_another_robot_is_refused(capsys):
 )
 def test_train_reach_runs_every_algorithm(tmp_path, extra: list[str]):
     """TQC (sb3-contrib) with HER, TD3 in joint mode, PPO with the transpose as controller: a
-    tiny budget trains and saves (config.json records the settings)."""
+    tiny budget trains and saves (config.json records the settings), and the saved model loads
+    and runs as ``evaluate``'s agent row (a HER model needs its env to load)."""
     out = tmp_path / "run"
     args = ["train-reach", "--robot", "puma", "--timesteps", "300", "--eval-freq", "200"]
     assert main([*args, *extra, "--eval-episodes", "2", "--out", str(out), "--no-progress"]) == 0
     config = json.loads((out / "config.json").read_text())
     assert (out / "model.zip").is_file() and config["her"] == ("--her" in extra)
+    doc = tmp_path / "eval.json"
+    evaluate = ["evaluate", "--robot", "puma", "--model", str(out / "model.zip")]
+    assert main([*evaluate, "--episodes", "2", "--seed", "7", "--json", str(doc)]) == 0
+    assert "agent" in doc.read_text()
     if "joint" in extra:  # joint control's own defaults: the log reward, a 3 x 256 network
         from stable_baselines3 import TD3
 

@@ -371,7 +371,12 @@ def load_reach_agent(path: str | Path) -> tuple[ReachAgent, dict[str, Any]]:
     config = json.loads(config_file.read_text())
     if config.get("algo") not in REACH_ALGOS or "control" not in config:
         raise InvalidInputError(f"--model {path}: config.json is not a train-reach config")
-    model, config = load_model(path)
+    env = None
+    if config.get("her"):  # SB3 rebuilds HER's replay buffer from the env on load
+        import gymnasium as gym
+
+        env = gym.make(ENV_IDS[config["robot"]], **reach_env_kwargs(config))
+    model, config = load_model(path, env)
     normalizer = None
     if config.get("normalize"):
         stats = normalizer_path(path)

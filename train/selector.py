@@ -217,8 +217,11 @@ def shipped_model(robot: str) -> Path:
     return path
 
 
-def load_model(path: str | Path) -> tuple[Any, dict[str, Any]]:
-    """An SB3 model and its training config (``config.json`` next to it, if present)."""
+def load_model(path: str | Path, env: Any = None) -> tuple[Any, dict[str, Any]]:
+    """An SB3 model and its training config (``config.json`` next to it, if present).
+
+    ``env``: passed to SB3's ``load`` (needed for a model trained with HER's replay buffer).
+    """
     from .training import algo_class
 
     path = Path(path)
@@ -231,7 +234,7 @@ def load_model(path: str | Path) -> tuple[Any, dict[str, Any]]:
         cls = algo_class(algo)
     except InvalidInputError:
         raise InvalidInputError(f"unknown algo {algo!r} in {config_path}") from None
-    return cls.load(str(path), device="cpu"), config
+    return cls.load(str(path), env=env, device="cpu"), config
 
 
 def _pooled(outs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
