@@ -90,14 +90,15 @@ def figure(records: list[GridRecord], path: Path) -> None:
             curves = np.array([(r.curve_success or [])[:n] for r in seeds])
             ax.plot(steps, np.median(curves, axis=0), label="task, rl tol. (median of 3)")
             ax.fill_between(steps, curves.min(axis=0), curves.max(axis=0), alpha=0.25)
-        for key, label in (("joint-rl", "joint, rl tol."), ("task-ik", "task, ik tol.")):
+        labels = (("joint-rl", "joint, rl tol. (200 goals)"), ("task-ik", "task, ik tol."))
+        for key, label in labels:
             if key in runs:
                 ax.plot(runs[key].curve_steps, runs[key].curve_success, label=label)
         ax.set_title(robot)
         ax.set_xlabel("environment steps")
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("validation success (50 goals)")
+    axes[0].set_ylabel("validation success (50 goals unless noted)")
     axes[-1].legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

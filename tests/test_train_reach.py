@@ -102,6 +102,7 @@ def test_an_agent_of_another_robot_is_refused(capsys):
     [
         ["--algo", "tqc", "--her"],
         ["--algo", "td3", "--control", "joint", "--tolerance", "0.5"],
+        ["--algo", "td3", "--control", "joint", "--no-her"],
         ["--algo", "ppo", "--controller", "transpose", "--tolerance", "ik"],
     ],
 )
@@ -113,16 +114,18 @@ def test_train_reach_runs_every_algorithm(tmp_path, extra: list[str]):
     args = ["train-reach", "--robot", "puma", "--timesteps", "300", "--eval-freq", "200"]
     assert main([*args, *extra, "--eval-episodes", "2", "--out", str(out), "--no-progress"]) == 0
     config = json.loads((out / "config.json").read_text())
-    assert (out / "model.zip").is_file() and config["her"] == ("--her" in extra)
+    # joint control with an off-policy algorithm trains with HER unless told otherwise
+    her = "--her" in extra or ("joint" in extra and "--no-her" not in extra)
+    assert (out / "model.zip").is_file() and config["her"] is her
     doc = tmp_path / "eval.json"
     evaluate = ["evaluate", "--robot", "puma", "--model", str(out / "model.zip")]
     assert main([*evaluate, "--episodes", "2", "--seed", "7", "--json", str(doc)]) == 0
     assert "agent" in doc.read_text()
     if "joint" in extra:  # joint control's own defaults: the log reward, a 3 x 256 network
-        from stable_baselines3 import TD3
+        from jacobian_ik.train.reach_training import load_reach_agent
 
         assert config["reward_type"] == "log"  # recorded as trained
-        actor = TD3.load(str(out / "model.zip"), device="cpu").actor.mu
+        actor = load_reach_agent(out / "model.zip")[0].model.actor.mu
         widths = [layer.out_features for layer in actor if hasattr(layer, "out_features")]
         assert widths == [256, 256, 256, 5]  # the PUMA's 5 joints
 
@@ -146,7 +149,7 @@ def test_train_reach_refuses_bad_options_before_any_work(tmp_path, capsys, args,
 @pytest.mark.parametrize(
     ("control", "her", "reward"),
     [("task", False, "dense"), ("joint", False, "log"), ("task", True, "sparse"),
-     ("joint", True, "sparse")],
+     ("joint", True, "log"), ("joint", None, "log"), ("task", None, "dense")],
 )  # fmt: skip
 def test_the_default_reward_depends_on_control_and_her(control: str, her: bool, reward: str):
     """A run that names no reward trains with the default of its control mode (an explicit
@@ -155,6 +158,40 @@ def test_the_default_reward_depends_on_control_and_her(control: str, her: bool, 
     assert reach_env_kwargs({**config, "her": her})["reward_type"] == reward
     explicit = {**config, "her": her, "reward_type": "dense"}
     assert reach_env_kwargs(explicit)["reward_type"] == "dense"
+
+
+@pytest.mark.parametrize(
+    ("control", "algo", "her", "expected"),
+    [("joint", "sac", None, True), ("joint", "td3", None, True), ("joint", "ppo", None, False),
+     ("task", "sac", None, False), ("joint", "sac", False, False), ("task", "tqc", True, True)],
+)  # fmt: skip
+def test_her_defaults_to_on_for_joint_control_with_an_off_policy_algorithm(
+    control: str, algo: str, her: bool | None, expected: bool
+):
+    """``her=None`` resolves by control and algorithm; an explicit choice wins; the env of the
+    run is goal-conditioned exactly when it uses HER."""
+    from jacobian_ik.train.reach_training import ReachTrainConfig, uses_her
+
+    config = ReachTrainConfig(robot="scara", control=control, algo=algo, her=her)
+    assert uses_her(config) is expected
+    assert reach_env_kwargs(config)["goal_conditioned"] is expected
+
+
+def test_train_reach_records_the_resolved_her_and_its_command_repeats_it(tmp_path):
+    """Joint control without ``--her``/``--no-her`` trains with HER (a Dict observation),
+    ``config.json`` records ``her: true``, and the recorded command spells it out."""
+    out = tmp_path / "run"
+    args = ["train-reach", "--robot", "planar3", "--control", "joint", "--timesteps", "300"]
+    assert main([*args, "--eval-freq", "200", "--eval-episodes", "2", "--out", str(out),
+                 "--no-progress"]) == 0  # fmt: skip
+    config = json.loads((out / "config.json").read_text())
+    assert config["her"] is True and config["reward_type"] == "log"
+    assert " --her " in config["command"]
+    from stable_baselines3 import SAC
+
+    model = SAC.load(str(out / "final_model.zip"), device="cpu", custom_objects={
+        "replay_buffer_class": None, "replay_buffer_kwargs": {}})  # fmt: skip
+    assert set(model.observation_space.spaces) == {"observation", "achieved_goal", "desired_goal"}
 
 
 def test_the_grid_retrains_a_run_whose_algorithm_settings_changed(tmp_path):
@@ -187,3 +224,7 @@ def test_the_grid_retrains_a_run_whose_algorithm_settings_changed(tmp_path):
     assert _finished(run, config)  # the joint default, now named
     (run / "config.json").write_text(json.dumps({**saved, "reward_type": "dense"}))
     assert not _finished(run, config)
+    (run / "config.json").write_text(json.dumps({**saved, "her": True}))
+    assert _finished(run, config)  # joint control's default, now named
+    (run / "config.json").write_text(json.dumps({**saved, "her": False}))
+    assert not _finished(run, config)  # trained before HER became joint control's default

@@ -296,7 +296,13 @@ def _add_train_reach(sub) -> None:
     p.add_argument(
         "--algo", default="sac", choices=("sac", "td3", "tqc", "ppo"), help="SB3 / sb3-contrib"
     )
-    p.add_argument("--her", action="store_true", help="goal-conditioned, HER, sparse reward")
+    p.add_argument(
+        "--her",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="goal-conditioned observation with HER's replay buffer (default: on for --control "
+        "joint with sac, td3 or tqc; off otherwise)",
+    )
     p.add_argument("--control", default="task", choices=("task", "joint"), help="action space")
     p.add_argument(
         "--controller",
@@ -313,7 +319,7 @@ def _add_train_reach(sub) -> None:
         "--reward",
         default=None,
         choices=("dense", "sparse", "log"),
-        help="reward type (default: dense; log with --control joint; sparse with --her)",
+        help="reward type (default: log with --control joint; else dense, sparse with --her)",
     )
     p.add_argument(
         "--episode-steps",

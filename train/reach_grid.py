@@ -6,7 +6,10 @@ Per robot the grid holds
 * ``task-rl``: task-space control (damped least squares), the RL tolerance, seeds 0, 1, 2;
 * ``joint-rl``: joint control at the RL tolerance, seed 0, with joint control's own defaults
   (:data:`.reach_training.JOINT_OFF_POLICY_KWARGS`, the log reward of
-  :func:`.reach_training.default_reward`; twice the budget: its curve rises longer);
+  :func:`.reach_training.default_reward`, HER by :func:`.reach_training.uses_her`; twice the
+  budget: its curve rises longer), validated on 200 goals (its curve is noisy: the checkpoint
+  kept on 50 goals solved 82.5-89 % of 200 further validation goals where the final one solved
+  87.5 %);
 * ``task-ik``: task-space control at the IK-precision tolerance with the log-distance reward
   (``reward_type="log"``; the dense reward solved 2.5 % of planar3's validation goals), seed 0,
   twice the budget;
@@ -55,7 +58,7 @@ GRID: dict[str, tuple[int, dict[str, Any], int]] = {
     "task-rl-s0": (0, {}, 1),
     "task-rl-s1": (1, {}, 1),
     "task-rl-s2": (2, {}, 1),
-    "joint-rl": (0, {"control": "joint"}, 2),
+    "joint-rl": (0, {"control": "joint", "eval_episodes": 200}, 2),
     "task-ik": (0, {"tolerance": "ik", "reward_type": "log"}, 2),
     "ctrl-pinv": (0, {"controller": "pinv"}, 1),
     "ctrl-transpose": (0, {"controller": "transpose"}, 1),
@@ -128,9 +131,9 @@ def held_out_test(
     return doc
 
 
-#: The settings a finished run must share with the grid's to be kept (and, resolved, its reward
-#: and algorithm keywords: :func:`_finished`).
-_SAME = ("control", "controller", "tolerance", "timesteps", "seed", "algo")
+#: The settings a finished run must share with the grid's to be kept (and, resolved, its reward,
+#: HER and algorithm keywords: :func:`_finished`).
+_SAME = ("control", "controller", "tolerance", "timesteps", "seed", "algo", "eval_episodes")
 
 
 def _finished(run: Path, config: ReachTrainConfig) -> bool:
@@ -140,8 +143,9 @@ def _finished(run: Path, config: ReachTrainConfig) -> bool:
         return False
     saved = json.loads(path.read_text())
     same = all(saved.get(key) == getattr(config, key) for key in _SAME)
-    reward = reach_env_kwargs(saved)["reward_type"] == reach_env_kwargs(config)["reward_type"]
-    return same and reward and saved.get("algo_kwargs") == _resolved_kwargs(config)
+    env, now = reach_env_kwargs(saved), reach_env_kwargs(config)  # reward and HER, resolved
+    resolved = all(env[key] == now[key] for key in ("reward_type", "goal_conditioned"))
+    return same and resolved and saved.get("algo_kwargs") == _resolved_kwargs(config)
 
 
 def _resolved_kwargs(config: ReachTrainConfig) -> Any:

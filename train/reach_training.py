@@ -50,6 +50,7 @@ __all__ = [
     "resolved_kwargs",
     "shipped_reach_agent",
     "train_reach",
+    "uses_her",
 ]
 
 #: The algorithms of ``train-reach`` (TQC from sb3-contrib).
@@ -92,7 +93,8 @@ class ReachTrainConfig:
     Attributes:
         robot: A reach robot of :data:`jacobian_ik.envs.ENV_IDS`.
         algo: One of :data:`REACH_ALGOS`.
-        her: Goal-conditioned observations with HER (off-policy algorithms only).
+        her: Goal-conditioned observations with HER (off-policy algorithms only); None:
+            :func:`uses_her` (on for joint control with an off-policy algorithm, else off).
         control: ``"task"`` (default) or ``"joint"``.
         controller: The Jacobian method of task control.
         tolerance: ``"rl"`` (default), ``"ik"`` or a number.
@@ -113,7 +115,7 @@ class ReachTrainConfig:
 
     robot: str
     algo: str = "sac"
-    her: bool = False
+    her: bool | None = None
     control: str = "task"
     controller: str = "levenberg"
     tolerance: str | float = "rl"
@@ -140,33 +142,51 @@ def episode_steps(robot: str, value: int | None) -> int:
     return 50 if preset is None else int(preset)
 
 
+def uses_her(config: ReachTrainConfig | dict[str, Any]) -> bool:
+    """Whether a run (a config or its ``config.json``) trains with HER: its ``her`` where set,
+    else on for joint control with an off-policy algorithm (sac, td3, tqc) and off otherwise.
+
+    Chosen on validation goals (planar4, joint control, RL tolerance, SAC, log reward,
+    256 x 256 x 256): HER's relabelled goals learn the joint policy faster, 74 % vs 56 % of the
+    validation goals at 50 k steps with training seed 1 and 64 % vs 36 % (45 k) with seed 0.
+    Task control learns its straight line without it (>= 95 % in 50 k steps), so keeps the
+    flat observation.
+    """
+    c = asdict(config) if isinstance(config, ReachTrainConfig) else config
+    if c.get("her") is not None:
+        return bool(c["her"])
+    return c.get("control") == "joint" and c.get("algo", "sac") != "ppo"
+
+
 def default_reward(control: str, her: bool) -> str:
-    """The reward of a run that names none: ``"sparse"`` with HER, else ``"log"`` for joint
-    control and ``"dense"`` for task control.
+    """The reward of a run that names none: ``"log"`` for joint control, else ``"sparse"``
+    with HER and ``"dense"`` without.
 
     Chosen on validation goals of training seed 0 (planar4, joint control, RL tolerance, 100 k
     steps, SAC): with the same 256 x 256 x 256 network the log reward (every halving of the
     distance worth the same) reached 96 % at best and 92 % at the end, the dense one 88 % and
     86 %; the joint policy's
     failures were episodes hovering at one to two tolerances from the goal, which the dense
-    reward hardly distinguishes from success. Task control keeps the dense reward its settings
-    were chosen with.
+    reward hardly distinguishes from success. Joint control keeps the log reward with HER
+    (:func:`uses_her`; the sparse one gave 28 % with task control's small network). Task control
+    keeps the dense reward its settings were chosen with.
     """
-    if her:
-        return "sparse"
-    return "log" if control == "joint" else "dense"
+    if control == "joint":
+        return "log"
+    return "sparse" if her else "dense"
 
 
 def reach_env_kwargs(config: ReachTrainConfig | dict[str, Any]) -> dict[str, Any]:
     """The ``gym.make`` options of the run's env (from a config or its ``config.json``)."""
     c = asdict(config) if isinstance(config, ReachTrainConfig) else dict(config)
-    reward = c.get("reward_type") or default_reward(c["control"], bool(c.get("her")))
+    her = uses_her(c)
+    reward = c.get("reward_type") or default_reward(c["control"], her)
     return {
         "control": c["control"],
         "controller": c["controller"],
         "tolerance": c["tolerance"],
         "reward_type": reward,
-        "goal_conditioned": bool(c.get("her")),
+        "goal_conditioned": her,
         "max_episode_steps": episode_steps(c["robot"], c.get("max_episode_steps")),
     }
 
@@ -196,7 +216,7 @@ def _algo(config: ReachTrainConfig) -> tuple[Any, dict[str, Any]]:
         return cls, copy.deepcopy({**PPO_KWARGS, **config.algo_kwargs})
     joint = JOINT_OFF_POLICY_KWARGS if config.control == "joint" else {}
     kwargs = copy.deepcopy({**OFF_POLICY_KWARGS, **joint, **config.algo_kwargs})
-    if config.her:
+    if uses_her(config):
         from stable_baselines3 import HerReplayBuffer
 
         kwargs["replay_buffer_class"] = HerReplayBuffer
@@ -227,8 +247,8 @@ def _envs(config: ReachTrainConfig, gamma: float) -> tuple[Any, Any]:
     n_envs = config.n_envs or N_ENVS[config.algo]
     env = make_vec_env(env_id, n_envs=n_envs, seed=config.seed, env_kwargs=kwargs)
     eval_env = make_vec_env(env_id, n_envs=1, seed=config.seed + 10_000, env_kwargs=kwargs)
-    if config.normalize:  # sparse HER rewards stay as they are (relabelled rewards are raw)
-        env = VecNormalize(env, norm_reward=not config.her, gamma=gamma)
+    if config.normalize:  # HER's rewards stay as they are (relabelled rewards are raw)
+        env = VecNormalize(env, norm_reward=not uses_her(config), gamma=gamma)
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     return env, eval_env
 
@@ -266,6 +286,7 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
 
     _check(config)
     config.max_episode_steps = episode_steps(config.robot, config.max_episode_steps)
+    config.her = uses_her(config)  # recorded as trained, as the reward below
     # recorded as trained (config.json then names the reward even if the defaults change)
     config.reward_type = reach_env_kwargs(config)["reward_type"]
     torch.set_num_threads(1)
@@ -274,7 +295,7 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
     cls, algo_kwargs = _algo(config)
     env, eval_env = _envs(config, float(algo_kwargs.get("gamma", 0.99)))
     config.algo_kwargs = _recorded(algo_kwargs)
-    policy = "MultiInputPolicy" if config.her else "MlpPolicy"
+    policy = "MultiInputPolicy" if uses_her(config) else "MlpPolicy"
     model = cls(
         policy,
         env,
@@ -372,7 +393,7 @@ def load_reach_agent(path: str | Path) -> tuple[ReachAgent, dict[str, Any]]:
     if config.get("algo") not in REACH_ALGOS or "control" not in config:
         raise InvalidInputError(f"--model {path}: config.json is not a train-reach config")
     env = None
-    if config.get("her"):  # SB3 rebuilds HER's replay buffer from the env on load
+    if uses_her(config):  # SB3 rebuilds HER's replay buffer from the env on load
         import gymnasium as gym
 
         env = gym.make(ENV_IDS[config["robot"]], **reach_env_kwargs(config))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..reach_training import ReachTrainConfig, episode_steps, train_reach
+from ..reach_training import ReachTrainConfig, episode_steps, train_reach, uses_her
 
 __all__ = ["command_line", "run"]
 
@@ -16,7 +16,7 @@ def command_line(config: ReachTrainConfig, out: str) -> str:
         "jacobian-ik train-reach",
         f"--robot {config.robot}",
         f"--algo {config.algo}",
-        *(["--her"] if config.her else []),
+        "--her" if uses_her(config) else "--no-her",
         f"--control {config.control}",
         f"--controller {config.controller}",
         f"--tolerance {config.tolerance}",
@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     config = ReachTrainConfig(
         robot=args.robot,
         algo=args.algo,
-        her=bool(args.her),
+        her=args.her,
         control=args.control,
         controller=args.controller,
         tolerance=args.tolerance,
