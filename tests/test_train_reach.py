@@ -177,6 +177,16 @@ def test_her_defaults_to_on_for_joint_control_with_an_off_policy_algorithm(
     assert reach_env_kwargs(config)["goal_conditioned"] is expected
 
 
+def test_a_her_that_is_not_a_bool_is_refused_before_any_work(tmp_path):
+    """``her="no"`` (truthy as a string) raises, naming ``her``, and writes nothing."""
+    from jacobian_ik.models import InvalidInputError
+    from jacobian_ik.train.reach_training import ReachTrainConfig, train_reach
+
+    with pytest.raises(InvalidInputError, match="her must be"):
+        train_reach(ReachTrainConfig(robot="puma", her="no"), tmp_path / "run")  # type: ignore[arg-type]
+    assert not (tmp_path / "run").exists()
+
+
 def test_train_reach_records_the_resolved_her_and_its_command_repeats_it(tmp_path):
     """Joint control without ``--her``/``--no-her`` trains with HER (a Dict observation),
     ``config.json`` records ``her: true``, and the recorded command spells it out."""

@@ -147,8 +147,9 @@ def uses_her(config: ReachTrainConfig | dict[str, Any]) -> bool:
     else on for joint control with an off-policy algorithm (sac, td3, tqc) and off otherwise.
 
     Chosen on validation goals (planar4, joint control, RL tolerance, SAC, log reward,
-    256 x 256 x 256): HER's relabelled goals learn the joint policy faster, 74 % vs 56 % of the
-    validation goals at 50 k steps with training seed 1 and 64 % vs 36 % (45 k) with seed 0.
+    256 x 256 x 256): HER's relabelled goals learn the joint policy faster, a mean validation
+    success over the first 50 k steps of 40 % against 25 % (seed 0) and 40 % against 23 %
+    (seed 1); by 100 k steps the two are close (87.5 % each on 200 further goals).
     Task control learns its straight line without it (>= 95 % in 50 k steps), so keeps the
     flat observation.
     """
@@ -198,6 +199,8 @@ def _check(config: ReachTrainConfig) -> None:
     if config.algo not in REACH_ALGOS:
         known = ", ".join(REACH_ALGOS)
         raise InvalidInputError(f"unknown algo {config.algo!r}; known: {known}")
+    if config.her is not None and not isinstance(config.her, bool):
+        raise InvalidInputError(f"her must be True, False or None (default), not {config.her!r}")
     if config.her and config.algo == "ppo":
         raise InvalidInputError("--her needs an off-policy algorithm (sac, td3, tqc), not ppo")
     for name in ("timesteps", "eval_freq", "eval_episodes"):
