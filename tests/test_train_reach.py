@@ -197,10 +197,9 @@ def test_train_reach_records_the_resolved_her_and_its_command_repeats_it(tmp_pat
     config = json.loads((out / "config.json").read_text())
     assert config["her"] is True and config["reward_type"] == "log"
     assert " --her " in config["command"]
-    from stable_baselines3 import SAC
+    from jacobian_ik.train.reach_training import load_reach_agent
 
-    model = SAC.load(str(out / "final_model.zip"), device="cpu", custom_objects={
-        "replay_buffer_class": None, "replay_buffer_kwargs": {}})  # fmt: skip
+    model = load_reach_agent(out / "final_model.zip")[0].model
     assert set(model.observation_space.spaces) == {"observation", "achieved_goal", "desired_goal"}
 
 

@@ -100,8 +100,8 @@ class ReachTrainConfig:
         tolerance: ``"rl"`` (default), ``"ik"`` or a number.
         max_episode_steps: Episode length (TimeLimit); None: the robot's
             ``rl_episode_steps`` (:func:`episode_steps`).
-        reward_type: ``"dense"``, ``"sparse"`` or ``"log"``; None: :func:`default_reward` (sparse
-            with HER, log for joint control, else dense).
+        reward_type: ``"dense"``, ``"sparse"`` or ``"log"``; None: :func:`default_reward` (log
+            for joint control, else sparse with HER and dense without).
         timesteps: Environment steps of training.
         seed: Seed of the agent and of the training goals (validation: ``seed + 10_000``).
         eval_freq: Validate every this many steps.
@@ -153,7 +153,7 @@ def uses_her(config: ReachTrainConfig | dict[str, Any]) -> bool:
     Task control learns its straight line without it (>= 95 % in 50 k steps), so keeps the
     flat observation.
     """
-    c = asdict(config) if isinstance(config, ReachTrainConfig) else config
+    c = vars(config) if isinstance(config, ReachTrainConfig) else config  # (no copy)
     if c.get("her") is not None:
         return bool(c["her"])
     return c.get("control") == "joint" and c.get("algo", "sac") != "ppo"
@@ -298,7 +298,7 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
     cls, algo_kwargs = _algo(config)
     env, eval_env = _envs(config, float(algo_kwargs.get("gamma", 0.99)))
     config.algo_kwargs = _recorded(algo_kwargs)
-    policy = "MultiInputPolicy" if uses_her(config) else "MlpPolicy"
+    policy = "MultiInputPolicy" if config.her else "MlpPolicy"
     model = cls(
         policy,
         env,
