@@ -17,6 +17,7 @@ a choice), task-rl as the median seed with a 95 % bootstrap interval over seeds 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import shutil
 from dataclasses import asdict
@@ -24,7 +25,16 @@ from pathlib import Path
 
 import numpy as np
 
-from jacobian_ik.train.reach_grid import GRID, GridRecord, run_reach_grid, shipped_choice
+from jacobian_ik.train.commands.train_reach import command_line
+from jacobian_ik.train.reach_grid import (
+    GRID,
+    TEST_EPISODES,
+    TEST_SEED,
+    GridRecord,
+    run_reach_grid,
+    shipped_choice,
+)
+from jacobian_ik.train.reach_training import ReachTrainConfig
 from jacobian_ik.train.selector import _interval as seed_task_interval
 
 ROBOTS = ["planar3", "planar4", "scara", "puma"]
@@ -105,13 +115,29 @@ def figure(records: list[GridRecord], path: Path) -> None:
 
 
 def ship(records: list[GridRecord]) -> None:
-    """Copy each robot's chosen task-rl run into ``train/models/reach-<robot>/``."""
+    """Copy each robot's chosen task-rl run into ``train/models/reach-<robot>/``: the model and
+    its normalisation as trained; its ``config.json`` with the command rewritten from the
+    settings (every setting spelled out as today's ``train-reach`` spells it) and a
+    ``shipped`` entry saying how the run was chosen."""
+    fields = {f.name for f in dataclasses.fields(ReachTrainConfig)}
     for robot in ROBOTS:
         chosen = shipped_choice(records, robot)
         dest = ROOT / "train" / "models" / f"reach-{robot}"
         dest.mkdir(parents=True, exist_ok=True)
-        for name in ("model.zip", "vecnormalize.pkl", "config.json"):
+        for name in ("model.zip", "vecnormalize.pkl"):
             shutil.copy(Path(chosen.path) / name, dest / name)
+        config = json.loads((Path(chosen.path) / "config.json").read_text())
+        settings = ReachTrainConfig(**{k: v for k, v in config.items() if k in fields})
+        config["command"] = command_line(settings, chosen.path)
+        config["shipped"] = {
+            "grid": "python benchmarks/reach_grid.py --out DIR (jacobian_ik.train.reach_grid.GRID)",
+            "chosen_from": "task-rl seeds 0, 1, 2 (task control, RL tolerance, 50 k steps)",
+            "chosen_by": "the best validation success of the kept checkpoint (50 goals from "
+            "seed + 10 000), then the lowest seed; test goals not used",
+            "validation_success": chosen.validation_success,
+            f"test_success_{TEST_EPISODES}_goals_from_seed_{TEST_SEED}": chosen.test_success,
+        }
+        (dest / "config.json").write_text(json.dumps(config, indent=2) + "\n")
         print(f"{robot}: shipped {chosen.run} (validation success {chosen.validation_success})")
 
 

@@ -63,9 +63,10 @@ class ReachDefaults:
             action (as Fetch's and panda-gym's 5 cm at 5 cm per step) [task units] (None: no
             RL preset).
         rl_episode_steps: The episode length of the RL baselines (``jacobian-ik train-reach``'s
-            default ``--episode-steps``): long enough for the scripted straight-line task policy
-            to reach >= 97 % of goals at ``rl_tolerance`` (measured in the README), short as
-            Fetch's and panda-gym's 50 steps where that suffices (None: 50).
+            default ``--episode-steps``): the shortest of 50, 100, 150 and 200 steps at which the
+            scripted straight-line task policy reaches >= 99 % of goals at ``rl_tolerance``
+            (tested; as Fetch's and panda-gym's 50 steps where that suffices) so that the limit
+            caps no policy by more than a point (None: 50).
     """
 
     step_size: float

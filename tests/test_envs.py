@@ -500,3 +500,28 @@ def test_camera_frames_the_goal_in_nearly_every_reset_frame(robot_name: str):
     finally:
         renderer.close()
     assert visible >= 95, visible
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_rl_episode_steps_is_the_shortest_length_the_straight_line_needs(name):
+    """``rl_episode_steps`` follows its rule (``ReachDefaults``): the shortest of 50, 100, 150
+    and 200 steps at which the straight-line task policy ``a = e / task_step`` (clipped) solves
+    >= 99 % of 300 goals at the RL tolerance, so that the limit caps no agent by more than a
+    point. First-success step of each goal, from a native vector env without a time limit."""
+    from jacobian_ik.envs.sampling import task_error
+
+    k = 300
+    vec = gym.make_vec(
+        ENV_IDS[name], k, vectorization_mode="vector_entry_point", control="task", tolerance="rl"
+    )
+    u = vec.unwrapped
+    u.max_episode_steps = None
+    vec.reset(seed=1000)
+    first = np.full(k, np.inf)
+    for t in range(1, 201):
+        e = task_error(u.x, u.goal, u.robot)
+        _, _, terminated, _, _ = vec.step(np.clip(e / u.task_step, -1, 1).astype(np.float32))
+        first[np.isinf(first) & terminated] = t
+    solved = {length: float(np.mean(first <= length)) for length in (50, 100, 150, 200)}
+    enough = [length for length, share in solved.items() if share >= 0.99]
+    assert enough and DEFAULTS[name].rl_episode_steps == min(enough), solved

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import jacobian_ik.envs
-from jacobian_ik.envs import ENV_IDS
+from jacobian_ik.envs import DEFAULTS, ENV_IDS
 from jacobian_ik.train.cli import main
 from jacobian_ik.train.reach_training import reach_env_kwargs
 
@@ -58,7 +58,7 @@ def test_the_agent_applies_the_saved_observation_normalizer(tmp_path):
     args = ["train-reach", "--robot", "scara", "--timesteps", "400", "--eval-freq", "200"]
     assert main([*args, "--eval-episodes", "2", "--out", str(out), "--no-progress"]) == 0
     agent, config = load_reach_agent(out / "model.zip")
-    assert config["normalize"] and config["max_episode_steps"] == 50
+    assert config["normalize"] and config["max_episode_steps"] == DEFAULTS["scara"].rl_episode_steps
     with (out / "vecnormalize.pkl").open("rb") as f:
         stats = pickle.load(f)
     obs = gym.make(ENV_IDS["scara"], **reach_env_kwargs(config)).reset(seed=5)[0]
@@ -205,8 +205,9 @@ def test_train_reach_records_the_resolved_her_and_its_command_repeats_it(tmp_pat
 
 def test_the_grid_retrains_a_run_whose_algorithm_settings_changed(tmp_path):
     """A finished grid run is kept only if it trained with the settings the grid would use now:
-    the same config fields and the same resolved algorithm keywords (joint control's network
-    included), so a change of the defaults retrains instead of reporting an old run."""
+    the same config fields, the same resolved reward, HER and episode length, and the same
+    resolved algorithm keywords (joint control's network included), so a change of the defaults
+    retrains instead of reporting an old run."""
     from dataclasses import asdict
 
     from jacobian_ik.train.reach_grid import _finished, _resolved_kwargs
@@ -237,3 +238,7 @@ def test_the_grid_retrains_a_run_whose_algorithm_settings_changed(tmp_path):
     assert _finished(run, config)  # joint control's default, now named
     (run / "config.json").write_text(json.dumps({**saved, "her": False}))
     assert not _finished(run, config)  # trained before HER became joint control's default
+    (run / "config.json").write_text(json.dumps({**saved, "max_episode_steps": 150}))
+    assert _finished(run, config)  # planar4's RL episode length, now named
+    (run / "config.json").write_text(json.dumps({**saved, "max_episode_steps": 100}))
+    assert not _finished(run, config)  # trained before planar4's episodes grew to 150 steps

@@ -132,7 +132,7 @@ def held_out_test(
 
 
 #: The settings a finished run must share with the grid's to be kept (and, resolved, its reward,
-#: HER and algorithm keywords: :func:`_finished`).
+#: HER, episode length and algorithm keywords: :func:`_finished`).
 _SAME = ("control", "controller", "tolerance", "timesteps", "seed", "algo", "eval_episodes")
 
 
@@ -144,7 +144,8 @@ def _finished(run: Path, config: ReachTrainConfig) -> bool:
     saved = json.loads(path.read_text())
     same = all(saved.get(key) == getattr(config, key) for key in _SAME)
     env, now = reach_env_kwargs(saved), reach_env_kwargs(config)  # reward and HER, resolved
-    resolved = all(env[key] == now[key] for key in ("reward_type", "goal_conditioned"))
+    keys = ("reward_type", "goal_conditioned", "max_episode_steps")
+    resolved = all(env[key] == now[key] for key in keys)
     return same and resolved and saved.get("algo_kwargs") == _resolved_kwargs(config)
 
 

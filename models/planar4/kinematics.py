@@ -26,7 +26,7 @@ SPEC = RobotSpec(
     compiled=COMPILED,
     params={"l1": 1.0, "l2": 2.0, "l3": 3.0, "l4": 3.0},
     analytic=PlanarChain,
-    reach=ReachDefaults(0.05, 1e-2, (0.5, 4.0), np.pi, 200, 9.5, (0.25, 0.25, 0.1), 0.25, 100),
+    reach=ReachDefaults(0.05, 1e-2, (0.5, 4.0), np.pi, 200, 9.5, (0.25, 0.25, 0.1), 0.25, 150),
     select=SelectDefaults(0.2, 1e-2, 200),
     # not in the paper's tables: treated like the SCARA (a position circle, a full-circle angle)
     goal_grid=circle_and_angle,

@@ -72,7 +72,7 @@ SPEC = RobotSpec(
     analytic=Scara,
     tasks=TASKS,
     task_name="xzphi",
-    reach=ReachDefaults(0.05, 2e-3, (0.1, 1.0), np.pi, 200, 2.0, (0.05, 0.05, 0.1), 0.05, 50),
+    reach=ReachDefaults(0.05, 2e-3, (0.1, 1.0), np.pi, 200, 2.0, (0.05, 0.05, 0.1), 0.05, 100),
     select=SelectDefaults(0.05, 2e-3, 200),
     goal_grid=circle_and_angle,
 )

@@ -30,7 +30,7 @@ jacobian_ik/Reach-Planar4-v0:
     control: task
     controller: levenberg
     tolerance: rl
-    max_episode_steps: 100
+    max_episode_steps: 150
 
 jacobian_ik/Reach-Scara-v0:
   <<: *default
@@ -38,7 +38,7 @@ jacobian_ik/Reach-Scara-v0:
     control: task
     controller: levenberg
     tolerance: rl
-    max_episode_steps: 50
+    max_episode_steps: 100
 
 jacobian_ik/Reach-Puma-v0:
   <<: *default
