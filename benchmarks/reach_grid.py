@@ -120,6 +120,9 @@ def ship(records: list[GridRecord]) -> None:
     settings (every setting spelled out as today's ``train-reach`` spells it) and a
     ``shipped`` entry saying how the run was chosen."""
     fields = {f.name for f in dataclasses.fields(ReachTrainConfig)}
+    seeds = ", ".join(
+        str(seed) for name, (seed, _, _) in GRID.items() if name.startswith("task-rl")
+    )
     for robot in ROBOTS:
         chosen = shipped_choice(records, robot)
         dest = ROOT / "train" / "models" / f"reach-{robot}"
@@ -131,9 +134,11 @@ def ship(records: list[GridRecord]) -> None:
         config["command"] = command_line(settings, chosen.path)
         config["shipped"] = {
             "grid": "python benchmarks/reach_grid.py --out DIR (jacobian_ik.train.reach_grid.GRID)",
-            "chosen_from": "task-rl seeds 0, 1, 2 (task control, RL tolerance, 50 k steps)",
-            "chosen_by": "the best validation success of the kept checkpoint (50 goals from "
-            "seed + 10 000), then the lowest seed; test goals not used",
+            "chosen_from": f"task-rl seeds {seeds} (task control, RL tolerance, "
+            f"{settings.timesteps // 1000} k steps)",
+            "chosen_by": "the best validation success of the kept checkpoint "
+            f"({settings.eval_episodes} goals from seed + 10 000), then the lowest seed; test "
+            "goals not used",
             "validation_success": chosen.validation_success,
             f"test_success_{TEST_EPISODES}_goals_from_seed_{TEST_SEED}": chosen.test_success,
         }

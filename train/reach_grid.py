@@ -131,9 +131,9 @@ def held_out_test(
     return doc
 
 
-#: The settings a finished run must share with the grid's to be kept (and, resolved, its reward,
-#: HER, episode length and algorithm keywords: :func:`_finished`).
-_SAME = ("control", "controller", "tolerance", "timesteps", "seed", "algo", "eval_episodes")
+#: The settings a finished run must share with the grid's to be kept, besides its env settings
+#: and algorithm keywords as resolved (:func:`_finished`).
+_SAME = ("timesteps", "seed", "algo", "eval_episodes")
 
 
 def _finished(run: Path, config: ReachTrainConfig) -> bool:
@@ -143,10 +143,10 @@ def _finished(run: Path, config: ReachTrainConfig) -> bool:
         return False
     saved = json.loads(path.read_text())
     same = all(saved.get(key) == getattr(config, key) for key in _SAME)
-    env, now = reach_env_kwargs(saved), reach_env_kwargs(config)  # reward and HER, resolved
-    keys = ("reward_type", "goal_conditioned", "max_episode_steps")
-    resolved = all(env[key] == now[key] for key in keys)
-    return same and resolved and saved.get("algo_kwargs") == _resolved_kwargs(config)
+    # the env as trained and as it would be now: control, controller, tolerance, and the
+    # reward, HER and episode length as resolved
+    env = reach_env_kwargs(saved) == reach_env_kwargs(config)
+    return same and env and saved.get("algo_kwargs") == _resolved_kwargs(config)
 
 
 def _resolved_kwargs(config: ReachTrainConfig) -> Any:
