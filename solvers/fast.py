@@ -29,7 +29,7 @@ from ..models import Robot
 from ..models.checks import MAX_ABS
 from ..models.compiled import AVAILABLE, kernel_spec, nb
 from .kernel_methods import METHOD_CODES
-from .restarts import keeps_compiled
+from .restarts import keeps_compiled, uniform_compiled
 from .rules import CONVERGED, LIMIT, MAX_ITER, SINGULAR, STALLED
 
 if TYPE_CHECKING:
@@ -41,7 +41,7 @@ __all__ = [
     "PACES",
     "Pace",
     "kernel_spec",
-    "restart_kernel",
+    "restarts_kernel",
     "solve_kernel",
     "unsupported",
 ]
@@ -97,12 +97,13 @@ if nb is not None:
     #: nested tuple): ``(tol, max_iter, patience, adaptive, damping, code, joint_limits,
     #: backtrack, alpha value, alpha by_trace, step, joint step)``, then ``rules.KERNEL_RULES``
     #: ``(lock_atol, at_limit_atol, halvings, tiny, stall_rtol, lock_push_rtol)`` and the
-    #: methods' guards ``(SINGULAR_RTOL, TINY_TRACE)``.
+    #: methods' guards ``(SINGULAR_RTOL, TINY_TRACE)``, then the progress an attempt at a joint
+    #: limit must make (:meth:`SolveOptions.limit_rtol`).
     OPTIONS = types.Tuple(
         (
             *(_F, types.int64, types.int64, types.boolean, _F, types.int64),
             *(types.boolean, types.boolean, _F, types.boolean, _F, types.boolean),
-            *(_F, _F, types.int64, _F, _F, _F, _F, _F),
+            *(_F, _F, types.int64, _F, _F, _F, _F, _F, _F),
         )
     )
 
@@ -281,6 +282,7 @@ if nb is not None:
         tol, max_iter, patience = options[0], options[1], options[2]
         joint_limits, backtrack = options[6], options[7]
         at_limit_atol, halvings, stall_rtol = options[13], options[14], options[16]
+        limit_rtol = options[20]
         x, J, e, qn, xn, Jn, en = work[:7]
         d = work[11]
         fkj(par, q, x, J)
@@ -313,7 +315,11 @@ if nb is not None:
                 err = err_new
                 iterations += 1
             _record(path, p, q, x)
-            improved = err < best * (1.0 - stall_rtol)
+            rtol = stall_rtol
+            if joint_limits and limit_rtol != stall_rtol:
+                if _stuck_status(q, lower, upper, limited, at_limit_atol) == LIMIT:
+                    rtol = limit_rtol
+            improved = err < best * (1.0 - rtol)
             best = err if improved else best
             since = 0 if improved else since + 1
             if err <= tol:
@@ -375,28 +381,47 @@ if nb is not None:
             )
 
     @nb.njit(cache=True, inline="always")
-    def _restart_task(t, starts, dist, fkj, par, q, goal, limits, options, it, st, er, w, path):
-        """Task t from its starts ``starts[t, r]`` nearest first (``|k(start) - goal|``, ties in
-        drawing order, as :func:`.restarts.nearest_first`) until one converges; ``q``, ``it``,
-        ``st``, ``er`` hold the kept attempt (in: the first one's) and :func:`keeps` chooses
-        (:mod:`.restarts`). ``dist[t]`` is scratch; ``path`` is empty (restarts record
-        nothing)."""
-        n, tries = q.shape[1], starts.shape[1]
+    def _start(key, t, r, tries, lower, upper, qt):
+        """Start ``r`` of task ``t`` into ``qt``: :func:`.restarts.draw_starts`' formula, the
+        same bits."""
+        n = qt.shape[0]
+        base = (np.uint64(t) * np.uint64(tries) + np.uint64(r)) * np.uint64(n)
+        for j in range(n):
+            u = uniform_compiled(key, base + np.uint64(j))
+            qt[j] = lower[j] + (upper[j] - lower[j]) * u
+
+    @nb.njit(cache=True, inline="always")
+    def _task_with_restarts(
+        t, key, tries, dist, pool, fkj, par, q, goal, limits, first, again, last, it, st, er, w,
+        path,
+    ):  # fmt: skip
+        """Task t: the first attempt from ``q[t]`` (options ``first``), then, unless it
+        converged, its ``tries`` starts (:func:`_start`) nearest first (``|k(start) - goal|``,
+        ties in drawing order, as :func:`.restarts.nearest_first`; options ``again``, the last
+        attempt ``last``) until one converges. ``q[t]``, ``it``, ``st``, ``er`` hold the kept
+        attempt (:func:`keeps`, :mod:`.restarts`), ``it`` the iterations of all attempts;
+        ``dist`` (``tries``) and ``pool`` (``tries``, n: the starts, each drawn once) are this
+        thread's scratch; ``path`` is empty (restarts record nothing)."""
+        lower, upper = limits[0], limits[1]
+        it[t], st[t], er[t], _ = _solve_one(fkj, par, q[t], goal[t], limits, first, w, path)
+        if st[t] == CONVERGED:
+            return
+        n = q.shape[1]
         x, J, e, qt = w[0], w[1], w[2], w[14]
         for r in range(tries):
-            for j in range(n):
-                qt[j] = starts[t, r, j]
-            fkj(par, qt, x, J)
-            dist[t, r] = _norm_err(goal[t], x, e)
-        for _ in range(tries):
+            _start(key, t, r, tries, lower, upper, pool[r])
+            fkj(par, pool[r], x, J)
+            dist[r] = _norm_err(goal[t], x, e)
+        for a in range(tries):
             pick, nearest = -1, 0.0
             for r in range(tries):  # the nearest start not yet tried (tried: -1)
-                if dist[t, r] >= 0.0 and (pick < 0 or dist[t, r] < nearest):
-                    pick, nearest = r, dist[t, r]
-            dist[t, pick] = -1.0
+                if dist[r] >= 0.0 and (pick < 0 or dist[r] < nearest):
+                    pick, nearest = r, dist[r]
+            dist[pick] = -1.0
             for j in range(n):
-                qt[j] = starts[t, pick, j]
-            i, s, e_, _ = _solve_one(fkj, par, qt, goal[t], limits, options, w, path)
+                qt[j] = pool[pick, j]
+            these = last if a == tries - 1 else again
+            i, s, e_, _ = _solve_one(fkj, par, qt, goal[t], limits, these, w, path)
             it[t] += i
             if keeps_compiled(s, e_, er[t]):
                 for j in range(n):
@@ -405,27 +430,43 @@ if nb is not None:
             if s == CONVERGED:
                 break
 
-    _RESTARTS = (_F[:, :, ::1], _F[:, ::1], *_DRIVER, PATHS, WORK)
+    #: ``(key, tries, dist, pool, fk, par, q, goal, limits, first, again, last, it, st, er,
+    #: paths, work)``
+    _RESTARTS = (
+        *(types.uint64, types.int64, _F[:, ::1], _F[:, :, ::1], FKJ_ADDRESS, _F[::1]),
+        *(_F[:, ::1], _F[:, ::1]),
+        *(LIMITS, OPTIONS, OPTIONS, OPTIONS, types.int64[::1], types.int64[::1], _F[::1]),
+        *(PATHS, WORK),
+    )
 
     @nb.njit(_RESTARTS, cache=True, _nrt=False)
     def _restarts_serial(
-        starts, dist, fk_address, par, q, goal, limits, options, it, st, er, paths, work
-    ):
-        fkj = as_fkj(fk_address)
+        key, tries, dist, pool, fk, par, q, goal, limits, first, again, last, it, st, er, paths,
+        work,
+    ):  # fmt: skip
+        fkj = as_fkj(fk)
         w = _thread_work(work, 0)
-        for t in range(starts.shape[0]):
+        for t in range(q.shape[0]):
             path = _task_path(paths, t)
-            _restart_task(t, starts, dist, fkj, par, q, goal, limits, options, it, st, er, w, path)
+            _task_with_restarts(
+                t, key, tries, dist[0], pool[0], fkj, par, q, goal, limits, first, again, last,
+                it, st, er, w, path,
+            )  # fmt: skip
 
     @nb.njit(_RESTARTS, cache=True, parallel=True, _nrt=False)
     def _restarts_parallel(
-        starts, dist, fk_address, par, q, goal, limits, options, it, st, er, paths, work
-    ):
-        fkj = as_fkj(fk_address)
-        for t in nb.prange(starts.shape[0]):
-            w = _thread_work(work, nb.get_thread_id())
+        key, tries, dist, pool, fk, par, q, goal, limits, first, again, last, it, st, er, paths,
+        work,
+    ):  # fmt: skip
+        fkj = as_fkj(fk)
+        for t in nb.prange(q.shape[0]):
+            k = nb.get_thread_id()
+            w, row = _thread_work(work, k), k * PAD
             path = _task_path(paths, t)
-            _restart_task(t, starts, dist, fkj, par, q, goal, limits, options, it, st, er, w, path)
+            _task_with_restarts(
+                t, key, tries, dist[row], pool[row], fkj, par, q, goal, limits, first, again,
+                last, it, st, er, w, path,
+            )  # fmt: skip
 
 
 class Pace:
@@ -515,7 +556,7 @@ def _mean(values: deque[float]) -> float:
     return sum(values) / len(values)
 
 
-#: The thread policy of each entry point (solve_kernel, restart_kernel).
+#: The thread policy of each entry point (solve_kernel, restarts_kernel).
 PACES = {"solve": Pace(), "restarts": Pace()}
 
 
@@ -635,33 +676,40 @@ def solve_kernel(
     return (q, *out, (paths[0][tasks, at], paths[1][tasks, at]))
 
 
-def restart_kernel(
+def restarts_kernel(
     robot: Robot,
-    starts: np.ndarray,
+    q: np.ndarray,
     goal: np.ndarray,
-    options: tuple,
-    kept: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    options: tuple[tuple, tuple, tuple],
+    tries: int,
+    key: np.uint64,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Run task ``t``'s attempts from its starts ``starts[t]``, nearest first
-    (:func:`jacobian_ik.solvers.restarts.nearest_first`), until one converges, keeping the
-    attempt :func:`jacobian_ik.solvers.restarts.keeps` chooses.
+    """Solve each task from ``q (N, n)`` and, where that attempt did not converge, from up to
+    ``tries`` starts of :func:`jacobian_ik.solvers.restarts.draw_starts` (key ``key``), nearest
+    first (:func:`jacobian_ik.solvers.restarts.nearest_first`), until one converges, keeping the
+    attempt :func:`jacobian_ik.solvers.restarts.keeps` chooses: the numpy engine's first attempt
+    followed by :func:`jacobian_ik.solvers.restarts.with_restarts`, task by task in one parallel
+    loop (no second pass over the failed tasks, no starts drawn up front).
 
     Args:
         robot: Kinematics with a compiled kernel.
-        starts: Start configurations ``(N, R, n)``.
+        q: Start configurations ``(N, n)`` (modified in place).
         goal: Goals ``(N, m)``.
-        options: :meth:`SolveOptions.kernel_tuple`.
-        kept: The attempt kept so far ``(q (N, n), iterations, status codes, errors)``.
+        options: :meth:`SolveOptions.kernel_tuple` of the first attempt, of the restart attempts
+            but the last, and of the last one.
+        tries: Restarts per task (0: the first attempt only).
+        key: :func:`jacobian_ik.solvers.restarts.start_key` of the seed.
 
     Returns:
         The kept attempt's ``q``, iterations of all attempts, status codes and errors.
     """
-    args, q = _kernel_args(robot, kept[0], goal, options)
-    it, st = (np.array(a, dtype=np.int64) for a in kept[1:3])
-    er = np.array(kept[3], dtype=float)
-    starts = np.ascontiguousarray(starts, dtype=float)
+    first, again, last = options
+    (fk, par, q, goal, limits, first), q = _kernel_args(robot, q, goal, first)
+    n_tasks, threads = q.shape[0], nb.get_num_threads()
+    out = (np.zeros(n_tasks, dtype=np.int64), np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks))
+    rows, width = (threads * PAD if threads > 1 else 1), max(tries, 1)
+    dist, pool = np.empty((rows, width)), np.empty((rows, width, robot.n))  # (per thread)
+    args = (np.uint64(key), tries, dist, pool, fk, par, q, goal, limits, first, again, last, *out)
     drivers = (_restarts_serial, _restarts_parallel)
-    dist = np.empty(starts.shape[:2])
-    args = (starts, dist, *args, it, st, er, _no_paths(robot, starts.shape[0]))
-    _paced("restarts", robot, starts.shape[0], drivers, args, it)
-    return q, it, st, er
+    _paced("restarts", robot, n_tasks, drivers, (*args, _no_paths(robot, n_tasks)), out[0])
+    return (q, *out)

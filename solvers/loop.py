@@ -95,6 +95,7 @@ def iterate(
     xf: np.ndarray,
     patience: int,
     joint_limits: bool,
+    limit_rtol: float = rules.STALL_RTOL,
 ) -> Attempt:
     """Run the loop on ``q (N, n)`` (modified in place) towards ``xf (N, m)``.
 
@@ -105,6 +106,8 @@ def iterate(
         xf: Goals.
         patience: This attempt's patience.
         joint_limits: Clip and lock the limited joints (the robot has some and the options ask).
+        limit_rtol: The progress that counts for ``patience`` while a limited joint sits at a
+            bound (:meth:`SolveOptions.limit_rtol`; elsewhere ``rules.STALL_RTOL``).
     """
     st = _start(robot, q, xf, opts.tol, opts.record)
     meth, fallback = opts.meth, opts.fallback_meth
@@ -112,7 +115,7 @@ def iterate(
         idx = np.flatnonzero(st.active)
         if idx.size == 0:
             break
-        _iteration(robot, opts, meth, fallback, st, idx, xf, patience, joint_limits)
+        _iteration(robot, opts, meth, fallback, st, idx, xf, (patience, limit_rtol), joint_limits)
         if opts.record:
             st.traj_q.append(st.q.copy())
             st.traj_x.append(st.x.copy())
@@ -129,10 +132,10 @@ def _iteration(
     st: _State,
     idx: np.ndarray,
     xf: np.ndarray,
-    patience: int,
+    patience: tuple[int, float],
     joint_limits: bool,
 ) -> None:
-    """One update of the active tasks ``idx``."""
+    """One update of the active tasks ``idx`` (``patience``: the patience and the limit_rtol)."""
     qa, ja = st.q[idx], st.jac[idx]
     e = robot.task_error(st.x[idx], xf[idx])
     lam = adaptive_damping(st.err[idx]) if opts.adaptive else float(opts.damping)
@@ -257,7 +260,7 @@ def _backtrack(
 def _settle(
     robot: Robot,
     tol: float,
-    patience: int,
+    patience: tuple[int, float],
     st: _State,
     idx: np.ndarray,
     ok: np.ndarray,
@@ -265,22 +268,29 @@ def _settle(
     joint_limits: bool,
 ) -> None:
     """Patience bookkeeping and the final statuses of the tasks that finished this iteration
-    (``limit`` only where the limits are enforced)."""
+    (``limit`` only where the limits are enforced). ``patience`` is (patience, limit_rtol): the
+    progress that counts is ``limit_rtol`` of the error while a limited joint sits at a bound,
+    else ``rules.STALL_RTOL``."""
+    most, limit_rtol = patience
     err = st.err[idx]
-    improved = err < st.best[idx] * (1.0 - rules.STALL_RTOL)
+    rtol: float | np.ndarray = rules.STALL_RTOL
+    if joint_limits and limit_rtol != rules.STALL_RTOL:
+        rtol = np.where(_at_limit(robot, st.q[idx]), limit_rtol, rules.STALL_RTOL)
+    improved = err < st.best[idx] * (1.0 - rtol)
     st.best[idx] = np.where(improved, err, st.best[idx])
     st.since_best[idx] = np.where(improved, 0, st.since_best[idx] + 1)
     done = err <= tol
     st.status[idx[done & ok]] = rules.CONVERGED
-    stuck = ok & ~done & (~moving | (st.since_best[idx] >= patience))
+    stuck = ok & ~done & (~moving | (st.since_best[idx] >= most))
     if np.any(stuck) and not joint_limits:
         st.status[idx[stuck]] = rules.STALLED
     elif np.any(stuck):
         s = idx[stuck]
-        near = rules.AT_LIMIT_ATOL
-        at_limit = np.any(
-            robot.limited & ((st.q[s] <= robot.lower + near) | (st.q[s] >= robot.upper - near)),
-            axis=-1,
-        )
-        st.status[s] = np.where(at_limit, rules.LIMIT, rules.STALLED)
+        st.status[s] = np.where(_at_limit(robot, st.q[s]), rules.LIMIT, rules.STALLED)
     st.active[idx[(done | stuck) & ok]] = False
+
+
+def _at_limit(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Per task of ``q (K, n)``: a limited joint within ``rules.AT_LIMIT_ATOL`` of a bound."""
+    near = rules.AT_LIMIT_ATOL
+    return np.any(robot.limited & ((q <= robot.lower + near) | (q >= robot.upper - near)), axis=-1)

@@ -200,24 +200,35 @@ class SolveOptions:
         """True for the full step (no step bound)."""
         return self.step is None
 
+    def limit_rtol(self, last: bool = False) -> float:
+        """The progress (a fraction of the error) that counts for ``patience`` while a limited
+        joint sits at a bound after the update: ``rules.RESTART_LIMIT_RTOL`` in an attempt
+        after which another start remains (with restarts: every attempt but the ``last``), else
+        ``rules.STALL_RTOL``, as for any other iteration."""
+        return rules.RESTART_LIMIT_RTOL if self.restarts and not last else rules.STALL_RTOL
+
     @property
     def restart_patience(self) -> int:
         """Patience of the restart attempts."""
         return min(self.patience, rules.RESTART_PATIENCE)
 
-    def kernel_tuple(self, patience: int, joint_limits: bool, m: int) -> tuple:
-        """The compiled kernel's typed option tuple (:func:`_kernel_tuple`, remembered: a
-        single-task solve in a loop builds it once)."""
-        return _kernel_tuple(self, int(patience), bool(joint_limits), int(m))
+    def kernel_tuple(self, patience: int, joint_limits: bool, m: int, last: bool = False) -> tuple:
+        """The compiled kernel's typed option tuple of an attempt (:func:`_kernel_tuple`,
+        remembered: a single-task solve in a loop builds it once); ``last``: the last attempt
+        (:meth:`limit_rtol`)."""
+        return _kernel_tuple(self, int(patience), bool(joint_limits), int(m), bool(last))
 
 
 @lru_cache(maxsize=256)
-def _kernel_tuple(opts: SolveOptions, patience: int, joint_limits: bool, m: int) -> tuple:
+def _kernel_tuple(
+    opts: SolveOptions, patience: int, joint_limits: bool, m: int, last: bool
+) -> tuple:
     """The compiled kernel's typed option tuple (see :data:`jacobian_ik.solvers.fast.OPTIONS`).
 
     ``damping`` is the fixed lambda, or the scale of ``|e|^2`` when ``adaptive``.
     ``(tol, max_iter, patience, adaptive, damping, code, joint_limits, backtrack, alpha value,
-    alpha by_trace, step, joint step, *rules.KERNEL_RULES, SINGULAR_RTOL, TINY_TRACE)``:
+    alpha by_trace, step, joint step, *rules.KERNEL_RULES, SINGULAR_RTOL, TINY_TRACE,
+    limit_rtol)``:
     ``code`` is the method's index in :data:`.kernel_methods.METHOD_CODES`, alpha is
     :func:`.kernel_methods.alpha_spec` (for a method without alpha: a1's, unused), ``step`` is -1
     for the full step; ``m`` is the task dimension (alpha a2 is 2m / tr M).
@@ -239,4 +250,5 @@ def _kernel_tuple(opts: SolveOptions, patience: int, joint_limits: bool, m: int)
         *rules.KERNEL_RULES,
         float(SINGULAR_RTOL),
         float(TINY_TRACE),
+        opts.limit_rtol(last),
     )

@@ -19,6 +19,7 @@ __all__ = [
     "LOCK_ATOL",
     "LOCK_PUSH_RTOL",
     "MAX_ITER",
+    "RESTART_LIMIT_RTOL",
     "RESTART_PATIENCE",
     "SINGULAR",
     "STALLED",
@@ -70,6 +71,12 @@ DAMPING_SCALE = 0.1
 #: creeping along a joint limit improves by ~1e-4 % per iteration for hundreds of iterations
 #: without ever converging.)
 STALL_RTOL = 1e-2
+
+#: With restarts, the progress that counts for patience while a limited joint sits at a bound
+#: (after the update): an attempt creeping along a limit is given up once it has not shrunk its
+#: error by this fraction for ``patience`` iterations (without restarts: ``STALL_RTOL``, since
+#: nothing else would try).
+RESTART_LIMIT_RTOL = 0.3
 
 #: Patience of a restart attempt (a random start that stops progressing is cheaper to replace).
 #: 3 (was 10): on 10 000 random reachable tasks of each robot (seed 123; not the benchmark's

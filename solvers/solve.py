@@ -14,7 +14,7 @@ from ..models import InvalidInputError, Robot
 from . import fast, rules
 from .loop import Attempt, iterate
 from .options import DEFAULT_METHOD, ENGINES, SolveOptions
-from .restarts import AttemptFn, RestartFn, rounds, with_restarts
+from .restarts import AttemptFn, rounds, start_key, with_restarts
 from .rules import RESTART_PATIENCE, STALL_RTOL, STATUSES
 
 __all__ = [
@@ -139,9 +139,12 @@ def solve(
             method that ends at a joint limit usually needs another arm branch, and only a new
             start finds it. ``iterations`` then counts all attempts. With restarts every attempt
             (the first one too, unless ``patience`` is given) gives up after
-            ``rules.RESTART_PATIENCE`` (3) iterations without 1 % progress: a start that stops
-            progressing is cheaper to replace than to wait on.
-        seed: Seed of the restart configurations.
+            ``rules.RESTART_PATIENCE`` (3) iterations without 1 % progress, and without
+            ``rules.RESTART_LIMIT_RTOL`` (30 %) progress while a joint sits at a limit (except
+            the last attempt, after which no start remains): a start that stops progressing, or
+            creeps along a limit, is cheaper to replace than to wait on.
+        seed: Seed of the restart configurations (task ``t`` of the batch gets the same starts
+            for the same seed, whatever the other tasks do; None: fresh ones every call).
         engine: ``"auto"`` (the compiled kernel of :mod:`jacobian_ik.solvers.fast` where it
             applies: numba installed, compiled kinematics for the robot, any method but
             ``adjoint``, alpha other than ``"a5"``, no fallback, a recording of at most
@@ -177,12 +180,15 @@ def solve(
     compiled = _use_kernel(robot, opts, q.shape[0])
     limits = opts.joint_limits and bool(robot.limited.any())
     q = _check_start(robot, q, limits)
-    if compiled:
-        attempt, run = _kernel_attempt(robot, opts, limits), _kernel_restarts(robot, opts, limits)
+    if compiled and opts.restarts:  # every attempt of a task in one parallel loop
+        best = _kernel_with_restarts(robot, opts, limits, q, xf)
+    elif compiled:
+        best = _kernel_solve(robot, opts, limits, q, xf)
     else:
         attempt = _numpy_attempt(robot, opts, limits)
         run = partial(rounds, attempt, robot)
-    best = with_restarts(run, robot, opts, xf, attempt(q, xf, opts.patience))
+        first = attempt(q, xf, opts.patience, opts.limit_rtol())
+        best = with_restarts(run, robot, opts, xf, first)
     return _result(robot, best, lead, time.perf_counter() - t_start)
 
 
@@ -271,39 +277,35 @@ def _limit_bounds(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
 def _numpy_attempt(robot: Robot, opts: SolveOptions, joint_limits: bool) -> AttemptFn:
     """One attempt of the numpy reference loop (:func:`.loop.iterate`)."""
 
-    def attempt(q: np.ndarray, goals: np.ndarray, patience: int) -> Attempt:
-        return iterate(robot, opts, q, goals, patience, joint_limits)
+    def attempt(q: np.ndarray, goals: np.ndarray, patience: int, limit_rtol: float) -> Attempt:
+        return iterate(robot, opts, q, goals, patience, joint_limits, limit_rtol)
 
     return attempt
 
 
-def _kernel_attempt(robot: Robot, opts: SolveOptions, joint_limits: bool) -> AttemptFn:
-    """One attempt of the compiled kernel (:func:`.fast.solve_kernel`)."""
-
-    def attempt(q: np.ndarray, goals: np.ndarray, patience: int) -> Attempt:
-        options = opts.kernel_tuple(patience, joint_limits, robot.m)
-        q, iterations, codes, error, paths = fast.solve_kernel(
-            robot, q, goals, options, opts.record
-        )
-        traj = (None, None) if paths is None else (list(paths[0]), list(paths[1]))
-        return Attempt(q, iterations, codes, error, np.zeros(q.shape[0], dtype=int), *traj)
-
-    return attempt
+def _kernel_solve(
+    robot: Robot, opts: SolveOptions, joint_limits: bool, q: np.ndarray, goals: np.ndarray
+) -> Attempt:
+    """One attempt (no restarts) in the compiled kernel (:func:`.fast.solve_kernel`)."""
+    options = opts.kernel_tuple(opts.patience, joint_limits, robot.m)
+    q, iterations, codes, error, paths = fast.solve_kernel(robot, q, goals, options, opts.record)
+    traj = (None, None) if paths is None else (list(paths[0]), list(paths[1]))
+    return Attempt(q, iterations, codes, error, np.zeros(q.shape[0], dtype=int), *traj)
 
 
-def _kernel_restarts(robot: Robot, opts: SolveOptions, joint_limits: bool) -> RestartFn:
-    """The restart loop run inside the compiled kernel (:func:`.fast.restart_kernel`)."""
-
-    def run(
-        starts: np.ndarray, goals: np.ndarray, patience: int, best: Attempt, rows: np.ndarray
-    ) -> None:
-        options = opts.kernel_tuple(patience, joint_limits, robot.m)
-        kept = (best.q[rows], best.iterations[rows], best.status[rows], best.error[rows])
-        q, iterations, codes, error = fast.restart_kernel(robot, starts, goals, options, kept)
-        best.q[rows], best.iterations[rows] = q, iterations
-        best.status[rows], best.error[rows] = codes, error
-
-    return run
+def _kernel_with_restarts(
+    robot: Robot, opts: SolveOptions, joint_limits: bool, q: np.ndarray, goals: np.ndarray
+) -> Attempt:
+    """The first attempt and the restarts (:func:`.restarts.with_restarts`' rule) run inside
+    the compiled kernel (:func:`.fast.restarts_kernel`)."""
+    first = opts.kernel_tuple(opts.patience, joint_limits, robot.m)
+    again = opts.kernel_tuple(opts.restart_patience, joint_limits, robot.m)
+    last = opts.kernel_tuple(opts.restart_patience, joint_limits, robot.m, last=True)
+    tries = opts.restarts if opts.max_iter > 0 else 0  # (no attempt can iterate: none is made)
+    q, iterations, codes, error = fast.restarts_kernel(
+        robot, q, goals, (first, again, last), tries, start_key(opts.seed)
+    )
+    return Attempt(q, iterations, codes, error, np.zeros(q.shape[0], dtype=int))
 
 
 def _result(robot: Robot, best: Attempt, lead: tuple[int, ...], seconds: float) -> SolveResult:

@@ -14,6 +14,7 @@ import pytest
 from jacobian_ik.models import ROBOTS, InvalidInputError, load
 from jacobian_ik.models.compiled import kernel_spec
 from jacobian_ik.solvers import SolveOptions, fast, rules, solve
+from jacobian_ik.solvers.loop import iterate
 from jacobian_ik.solvers.rules import RESTART_PATIENCE
 
 pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba is a dependency; not importable")
@@ -217,11 +218,15 @@ def test_restarts_reach_the_goals_the_local_method_misses():
     assert plain.success_rate < 0.9  # limits: about a quarter need another arm branch
     again = solve(robot, q0, goal, tol=1e-6, restarts=10, seed=0)
     assert again.success_rate >= 0.99
-    # with restarts every attempt gives up sooner; the first attempt is the plain solve with
-    # that patience, and its converged tasks are kept as they are
-    first = solve(robot, q0, goal, tol=1e-6, patience=RESTART_PATIENCE)
+    # with restarts every attempt gives up sooner; the first attempt is the numpy loop's with
+    # the restart rules (an independent engine), and its converged tasks are kept as they are
+    opts = SolveOptions.create(tol=1e-6, restarts=10)
+    first = iterate(robot, opts, q0.copy(), goal, opts.patience, True, opts.limit_rtol())
+    first_converged = first.status == rules.CONVERGED
+    assert opts.patience == RESTART_PATIENCE
     assert np.all(again.iterations >= first.iterations)
-    np.testing.assert_array_equal(again.q[first.converged], first.q[first.converged])
+    assert np.all(again.iterations[first_converged] == first.iterations[first_converged])
+    np.testing.assert_allclose(again.q[first_converged], first.q[first_converged], atol=1e-9)
     same = solve(robot, q0, goal, tol=1e-6, restarts=10, seed=0)
     np.testing.assert_array_equal(same.q, again.q)
     assert np.all(np.linalg.norm(goal - robot.fk(again.q), axis=-1)[again.converged] <= 1e-6)
@@ -251,14 +256,19 @@ def test_compiled_kinematics_match_the_numpy_models(name: str, rng):
 def test_kernel_tuple_carries_the_rules_the_method_and_alpha():
     """The kernel's option tuple holds the rules of ``rules.py`` and the methods' guards, the
     method's code, alpha as numerator over tr M (a1..a4, for the task dimension) or a number,
-    and the step bound (-1: full step), so the kernel retypes no constant."""
+    the step bound (-1: full step) and the progress that counts at a limit (restarts: but in the
+    last attempt), so the kernel retypes no constant."""
     from jacobian_ik.solvers.kernel_methods import METHOD_CODES
     from jacobian_ik.solvers.methods import SINGULAR_RTOL, TINY_TRACE
 
     opts = SolveOptions.create("lm", damping=0.2)
     tup = opts.kernel_tuple(opts.patience, True, 3)
-    assert tup[12:18] == rules.KERNEL_RULES and tup[18:] == (SINGULAR_RTOL, TINY_TRACE)
+    assert tup[12:18] == rules.KERNEL_RULES and tup[18:20] == (SINGULAR_RTOL, TINY_TRACE)
     assert tup[4] == 0.2 and METHOD_CODES[tup[5]] == "lm" and tup[10] == -1.0
+    assert tup[20] == rules.STALL_RTOL  # the progress that counts at a limit: without restarts
+    restarting = SolveOptions.create(restarts=3)
+    assert restarting.kernel_tuple(3, True, 3)[20] == rules.RESTART_LIMIT_RTOL
+    assert restarting.kernel_tuple(3, True, 3, last=True)[20] == rules.STALL_RTOL
     approx = SolveOptions.create("approx2", alpha="a2", step=0.01, step_space="joint")
     tup = approx.kernel_tuple(approx.patience, True, 3)
     assert tup[8:12] == (6.0, True, 0.01, True)  # a2 = 2m / tr M
@@ -358,6 +368,76 @@ def test_restarts_numpy_and_compiled_try_the_same_starts():
     np.testing.assert_array_equal(out.status, ref.status)
     np.testing.assert_allclose(out.q[ref.converged], ref.q[ref.converged], atol=1e-6)
     np.testing.assert_array_equal(out.iterations, ref.iterations)
+
+
+def _splitmix64(key: int, counter: int) -> float:
+    """SplitMix64 (Steele, Lea & Flood 2014) in Python integers, an independent copy."""
+    mask = (1 << 64) - 1
+    z = (key + (counter + 1) * 0x9E3779B97F4A7C15) & mask
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+    return ((z ^ (z >> 31)) >> 11) / 2.0**53
+
+
+def test_restart_starts_are_a_counter_based_draw_of_the_task_index():
+    """The starts are SplitMix64 of (task index, restart, joint) under the seed's key: equal to
+    an independent integer implementation, the compiled copy bit for bit, uniform, within the
+    limits, and a task's starts do not depend on which other tasks needed restarts."""
+    import numba
+
+    from jacobian_ik.solvers.restarts import draw_starts, start_key, uniform_compiled, uniforms
+
+    key = start_key(7)
+    assert key == start_key(7) and key != start_key(8)
+    counters = np.array([0, 1, 2, 10**6, 2**40 + 3], dtype=np.uint64)
+    expect = [_splitmix64(int(key), int(c)) for c in counters]
+    np.testing.assert_array_equal(uniforms(key, counters), expect)
+
+    @numba.njit
+    def compiled(key, counters):
+        out = np.empty(counters.shape[0])
+        for i in range(counters.shape[0]):
+            out[i] = uniform_compiled(key, counters[i])
+        return out
+
+    many = np.arange(200_000, dtype=np.uint64)
+    u = uniforms(key, many)
+    np.testing.assert_array_equal(compiled(key, many), u)
+    counts = np.histogram(u, bins=20, range=(0.0, 1.0))[0]
+    assert np.all(np.abs(counts - 10_000) < 500)  # ~5 standard deviations
+    assert abs(np.corrcoef(u[:-1], u[1:])[0, 1]) < 0.01
+    robot = load("puma")
+    starts = draw_starts(robot, np.arange(6), 4, key)
+    assert starts.shape == (6, 4, robot.n)
+    assert np.all((starts >= robot.lower) & (starts <= robot.upper))
+    np.testing.assert_array_equal(draw_starts(robot, np.array([4, 1]), 4, key), starts[[4, 1]])
+
+
+def test_restart_attempts_give_up_at_a_limit_but_the_last():
+    """With restarts, an attempt with a joint at a limit must shrink its error by
+    ``RESTART_LIMIT_RTOL`` within its patience, else it is given up (the PUMA's failing first
+    attempts, which creep along a limit, end sooner); the last attempt keeps the ordinary
+    ``STALL_RTOL``. Checked against the numpy loop run attempt by attempt, with restarts=1 (the
+    one restart is the last attempt)."""
+    from jacobian_ik.solvers.restarts import draw_starts, start_key
+
+    robot = load("puma")
+    q0, goal = _tasks(robot, 200, seed=8)
+    opts = SolveOptions.create(tol=1e-6, restarts=1, seed=3)
+    patience = opts.patience
+    first = iterate(robot, opts, q0.copy(), goal, patience, True, opts.limit_rtol())
+    creeping = iterate(robot, opts, q0.copy(), goal, patience, True, rules.STALL_RTOL)
+    bad = np.flatnonzero(first.status != rules.CONVERGED)
+    assert 20 <= bad.size and set(first.status[bad]) == {rules.LIMIT}
+    assert first.iterations[bad].sum() < 0.8 * creeping.iterations[bad].sum()
+    starts = draw_starts(robot, bad, 1, start_key(3))[:, 0]
+    last = iterate(robot, opts, starts, goal[bad], opts.restart_patience, True, rules.STALL_RTOL)
+    for engine in ("numpy", "numba"):
+        out = solve(robot, q0, goal, tol=1e-6, restarts=1, seed=3, engine=engine)
+        np.testing.assert_array_equal(out.iterations[bad], first.iterations[bad] + last.iterations)
+        solved = bad[last.status == rules.CONVERGED]
+        assert np.all(out.status[solved] == "converged")
+        np.testing.assert_allclose(out.q[solved], last.q[last.status == rules.CONVERGED], atol=1e-9)
 
 
 def test_thread_count_changes_nothing_but_the_driver():
