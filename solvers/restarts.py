@@ -10,7 +10,9 @@ often in the goal's arm branch. Chosen on 2000 random reachable tasks per robot 
 the benchmark's tasks), with ``restarts=20``: mean iterations over all attempts, drawing order
 -> nearest first, PUMA 11.20 -> 9.70, planar4 12.98 -> 12.12, SCARA and planar3 unchanged (5.25,
 6.40), 100 % solved either way (with the former damping scale 0.5: PUMA 14.05 -> 11.95, planar4
-24.95 -> 21.24); the price is one forward kinematics per start of a task that needs restarts. The
+24.95 -> 21.24; all measured with the earlier draw of the starts); the price is one forward
+kinematics per start of a task that needs restarts. An attempt is given up sooner at a joint
+limit (:data:`.rules.RESTART_LIMIT_RTOL`, :meth:`SolveOptions.limit_rtol`). The
 numpy engine runs the attempts round by round over all failed tasks (:func:`rounds`); the
 compiled engine runs each task's first attempt and then, where it failed, its restarts in one
 parallel loop (:func:`jacobian_ik.solvers.fast.restarts_kernel`), drawing each start there

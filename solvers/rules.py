@@ -74,8 +74,12 @@ STALL_RTOL = 1e-2
 
 #: With restarts, the progress that counts for patience while a limited joint sits at a bound
 #: (after the update): an attempt creeping along a limit is given up once it has not shrunk its
-#: error by this fraction for ``patience`` iterations (without restarts: ``STALL_RTOL``, since
-#: nothing else would try).
+#: error by this fraction for ``patience`` iterations (without restarts, and in the last attempt:
+#: ``STALL_RTOL``, since nothing else would be tried). 0.3: on 5000 random reachable PUMA tasks
+#: (seed 123; not the benchmark's), 0.01 / 0.1 / 0.3 / 0.5 / 0.7 need 10.04 / 8.98 / 8.52 / 8.22 /
+#: 8.00 mean iterations with ``restarts=20`` (100 % solved each) and solve 99.42 / 99.36 / 99.32
+#: / 99.12 / 98.90 % with ``restarts=5``; the SCARA does not change, the planar arms have no
+#: limits.
 RESTART_LIMIT_RTOL = 0.3
 
 #: Patience of a restart attempt (a random start that stops progressing is cheaper to replace).
