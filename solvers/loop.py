@@ -115,7 +115,8 @@ def iterate(
         idx = np.flatnonzero(st.active)
         if idx.size == 0:
             break
-        _iteration(robot, opts, meth, fallback, st, idx, xf, (patience, limit_rtol), joint_limits)
+        stall = (patience, limit_rtol)
+        _iteration(robot, opts, meth, fallback, st, idx, xf, stall, joint_limits)
         if opts.record:
             st.traj_q.append(st.q.copy())
             st.traj_x.append(st.x.copy())
@@ -132,10 +133,10 @@ def _iteration(
     st: _State,
     idx: np.ndarray,
     xf: np.ndarray,
-    patience: tuple[int, float],
+    stall: tuple[int, float],
     joint_limits: bool,
 ) -> None:
-    """One update of the active tasks ``idx`` (``patience``: the patience and the limit_rtol)."""
+    """One update of the active tasks ``idx`` (``stall``: the patience and the limit_rtol)."""
     qa, ja = st.q[idx], st.jac[idx]
     e = robot.task_error(st.x[idx], xf[idx])
     lam = adaptive_damping(st.err[idx]) if opts.adaptive else float(opts.damping)
@@ -157,7 +158,7 @@ def _iteration(
     moving = ok & (xi > 0) & np.any(q_new != qa, axis=-1)  # an update that moved q
     st.q[idx], st.x[idx], st.jac[idx], st.err[idx] = q_new, x_new, j_new, err_new
     st.iterations[idx[moving]] += 1
-    _settle(robot, opts.tol, patience, st, idx, ok, moving, joint_limits)
+    _settle(robot, opts.tol, stall, st, idx, ok, moving, joint_limits)
 
 
 def _direction(
@@ -260,7 +261,7 @@ def _backtrack(
 def _settle(
     robot: Robot,
     tol: float,
-    patience: tuple[int, float],
+    stall: tuple[int, float],
     st: _State,
     idx: np.ndarray,
     ok: np.ndarray,
@@ -268,25 +269,28 @@ def _settle(
     joint_limits: bool,
 ) -> None:
     """Patience bookkeeping and the final statuses of the tasks that finished this iteration
-    (``limit`` only where the limits are enforced). ``patience`` is (patience, limit_rtol): the
+    (``limit`` only where the limits are enforced). ``stall`` is (patience, limit_rtol): the
     progress that counts is ``limit_rtol`` of the error while a limited joint sits at a bound,
     else ``rules.STALL_RTOL``."""
-    most, limit_rtol = patience
+    patience, limit_rtol = stall
     err = st.err[idx]
     rtol: float | np.ndarray = rules.STALL_RTOL
+    at_limit = None  # (per task of idx, formed only where a rule needs it)
     if joint_limits and limit_rtol != rules.STALL_RTOL:
-        rtol = np.where(_at_limit(robot, st.q[idx]), limit_rtol, rules.STALL_RTOL)
+        at_limit = _at_limit(robot, st.q[idx])
+        rtol = np.where(at_limit, limit_rtol, rules.STALL_RTOL)
     improved = err < st.best[idx] * (1.0 - rtol)
     st.best[idx] = np.where(improved, err, st.best[idx])
     st.since_best[idx] = np.where(improved, 0, st.since_best[idx] + 1)
     done = err <= tol
     st.status[idx[done & ok]] = rules.CONVERGED
-    stuck = ok & ~done & (~moving | (st.since_best[idx] >= most))
+    stuck = ok & ~done & (~moving | (st.since_best[idx] >= patience))
     if np.any(stuck) and not joint_limits:
         st.status[idx[stuck]] = rules.STALLED
     elif np.any(stuck):
         s = idx[stuck]
-        st.status[s] = np.where(_at_limit(robot, st.q[s]), rules.LIMIT, rules.STALLED)
+        near = _at_limit(robot, st.q[s]) if at_limit is None else at_limit[stuck]
+        st.status[s] = np.where(near, rules.LIMIT, rules.STALLED)
     st.active[idx[(done | stuck) & ok]] = False
 
 

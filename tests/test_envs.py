@@ -409,6 +409,11 @@ def test_task_action_moves_the_end_effector_by_task_step(controller: str):
             assert np.dot(moved, u.task_step * a) >= -1e-9
 
 
+def _straight_line(error, task_step):
+    """The straight-line task policy: ``a = e / task_step``, clipped into the action box."""
+    return np.clip(error / task_step, -1, 1).astype(np.float32)
+
+
 def test_straight_line_task_actions_reach_rl_and_ik_goals():
     """Task control is a usable action space: the straight-line policy ``a = e / task_step``
     (clipped) reaches >= 95 % of PUMA goals at both the RL and the IK tolerance."""
@@ -418,8 +423,9 @@ def test_straight_line_task_actions_reach_rl_and_ik_goals():
         for seed in range(40):
             env.reset(seed=seed)
             for _ in range(200):
-                a = np.clip((u.goal - u.x) / u.task_step, -1, 1).astype(np.float32)
-                _, _, terminated, truncated, info = env.step(a)
+                _, _, terminated, truncated, info = env.step(
+                    _straight_line(u.goal - u.x, u.task_step)
+                )
                 if terminated or truncated:
                     break
             solved += bool(info["is_success"])
@@ -520,7 +526,7 @@ def test_rl_episode_steps_is_the_shortest_length_the_straight_line_needs(name):
     first = np.full(k, np.inf)
     for t in range(1, 201):
         e = task_error(u.x, u.goal, u.robot)
-        _, _, terminated, _, _ = vec.step(np.clip(e / u.task_step, -1, 1).astype(np.float32))
+        _, _, terminated, _, _ = vec.step(_straight_line(e, u.task_step))
         first[np.isinf(first) & terminated] = t
     solved = {length: float(np.mean(first <= length)) for length in (50, 100, 150, 200)}
     enough = [length for length, share in solved.items() if share >= 0.99]
