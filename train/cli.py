@@ -262,7 +262,12 @@ def _add_train(sub) -> None:
     )
     p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs (>= 1)")
     p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
-    p.add_argument("--eval-episodes", type=positive_int, default=100, help="validation episodes")
+    p.add_argument(
+        "--eval-episodes",
+        type=positive_int,
+        default=1000,
+        help="validation tasks (seed + 10 000 on; the snapshot solving most is kept)",
+    )
     p.add_argument(
         "--cost",
         default="iterations",
@@ -418,7 +423,12 @@ def _add_sweep(sub) -> None:
     p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"), help="SB3 algorithm")
     p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs per trial")
     p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
-    p.add_argument("--eval-episodes", type=positive_int, default=200, help="validation episodes")
+    p.add_argument(
+        "--eval-episodes",
+        type=positive_int,
+        default=1000,
+        help="each trial's own validation tasks (seed + 10 000 on; keeps the best snapshot)",
+    )
     p.add_argument(
         "--validation-episodes",
         type=positive_int,

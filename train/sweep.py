@@ -71,11 +71,16 @@ def trial_dir(out: Path, robot: str, seed: int) -> Path:
 
 
 def best_validation_score(run: Path) -> float | None:
-    """The best mean validation return of a run (``evaluations.npz`` of SB3's EvalCallback)."""
+    """The kept snapshot's success on the run's own validation tasks (``evaluations.npz`` of
+    :class:`~jacobian_ik.train.validation.SelectionCallback`); for a run made before it, the best
+    mean validation return of SB3's ``EvalCallback``."""
     path = run / "evaluations.npz"
     if not path.is_file():
         return None
     with np.load(path) as data:
+        if "success" in data:
+            success = data["success"]
+            return float(np.max(success)) if success.size else None
         results = data["results"]
     return float(np.max(np.mean(results, axis=-1))) if results.size else None
 

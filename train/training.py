@@ -4,12 +4,15 @@ Stable-Baselines3 trains PPO (default) or DQN on ``jacobian_ik/MethodSelect-<Rob
 (:class:`jacobian_ik.envs.MethodSelectEnv`) with SB3's own pieces: the envs are the native vector
 env behind SB3's ``VecEnv`` interface (:mod:`jacobian_ik.train.vec_env`, one compiled call per
 step for all envs; ``vec_env="dummy"`` gives SB3's ``make_vec_env`` DummyVecEnv of single envs,
-the same episodes), ``VecMonitor``, ``EvalCallback`` (periodic validation on separately seeded
-tasks, keeps the best model), ``CheckpointCallback``, TensorBoard logging and the progress bar.
+the same episodes), ``VecMonitor``, ``CheckpointCallback``, TensorBoard logging and the progress
+bar. Validation is :class:`jacobian_ik.train.validation.SelectionCallback` instead of SB3's
+``EvalCallback``: every ``eval_freq`` steps the policy runs on ``eval_episodes`` separately seeded
+tasks at once (the batched rollout of ``evaluate-selector``), and the snapshot that solves the most
+(then with the fewest mean iterations) is kept.
 ``torch`` runs single-threaded (with two threads and another process on the other
 core, PPO's update became 15-35x slower on this kind of machine).
 
-The output directory holds ``model.zip`` (the checkpoint with the best validation return, which
+The output directory holds ``model.zip`` (the snapshot with the best validation success, which
 ``evaluate-selector`` loads), ``final_model.zip``, ``config.json`` (everything needed to rebuild
 the env and repeat the run), ``evaluations.npz``, ``checkpoints/`` and ``tb/``.
 """
@@ -66,13 +69,14 @@ class TrainConfig:
     seed: int = 0
     n_envs: int = 8
     eval_freq: int = 25_000
-    eval_episodes: int = 100
+    eval_episodes: int = 1000
     vec_env: str = "native"
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     command: str = ""
     seconds: float = 0.0
     versions: dict[str, str] = field(default_factory=dict)
+    validation: dict[str, Any] = field(default_factory=dict)
 
 
 def algo_class(algo: str) -> Any:
@@ -116,8 +120,8 @@ def _check(config: TrainConfig) -> None:
         raise InvalidInputError(f"unknown vec_env {config.vec_env!r}; known: {', '.join(VEC_ENVS)}")
     for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes"):
         check_int(name, getattr(config, name), 1)
-    # the validation env uses seeds from seed + 10 000; NumPy's legacy seed stops at 2**32 - 1
-    check_int("seed", config.seed, 0, 2**32 - 1 - 10_000 - config.n_envs)
+    # the validation tasks use seeds from seed + 10 000; NumPy's legacy seed stops at 2**32 - 1
+    check_int("seed", config.seed, 0, 2**32 - 1 - 10_000 - max(config.n_envs, config.eval_episodes))
 
 
 def _algo_kwargs(config: TrainConfig) -> dict[str, Any]:
@@ -140,23 +144,33 @@ def _tensorboard_dir(out: Path) -> str | None:
     return str(out / "tb")
 
 
-def _callbacks(config: TrainConfig, eval_env: Any, out: Path) -> list[Any]:
-    """Validation every ``eval_freq`` steps (keeps the best model) and checkpoints."""
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+def _callbacks(config: TrainConfig, out: Path) -> list[Any]:
+    """Validation every ``eval_freq`` steps (keeps the best snapshot) and checkpoints."""
+    from stable_baselines3.common.callbacks import CheckpointCallback
+
+    from .validation import SelectionCallback
 
     freq = max(config.eval_freq // config.n_envs, 1)
+    validation = SelectionCallback(
+        config.robot, config.env_kwargs, config.eval_episodes, config.seed + 10_000, freq, out
+    )
     return [
-        EvalCallback(
-            eval_env,
-            n_eval_episodes=config.eval_episodes,
-            eval_freq=freq,
-            best_model_save_path=str(out),
-            log_path=str(out),
-            deterministic=True,
-            verbose=0,
-        ),
+        validation,
         CheckpointCallback(save_freq=max(5 * freq, 1), save_path=str(out / "checkpoints")),
     ]
+
+
+def _kept(validation: Any) -> dict[str, Any]:
+    """What ``config.json`` says of the kept snapshot (``validation``: the SelectionCallback)."""
+    history, best = validation.history, validation.best_index
+    return {
+        "rule": "highest validation success, then fewest mean iterations (failures: the budget)",
+        "first_seed": validation.first_seed,
+        "episodes": validation.episodes,
+        "kept_timesteps": int(history["timesteps"][best]),
+        "success": history["success"][best],
+        "mean_iterations": history["mean_iterations"][best],
+    }
 
 
 def _save(model: Any, config: TrainConfig, out: Path) -> Path:
@@ -174,7 +188,7 @@ def _save(model: Any, config: TrainConfig, out: Path) -> Path:
 def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Path:
     """Train a selector; returns the path of ``model.zip`` in ``out``.
 
-    The validation env uses seeds from ``seed + 10_000``; the held-out tasks of
+    The validation tasks are ``reset(seed=seed + 10_000 + i)``; the held-out tasks of
     ``evaluate-selector`` start at seed 1 000 000, so validation and test never share tasks.
     """
     import torch
@@ -190,7 +204,6 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
     kwargs = dict(config.env_kwargs)
     maker = make_vec if config.vec_env == "native" else make_vec_env
     env = maker(env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=kwargs)
-    eval_env = maker(env_id, n_envs=1, seed=config.seed + 10_000, env_kwargs=kwargs)
     config.algo_kwargs = _algo_kwargs(config)
     cls = algo_class(config.algo)
     model = cls(
@@ -202,12 +215,12 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
         tensorboard_log=_tensorboard_dir(out),
         **config.algo_kwargs,
     )
-    callbacks = _callbacks(config, eval_env, out)
+    callbacks = _callbacks(config, out)
     start = time.perf_counter()
     model.learn(config.timesteps, callback=callbacks, progress_bar=progress_bar)
     config.seconds = round(time.perf_counter() - start, 1)
+    config.validation = _kept(callbacks[0])
     config.versions = _versions()
     path = _save(model, config, out)
     env.close()
-    eval_env.close()
     return path

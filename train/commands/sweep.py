@@ -34,15 +34,15 @@ def _budgets(robots: list[str], timesteps: int | None) -> dict[str, int]:
 
 def sweep_table(records: list[SweepRecord]) -> str:
     """The records as the table ``sweep`` prints."""
-    header = ["robot", "seed", "timesteps", "seconds", "eval return", "val success %", "val it"]
-    header.append("status")
+    header = ["robot", "seed", "timesteps", "seconds", "own val success %", "val success %"]
+    header += ["val it", "status"]
     cells = [
         [
             r.robot,
             str(r.seed),
             str(r.timesteps),
             f"{r.seconds:.0f}",
-            "-" if r.best_score is None else f"{r.best_score:.2f}",
+            "-" if r.best_score is None else f"{100 * r.best_score:.1f}",
             "-" if r.validation_success is None else f"{100 * r.validation_success:.1f}",
             "-" if r.validation_mean_iterations is None else f"{r.validation_mean_iterations:.1f}",
             r.status if not r.error else f"{r.status}: {r.error[:60]}",

@@ -1,0 +1,98 @@
+"""Validation during selector training: which snapshot of the policy is kept.
+
+SB3's ``EvalCallback`` validates on a single env, one network call per step, and keeps the
+snapshot with the best mean *return*. The selector's targets are success first and iterations
+second, and its PPO snapshots differ a lot from one validation to the next (on the SCARA the
+checkpoints of one run solved 85-95 % of the same 1000 validation tasks), so the kept snapshot
+was a pick among noisy 200-episode estimates of the wrong quantity.
+
+:class:`SelectionCallback` instead runs the current policy on many validation tasks at once with
+``evaluate-selector``'s batched rollout (every task in lockstep, one network call per step for
+all of them: about a second for 1000 tasks) and keeps the snapshot that solves the most, then the
+one with the fewest mean iterations (failures count the budget), the rule ``evaluate-selector``
+and the sweep's seed choice use. ``evaluations.npz`` holds ``timesteps``, ``success`` and
+``mean_iterations`` of every validation; TensorBoard gets ``eval/success`` and
+``eval/mean_iterations``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from ..envs import SELECT_DEFAULTS, MethodSelectEnv
+from .selector import held_out_tasks, rollout
+
+__all__ = ["SelectionCallback"]
+
+
+class SelectionCallback(BaseCallback):
+    """Validate every ``every`` calls (env steps of the vector env) and keep the best snapshot.
+
+    Args:
+        robot: The selector env's robot.
+        env_kwargs: The training env's options (the validation env is built alike).
+        episodes: Validation tasks; task ``i`` is ``env.reset(seed=seed + i)``.
+        seed: First validation seed (training uses ``seed + 10 000``).
+        every: Validate when ``n_calls`` is a multiple of this (and once at the end of training).
+        out: Directory of ``best_model.zip`` and ``evaluations.npz``.
+    """
+
+    def __init__(
+        self,
+        robot: str,
+        env_kwargs: dict[str, Any],
+        episodes: int,
+        seed: int,
+        every: int,
+        out: str | Path,
+    ) -> None:
+        super().__init__(verbose=0)
+        self._env = MethodSelectEnv(**{**env_kwargs, "robot": robot})
+        self.first_seed, self.episodes = int(seed), int(episodes)
+        self._tasks = held_out_tasks(self._env, self.episodes, self.first_seed)
+        self._limit = SELECT_DEFAULTS[robot].max_episode_steps
+        self._every = max(int(every), 1)
+        self._out = Path(out)
+        self._last = -1
+        self.best: tuple[float, float] | None = None  # (success, -mean iterations)
+        self.best_index = -1  # into the history
+        self.history: dict[str, list[float]] = {
+            "timesteps": [],
+            "success": [],
+            "mean_iterations": [],
+        }
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self._every == 0:
+            self.validate()
+        return True
+
+    def _on_training_end(self) -> None:
+        if self._last != self.num_timesteps:  # the final policy is a candidate too
+            self.validate()
+
+    def validate(self) -> tuple[float, float]:
+        """Run the current policy on the validation tasks; save it if it is the best so far.
+
+        Returns:
+            Its success rate and mean iterations.
+        """
+        out = rollout(self._env, self.model, self._tasks, self._limit)
+        success = float(np.mean(out["success"]))
+        mean_it = float(np.mean(out["iterations"]))
+        self._last = self.num_timesteps
+        for key, value in zip(self.history, (self.num_timesteps, success, mean_it), strict=True):
+            self.history[key].append(value)
+        self.logger.record("eval/success", success)
+        self.logger.record("eval/mean_iterations", mean_it)
+        self._out.mkdir(parents=True, exist_ok=True)
+        np.savez(self._out / "evaluations.npz", **{k: np.array(v) for k, v in self.history.items()})
+        if self.best is None or (success, -mean_it) > self.best:
+            self.best = (success, -mean_it)
+            self.best_index = len(self.history["success"]) - 1
+            self.model.save(str(self._out / "best_model.zip"))
+        return success, mean_it
