@@ -6,7 +6,9 @@ Reads ``SWEEP_DIR/sweep.json`` (``jacobian-ik sweep``): every trial was scored o
 validation tasks (seeds from 500 000; the test tasks of ``evaluate-selector`` start at
 1 000 000). Per robot the seed with the highest validation success, then the fewest mean
 iterations, is copied to ``train/models/<robot>/`` (``model.zip`` and ``config.json``, the
-latter with a ``selection`` entry: the rule, the validation numbers of every seed).
+latter with a ``selection`` entry: the rule, the validation numbers of every seed), with its
+``distilled.json`` if ``jacobian-ik distill`` was run on the sweep (a distilled gate of the
+previous model is removed, never left beside a new one).
 """
 
 from __future__ import annotations
@@ -54,6 +56,11 @@ def main() -> None:
         target = ROOT / "train" / "models" / robot
         target.mkdir(parents=True, exist_ok=True)
         shutil.copy(run / "model.zip", target / "model.zip")
+        if (run / "distilled.json").is_file():
+            shutil.copy(run / "distilled.json", target / "distilled.json")
+        elif (target / "distilled.json").is_file():
+            (target / "distilled.json").unlink()
+            print(f"{robot}: no distilled.json in {run}; the old one was removed")
         (target / "config.json").write_text(json.dumps(config, indent=2) + "\n")
 
 

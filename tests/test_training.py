@@ -36,3 +36,31 @@ def test_training_twice_with_one_seed_gives_the_same_model(tmp_path) -> None:
     np.testing.assert_array_equal(a_actions, b_actions)
     _, c_params = _actions_and_params(_train(tmp_path, "c", seed=4))
     assert not np.array_equal(a_params, c_params)
+
+
+def test_the_kept_snapshot_is_the_best_validated_one(tmp_path) -> None:
+    """``model.zip`` is the snapshot with the most validation successes (then the fewest
+    iterations): measured again by ``evaluate_selector``, which draws the same tasks itself, it
+    scores exactly the best entry of ``evaluations.npz``; the snapshots differ (so keeping the
+    wrong one would show), the final policy is validated too, and ``config.json`` names the kept
+    snapshot."""
+    import json
+
+    from jacobian_ik.train.selector import evaluate_selector
+
+    config = TrainConfig(robot="planar3", timesteps=1100, n_envs=2, seed=5, eval_freq=256)
+    config.eval_episodes = 40
+    config.algo_kwargs = {"n_steps": 64, "batch_size": 64, "learning_rate": 3e-3}
+    path = train(config, tmp_path / "run", progress_bar=False)
+    with np.load(tmp_path / "run" / "evaluations.npz") as data:
+        steps, success, iterations = data["timesteps"], data["success"], data["mean_iterations"]
+    # validations at 256, 512, 768, 1024 steps and at the end (SB3 stops after whole rollouts)
+    np.testing.assert_array_equal(steps, [256, 512, 768, 1024, 1152])
+    assert len(set(zip(success, iterations, strict=True))) > 1
+    best = max(range(len(steps)), key=lambda i: (success[i], -iterations[i]))
+    model, saved = load_model(path)
+    row = evaluate_selector("planar3", model, 40, 5 + 10_000, {}, (), beam=0)[0]
+    assert (row.success, row.mean_iterations) == (success[best], iterations[best])
+    kept = json.loads((tmp_path / "run" / "config.json").read_text())["validation"]
+    assert kept["kept_timesteps"] == steps[best] and kept["first_seed"] == 10_005
+    assert saved["validation"] == kept
