@@ -1,6 +1,6 @@
 """How far a causal gate can get: a one-step lookahead gate against the search at several beams.
 
-Not a test. Run: ``python benchmarks/selector_ceiling.py [--episodes 1000] [--seed 3000000]``.
+Not a test. Run: ``python benchmarks/selector_ceiling.py [--episodes 1000] [--seed 4000000]``.
 On ``evaluate-selector``'s held-out tasks (task ``i`` = ``reset(seed=seed + i)``), per robot:
 
 * ``lookahead``: at every step, both candidates (transpose, mLM) are stepped on a copy of the state
@@ -58,7 +58,7 @@ def summary(out: dict, budget: int) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=1000, help="held-out tasks per robot")
-    parser.add_argument("--seed", type=int, default=3_000_000, help="seed of the first task")
+    parser.add_argument("--seed", type=int, default=4_000_000, help="seed of the first task")
     args = parser.parse_args()
     print("robot    " + "  ".join(["lookahead     "] + [f"search {b:<7}" for b in BEAMS]))
     for robot in ROBOTS:

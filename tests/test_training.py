@@ -64,3 +64,33 @@ def test_the_kept_snapshot_is_the_best_validated_one(tmp_path) -> None:
     kept = json.loads((tmp_path / "run" / "config.json").read_text())["validation"]
     assert kept["kept_timesteps"] == steps[best] and kept["first_seed"] == 10_005
     assert saved["validation"] == kept
+
+
+def test_learning_rate_per_robot_and_the_command_repeats_the_run() -> None:
+    """PPO's learning rate is the robot's own where ROBOT_PPO_KWARGS has one (the PUMA), else
+    PPO_KWARGS'; a given one wins; the command written to config.json, parsed again by the CLI,
+    makes a run with the same algorithm settings (so a shipped model's command repeats its
+    rate)."""
+    from jacobian_ik.train.cli import build_parser
+    from jacobian_ik.train.commands.train import command_line, config_from_args
+    from jacobian_ik.train.training import PPO_KWARGS, ROBOT_PPO_KWARGS, algo_kwargs
+
+    assert ROBOT_PPO_KWARGS["puma"]["learning_rate"] != PPO_KWARGS["learning_rate"]
+    assert algo_kwargs(TrainConfig(robot="puma"))["learning_rate"] == 3e-4
+    assert algo_kwargs(TrainConfig(robot="scara"))["learning_rate"] == PPO_KWARGS["learning_rate"]
+    given = TrainConfig(robot="scara", algo_kwargs={"learning_rate": 5e-4})
+    assert algo_kwargs(given)["learning_rate"] == 5e-4
+    for config in (
+        TrainConfig(robot="scara", timesteps=600_000),
+        TrainConfig(robot="puma", seed=3, algo_kwargs={"learning_rate": 2.5e-4}),
+        TrainConfig(robot="planar3", algo="dqn", eval_episodes=50),
+    ):
+        line = command_line(config, "runs/x")
+        again = config_from_args(build_parser().parse_args(line.split()[1:]))
+        assert algo_kwargs(again) == algo_kwargs(config), line
+        assert (again.robot, again.seed, again.timesteps, again.eval_episodes) == (
+            config.robot,
+            config.seed,
+            config.timesteps,
+            config.eval_episodes,
+        )

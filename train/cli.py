@@ -261,6 +261,7 @@ def _add_train(sub) -> None:
         help=f"model, config, logs (default runs/selector){_DIR}",
     )
     p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs (>= 1)")
+    _add_learning_rate(p)
     p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
     p.add_argument(
         "--eval-episodes",
@@ -344,6 +345,16 @@ def _add_train_reach(sub) -> None:
     p.set_defaults(func=_lazy("train_reach"))
 
 
+def _add_learning_rate(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--learning-rate",
+        type=positive_float,
+        default=None,
+        help="the optimiser's step (default: the algorithm's; PPO 1e-4 unless the robot has its "
+        "own in training.ROBOT_PPO_KWARGS)",
+    )
+
+
 def _add_robot_and_models(p: argparse.ArgumentParser) -> None:
     """``--robot`` and ``--model`` of the commands that take trained selectors."""
     _add_robot_option(p)
@@ -422,6 +433,7 @@ def _add_sweep(sub) -> None:
     )
     p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"), help="SB3 algorithm")
     p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs per trial")
+    _add_learning_rate(p)
     p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
     p.add_argument(
         "--eval-episodes",

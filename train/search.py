@@ -9,8 +9,11 @@ search is at least as good as the ``oracle`` (the better pure method with hindsi
 solved at the first depth where any beam state is within the tolerance, which is then its
 iteration count (ties by iterations are thereby resolved: every state of a depth has the same).
 
-The search knows the future (it simulates every choice); it is a ceiling to measure gates
-against, not a policy.
+The search knows the future (it simulates every choice); it is the reference to measure gates
+against, not a policy. It is not a proven ceiling: ranking by distance drops sequences that are
+not among the ``beam`` closest for a while but solve the task later, so a gate can solve a task
+the search misses (on the planar3 and the planar4 the shipped agent, resp. its distilled gate,
+solve slightly more of the test tasks), and a wider beam is not always better.
 """
 
 from __future__ import annotations

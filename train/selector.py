@@ -20,19 +20,19 @@ Counting:
 
 Several models (the seeds of a sweep): the ``agent`` row pools every seed's tasks and gains
 ``seeds``, ``success_ci`` and ``mean_iterations_ci`` (95 % percentile bootstrap,
-``scipy.stats.bootstrap`` with the seeds and the tasks resampled independently, 2000
-resamples, seeded) and ``iqm_iterations`` (interquartile mean over seeds x tasks). The ``oracle``
-row is, per task, the better of pure transpose and pure mLM with hindsight (solved if either
-solves; iterations the smaller, failures at the budget); the ``search`` row is the best
-transpose/mLM sequence a beam search finds per task (:mod:`jacobian_ik.train.search`, beam 64),
-the ceiling of any gate between the two; the ``distilled`` row (given the models' distilled
-gates, :mod:`jacobian_ik.train.distill`) is pooled like the agent's and its
-``network_flops_per_step`` is the tree's decision cost. ``agent_only`` / ``other_only`` count
-the (seed, task) pairs that only the agent / only the best single rule (``compared_with``, the
-most successful of transpose, mLM, paper gate, safeguard) solves; ``success_diff`` and
-``success_diff_ci`` are the mean paired difference of success (agent minus that rule, task by
-task) and its 95 % interval, bootstrapped like the others (one model: over the tasks alone).
-A difference whose interval contains 0 is no difference.
+``scipy.stats.bootstrap`` with the seeds and the tasks resampled independently, 2000 resamples,
+seeded) and ``iqm_iterations`` (interquartile mean over seeds x tasks). The ``oracle`` row is, per
+task, the better of pure transpose and pure mLM with hindsight (solved if either solves; iterations
+the smaller, failures at the budget); the ``search`` row is the best transpose/mLM sequence a beam
+search finds per task (:mod:`jacobian_ik.train.search`, beam 64), the reference for any gate
+between the two (not a proven ceiling); the ``distilled`` row (given the models' distilled gates,
+:mod:`jacobian_ik.train.distill`) is pooled like the agent's and its ``network_flops_per_step`` is
+the tree's decision cost. ``agent_only`` / ``other_only`` count the (seed, task) pairs that only
+the agent / only the best single rule (``compared_with``, the most successful of transpose, mLM,
+paper gate, safeguard) solves; ``success_diff`` and ``success_diff_ci`` are the mean paired
+difference of success (agent minus that rule, task by task) and its 95 % interval, bootstrapped
+like the others (one model: over the tasks alone). A difference whose interval contains 0 is no
+difference.
 """
 
 from __future__ import annotations

@@ -31,7 +31,15 @@ from ..envs import SELECT_IDS
 from ..models import InvalidInputError
 from ..models.checks import check_int
 
-__all__ = ["ALGOS", "VEC_ENVS", "TrainConfig", "algo_class", "train"]
+__all__ = [
+    "ALGOS",
+    "ROBOT_PPO_KWARGS",
+    "VEC_ENVS",
+    "TrainConfig",
+    "algo_class",
+    "algo_kwargs",
+    "train",
+]
 
 ALGOS = ("ppo", "dqn")
 
@@ -44,8 +52,17 @@ PPO_KWARGS: dict[str, Any] = {
     "batch_size": 256,
     "gamma": 0.995,  # episodes last 10-300 steps; a per-step cost needs a long horizon
     "ent_coef": 0.01,
-    "learning_rate": 3e-4,
+    "learning_rate": 1e-4,  # SB3's 3e-4 on the PUMA only (ROBOT_PPO_KWARGS)
     "policy_kwargs": {"net_arch": [64, 64]},
+}
+
+#: Per-robot changes to :data:`PPO_KWARGS`. The learning rate was chosen per robot on validation
+#: tasks (five seeds per setting, the sweep's 500 common validation tasks from seed 500 000;
+#: docs/selector.md): 1e-4 where its median seed solved more than SB3's 3e-4 did (planar3 97.0
+#: against 96.2 %, planar4 61.0 against 60.6 %, SCARA 97.0 against 96.4 %), 3e-4 on the PUMA
+#: (98.4 against 98.2 % at 1e-4).
+ROBOT_PPO_KWARGS: dict[str, dict[str, Any]] = {
+    "puma": {"learning_rate": 3e-4},
 }
 
 DQN_KWARGS: dict[str, Any] = {
@@ -124,9 +141,13 @@ def _check(config: TrainConfig) -> None:
     check_int("seed", config.seed, 0, 2**32 - 1 - 10_000 - max(config.n_envs, config.eval_episodes))
 
 
-def _algo_kwargs(config: TrainConfig) -> dict[str, Any]:
-    """The algorithm's defaults updated by ``config.algo_kwargs`` (PPO's batch <= one rollout)."""
-    defaults = PPO_KWARGS if config.algo == "ppo" else DQN_KWARGS
+def algo_kwargs(config: TrainConfig) -> dict[str, Any]:
+    """The algorithm's settings for ``config``: its defaults (PPO's with the robot's changes of
+    :data:`ROBOT_PPO_KWARGS`) updated by ``config.algo_kwargs``; PPO's batch <= one rollout."""
+    if config.algo == "ppo":
+        defaults = {**PPO_KWARGS, **ROBOT_PPO_KWARGS.get(config.robot, {})}
+    else:
+        defaults = DQN_KWARGS
     algo_kwargs = {**defaults, **config.algo_kwargs}
     if config.algo == "ppo":
         algo_kwargs["batch_size"] = min(
@@ -204,7 +225,7 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
     kwargs = dict(config.env_kwargs)
     maker = make_vec if config.vec_env == "native" else make_vec_env
     env = maker(env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=kwargs)
-    config.algo_kwargs = _algo_kwargs(config)
+    config.algo_kwargs = algo_kwargs(config)
     cls = algo_class(config.algo)
     model = cls(
         "MlpPolicy",

@@ -90,7 +90,12 @@ class SelectionCallback(BaseCallback):
         self.logger.record("eval/success", success)
         self.logger.record("eval/mean_iterations", mean_it)
         self._out.mkdir(parents=True, exist_ok=True)
-        np.savez(self._out / "evaluations.npz", **{k: np.array(v) for k, v in self.history.items()})
+        np.savez(
+            self._out / "evaluations.npz",
+            timesteps=np.array(self.history["timesteps"], dtype=np.int64),
+            success=np.array(self.history["success"]),
+            mean_iterations=np.array(self.history["mean_iterations"]),
+        )
         if self.best is None or (success, -mean_it) > self.best:
             self.best = (success, -mean_it)
             self.best_index = len(self.history["success"]) - 1

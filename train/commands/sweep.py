@@ -62,6 +62,8 @@ def run(args: argparse.Namespace) -> int:
         eval_freq=int(args.eval_freq),
         eval_episodes=int(args.eval_episodes),
     )
+    if args.learning_rate is not None:
+        template.algo_kwargs["learning_rate"] = float(args.learning_rate)
     kwargs: dict[str, Any] = {"address": args.address, "cpus_per_trial": args.cpus_per_trial}
     kwargs["validation_episodes"] = int(args.validation_episodes)
     budgets = _budgets(robots, args.timesteps)

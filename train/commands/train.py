@@ -6,9 +6,9 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from ..training import TrainConfig, train
+from ..training import TrainConfig, algo_kwargs, train
 
-__all__ = ["command_line", "run"]
+__all__ = ["command_line", "config_from_args", "run"]
 
 
 def command_line(config: TrainConfig, out: str | Path) -> str:
@@ -23,6 +23,9 @@ def command_line(config: TrainConfig, out: str | Path) -> str:
         f"--eval-freq {config.eval_freq}",
         f"--eval-episodes {config.eval_episodes}",
     ]
+    learning_rate = algo_kwargs(config).get("learning_rate")
+    if learning_rate is not None:
+        parts.append(f"--learning-rate {learning_rate:g}")
     if config.vec_env != "native":
         parts.append(f"--vec-env {config.vec_env}")
     kw = config.env_kwargs
@@ -57,8 +60,8 @@ def _check_env(robot: str, env_kwargs: dict[str, Any]) -> None:
     gym.make(SELECT_IDS[robot], **env_kwargs).close()
 
 
-def run(args: argparse.Namespace) -> int:
-    """The ``train`` subcommand. Returns 0."""
+def config_from_args(args: argparse.Namespace) -> TrainConfig:
+    """The training run that ``jacobian-ik train`` with these arguments makes."""
     config = TrainConfig(
         robot=args.robot,
         algo=args.algo,
@@ -70,6 +73,14 @@ def run(args: argparse.Namespace) -> int:
         vec_env=args.vec_env,
         env_kwargs=_env_kwargs(args),
     )
+    if args.learning_rate is not None:
+        config.algo_kwargs["learning_rate"] = float(args.learning_rate)
+    return config
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``train`` subcommand. Returns 0."""
+    config = config_from_args(args)
     _check_env(config.robot, config.env_kwargs)
     config.command = command_line(config, args.out)
     path = train(config, args.out, progress_bar=not args.no_progress)
