@@ -88,11 +88,14 @@ class SelectDefaults:
         step: Bound ``h`` on the predicted task motion ``|xi u|`` per iteration [task units].
         tolerance: Success when ``|e| <= tolerance`` [task units].
         max_episode_steps: Iteration budget (TimeLimit truncation).
+        learning_rate: PPO's learning rate for this robot's selector (``jacobian-ik train``),
+            where one was chosen for it on validation tasks; None: training's default (1e-4).
     """
 
     step: float
     tolerance: float
     max_episode_steps: int
+    learning_rate: float | None = None
 
 
 #: A goal grid of the paper (eqs 22-24): ``grid(radius, step, angle_scale) -> (G, m)``.

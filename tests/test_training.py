@@ -67,16 +67,19 @@ def test_the_kept_snapshot_is_the_best_validated_one(tmp_path) -> None:
 
 
 def test_learning_rate_per_robot_and_the_command_repeats_the_run() -> None:
-    """PPO's learning rate is the robot's own where ROBOT_PPO_KWARGS has one (the PUMA), else
+    """PPO's learning rate is the robot's own where its SelectDefaults has one (the PUMA), else
     PPO_KWARGS'; a given one wins; the command written to config.json, parsed again by the CLI,
     makes a run with the same algorithm settings (so a shipped model's command repeats its
     rate)."""
+    from jacobian_ik.envs import SELECT_DEFAULTS
     from jacobian_ik.train.cli import build_parser
     from jacobian_ik.train.commands.train import command_line, config_from_args
-    from jacobian_ik.train.training import PPO_KWARGS, ROBOT_PPO_KWARGS, algo_kwargs
+    from jacobian_ik.train.training import PPO_KWARGS, algo_kwargs
 
-    assert ROBOT_PPO_KWARGS["puma"]["learning_rate"] != PPO_KWARGS["learning_rate"]
-    assert algo_kwargs(TrainConfig(robot="puma"))["learning_rate"] == 3e-4
+    own = SELECT_DEFAULTS["puma"].learning_rate
+    assert own is not None and own != PPO_KWARGS["learning_rate"]
+    assert SELECT_DEFAULTS["scara"].learning_rate is None
+    assert algo_kwargs(TrainConfig(robot="puma"))["learning_rate"] == own == 3e-4
     assert algo_kwargs(TrainConfig(robot="scara"))["learning_rate"] == PPO_KWARGS["learning_rate"]
     given = TrainConfig(robot="scara", algo_kwargs={"learning_rate": 5e-4})
     assert algo_kwargs(given)["learning_rate"] == 5e-4

@@ -350,8 +350,8 @@ def _add_learning_rate(p: argparse.ArgumentParser) -> None:
         "--learning-rate",
         type=positive_float,
         default=None,
-        help="the optimiser's step (default: the algorithm's; PPO 1e-4 unless the robot has its "
-        "own in training.ROBOT_PPO_KWARGS)",
+        help="the optimiser's step (default: the algorithm's; PPO 1e-4 unless the robot's "
+        "SelectDefaults has its own)",
     )
 
 

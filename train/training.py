@@ -27,13 +27,12 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..envs import SELECT_IDS
+from ..envs import SELECT_DEFAULTS, SELECT_IDS
 from ..models import InvalidInputError
 from ..models.checks import check_int
 
 __all__ = [
     "ALGOS",
-    "ROBOT_PPO_KWARGS",
     "VEC_ENVS",
     "TrainConfig",
     "algo_class",
@@ -52,17 +51,12 @@ PPO_KWARGS: dict[str, Any] = {
     "batch_size": 256,
     "gamma": 0.995,  # episodes last 10-300 steps; a per-step cost needs a long horizon
     "ent_coef": 0.01,
-    "learning_rate": 1e-4,  # SB3's 3e-4 on the PUMA only (ROBOT_PPO_KWARGS)
+    # chosen per robot on validation tasks (five seeds per setting, the sweep's 500 common
+    # validation tasks from seed 500 000; docs/selector.md): 1e-4 where its median seed solved
+    # more than SB3's 3e-4 (planar3 97.0 vs 96.2 %, planar4 61.0 vs 60.6 %, SCARA 97.0 vs
+    # 96.4 %); a robot's own is its SelectDefaults.learning_rate (the PUMA's: 3e-4)
+    "learning_rate": 1e-4,
     "policy_kwargs": {"net_arch": [64, 64]},
-}
-
-#: Per-robot changes to :data:`PPO_KWARGS`. The learning rate was chosen per robot on validation
-#: tasks (five seeds per setting, the sweep's 500 common validation tasks from seed 500 000;
-#: docs/selector.md): 1e-4 where its median seed solved more than SB3's 3e-4 did (planar3 97.0
-#: against 96.2 %, planar4 61.0 against 60.6 %, SCARA 97.0 against 96.4 %), 3e-4 on the PUMA
-#: (98.4 against 98.2 % at 1e-4).
-ROBOT_PPO_KWARGS: dict[str, dict[str, Any]] = {
-    "puma": {"learning_rate": 3e-4},
 }
 
 DQN_KWARGS: dict[str, Any] = {
@@ -142,12 +136,13 @@ def _check(config: TrainConfig) -> None:
 
 
 def algo_kwargs(config: TrainConfig) -> dict[str, Any]:
-    """The algorithm's settings for ``config``: its defaults (PPO's with the robot's changes of
-    :data:`ROBOT_PPO_KWARGS`) updated by ``config.algo_kwargs``; PPO's batch <= one rollout."""
-    if config.algo == "ppo":
-        defaults = {**PPO_KWARGS, **ROBOT_PPO_KWARGS.get(config.robot, {})}
-    else:
-        defaults = DQN_KWARGS
+    """The algorithm's settings for ``config``: its defaults (PPO's with the robot's own learning
+    rate, ``SelectDefaults.learning_rate``, where it has one) updated by ``config.algo_kwargs``;
+    PPO's batch <= one rollout."""
+    defaults = dict(PPO_KWARGS if config.algo == "ppo" else DQN_KWARGS)
+    select = SELECT_DEFAULTS.get(config.robot)
+    if config.algo == "ppo" and select is not None and select.learning_rate is not None:
+        defaults["learning_rate"] = select.learning_rate
     algo_kwargs = {**defaults, **config.algo_kwargs}
     if config.algo == "ppo":
         algo_kwargs["batch_size"] = min(

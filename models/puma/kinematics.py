@@ -73,6 +73,8 @@ SPEC = RobotSpec(
     # uniform PUMA goals often need another arm branch than the start's: with the joint limits
     # a local method then ends at a limit (pinv 88 %); goals within 0.5 rad per joint: 99.5 %
     reach=ReachDefaults(0.05, 2e-3, (0.05, 0.5), 0.5, 200, 1.2, (0.03, 0.03, 0.03), 0.03, 50),
-    select=SelectDefaults(0.05, 2e-3, 300),
+    # PPO at SB3's 3e-4: its median validation seed solved 98.4 % against 98.2 % at 1e-4, the
+    # default (docs/selector.md)
+    select=SelectDefaults(0.05, 2e-3, 300, learning_rate=3e-4),
     goal_grid=sphere,
 )
