@@ -36,6 +36,7 @@ from jacobian_ik.train.reach_grid import (
 )
 from jacobian_ik.train.reach_training import ReachTrainConfig
 from jacobian_ik.train.selector import _interval as seed_task_interval
+from jacobian_ik.train.training import copy_portable
 
 ROBOTS = ["planar3", "planar4", "scara", "puma"]
 ROOT = Path(__file__).resolve().parents[1]
@@ -127,11 +128,12 @@ def ship(records: list[GridRecord]) -> None:
         chosen = shipped_choice(records, robot)
         dest = ROOT / "train" / "models" / f"reach-{robot}"
         dest.mkdir(parents=True, exist_ok=True)
-        for name in ("model.zip", "vecnormalize.pkl"):
-            shutil.copy(Path(chosen.path) / name, dest / name)
+        copy_portable(Path(chosen.path) / "model.zip", dest / "model.zip")
+        shutil.copy(Path(chosen.path) / "vecnormalize.pkl", dest / "vecnormalize.pkl")
         config = json.loads((Path(chosen.path) / "config.json").read_text())
         settings = ReachTrainConfig(**{k: v for k, v in config.items() if k in fields})
-        config["command"] = command_line(settings, chosen.path)
+        # the output directory as the docs write it, not this machine's path
+        config["command"] = command_line(settings, f"DIR/{robot}/{Path(chosen.path).name}")
         config["shipped"] = {
             "grid": "python benchmarks/reach_grid.py --out DIR (jacobian_ik.train.reach_grid.GRID)",
             "chosen_from": f"task-rl seeds {seeds} (task control, RL tolerance, "

@@ -15,8 +15,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import shutil
 from pathlib import Path
+
+from jacobian_ik.train.training import copy_portable
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,6 +43,9 @@ def main() -> None:
         best = choose(mine)
         run = args.sweep / robot / f"seed{best['seed']}"
         config = json.loads((run / "config.json").read_text())
+        # the command's output directory as the docs write it, not this machine's path
+        portable_out = f"--out DIR/{robot}/seed{best['seed']}"
+        config["command"] = re.sub(r"--out \S+", portable_out, config["command"])
         config["selection"] = {
             "rule": "highest validation success, then fewest mean iterations",
             "validation_seed": 500_000,
@@ -55,7 +61,7 @@ def main() -> None:
             continue
         target = ROOT / "train" / "models" / robot
         target.mkdir(parents=True, exist_ok=True)
-        shutil.copy(run / "model.zip", target / "model.zip")
+        copy_portable(run / "model.zip", target / "model.zip")
         if (run / "distilled.json").is_file():
             shutil.copy(run / "distilled.json", target / "distilled.json")
         elif (target / "distilled.json").is_file():

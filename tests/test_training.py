@@ -97,3 +97,52 @@ def test_learning_rate_per_robot_and_the_command_repeats_the_run() -> None:
             config.timesteps,
             config.eval_episodes,
         )
+
+
+def test_copy_portable_drops_the_log_path_and_keeps_the_weights(tmp_path) -> None:
+    """A model copied for shipping loads with the same weights and no log directory of the
+    training machine (SB3 saves ``tensorboard_log`` as an absolute path)."""
+    import zipfile
+
+    from jacobian_ik.train.training import copy_portable
+
+    _train(tmp_path, "run", seed=1)
+    src, dst = tmp_path / "run" / "model.zip", tmp_path / "shipped.zip"
+    copy_portable(src, dst)
+    with zipfile.ZipFile(src) as z:
+        assert str(tmp_path) in z.read("data").decode()  # the copy has something to remove
+    with zipfile.ZipFile(dst) as z:
+        assert str(tmp_path) not in z.read("data").decode()
+    (_, a_params), (_, b_params) = (_actions_and_params(load_model(p)[0]) for p in (src, dst))
+    np.testing.assert_array_equal(a_params, b_params)
+    assert load_model(dst)[0].tensorboard_log is None
+
+
+def test_shipped_models_name_no_path_of_the_training_machine() -> None:
+    """Every shipped model (selectors and reach agents) runs anywhere: its command's output is
+    written as ``DIR/...``, no string in its config.json is an absolute path, and its model.zip
+    saves no log directory."""
+    import json
+    import zipfile
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "train" / "models"
+    shipped = sorted(p for p in root.iterdir() if (p / "model.zip").is_file())
+    assert len(shipped) >= 8
+
+    def strings(value):
+        if isinstance(value, str):
+            yield value
+        elif isinstance(value, dict):
+            for v in value.values():
+                yield from strings(v)
+        elif isinstance(value, list):
+            for v in value:
+                yield from strings(v)
+
+    for folder in shipped:
+        config = json.loads((folder / "config.json").read_text())
+        assert " --out DIR/" in config["command"], folder.name
+        assert not [s for s in strings(config) if s.startswith("/")], folder.name
+        with zipfile.ZipFile(folder / "model.zip") as z:
+            assert json.loads(z.read("data"))["tensorboard_log"] is None, folder.name

@@ -37,6 +37,7 @@ __all__ = [
     "TrainConfig",
     "algo_class",
     "algo_kwargs",
+    "copy_portable",
     "train",
 ]
 
@@ -187,6 +188,21 @@ def _kept(validation: Any) -> dict[str, Any]:
         "success": history["success"][best],
         "mean_iterations": history["mean_iterations"][best],
     }
+
+
+def copy_portable(src: str | Path, dst: str | Path) -> None:
+    """Copy an SB3 ``model.zip`` to ``dst`` without the machine's paths: the saved
+    ``tensorboard_log`` (an absolute log directory of the training machine) becomes null; every
+    other member, the weights included, is copied byte for byte. For shipping a trained model."""
+    import re
+    import zipfile
+
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
+        for info in zin.infolist():
+            data = zin.read(info.filename)
+            if info.filename == "data":
+                data = re.sub(rb'"tensorboard_log": "[^"]*"', b'"tensorboard_log": null', data)
+            zout.writestr(info, data)
 
 
 def _save(model: Any, config: TrainConfig, out: Path) -> Path:
