@@ -14,12 +14,13 @@ previous model is removed, never left beside a new one).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
-import re
 import shutil
 from pathlib import Path
 
-from jacobian_ik.train.training import copy_portable
+from jacobian_ik.train.commands.train import command_line
+from jacobian_ik.train.training import TrainConfig, copy_portable
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -43,9 +44,11 @@ def main() -> None:
         best = choose(mine)
         run = args.sweep / robot / f"seed{best['seed']}"
         config = json.loads((run / "config.json").read_text())
-        # the command's output directory as the docs write it, not this machine's path
-        portable_out = f"--out DIR/{robot}/seed{best['seed']}"
-        config["command"] = re.sub(r"--out \S+", portable_out, config["command"])
+        # every setting spelled out as today's `train` spells it; the output directory as the
+        # docs write it, not this machine's path
+        fields = {f.name for f in dataclasses.fields(TrainConfig)}
+        settings = TrainConfig(**{k: v for k, v in config.items() if k in fields})
+        config["command"] = command_line(settings, f"DIR/{robot}/seed{best['seed']}")
         config["selection"] = {
             "rule": "highest validation success, then fewest mean iterations",
             "validation_seed": 500_000,

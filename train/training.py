@@ -177,19 +177,6 @@ def _callbacks(config: TrainConfig, out: Path) -> list[Any]:
     ]
 
 
-def _kept(validation: Any) -> dict[str, Any]:
-    """What ``config.json`` says of the kept snapshot (``validation``: the SelectionCallback)."""
-    history, best = validation.history, validation.best_index
-    return {
-        "rule": "highest validation success, then fewest mean iterations (failures: the budget)",
-        "first_seed": validation.first_seed,
-        "episodes": validation.episodes,
-        "kept_timesteps": int(history["timesteps"][best]),
-        "success": history["success"][best],
-        "mean_iterations": history["mean_iterations"][best],
-    }
-
-
 def copy_portable(src: str | Path, dst: str | Path) -> None:
     """Copy an SB3 ``model.zip`` to ``dst`` without the machine's paths: the saved
     ``tensorboard_log`` (an absolute log directory of the training machine) becomes null; every
@@ -251,7 +238,7 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
     start = time.perf_counter()
     model.learn(config.timesteps, callback=callbacks, progress_bar=progress_bar)
     config.seconds = round(time.perf_counter() - start, 1)
-    config.validation = _kept(callbacks[0])
+    config.validation = callbacks[0].kept()
     config.versions = _versions()
     path = _save(model, config, out)
     env.close()

@@ -26,7 +26,10 @@ from stable_baselines3.common.callbacks import BaseCallback
 from ..envs import SELECT_DEFAULTS, MethodSelectEnv
 from .selector import held_out_tasks, rollout
 
-__all__ = ["SelectionCallback"]
+__all__ = ["RULE", "SelectionCallback"]
+
+#: How the kept snapshot is chosen, as ``config.json`` says it.
+RULE = "highest validation success, then fewest mean iterations (failures: the budget)"
 
 
 class SelectionCallback(BaseCallback):
@@ -57,9 +60,7 @@ class SelectionCallback(BaseCallback):
         self._limit = SELECT_DEFAULTS[robot].max_episode_steps
         self._every = max(int(every), 1)
         self._out = Path(out)
-        self._last = -1
-        self.best: tuple[float, float] | None = None  # (success, -mean iterations)
-        self.best_index = -1  # into the history
+        self.best_index = -1  # of the kept snapshot, into the history
         self.history: dict[str, list[float]] = {
             "timesteps": [],
             "success": [],
@@ -72,8 +73,24 @@ class SelectionCallback(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
-        if self._last != self.num_timesteps:  # the final policy is a candidate too
+        if self.history["timesteps"][-1:] != [self.num_timesteps]:  # the final policy too
             self.validate()
+
+    def _key(self, index: int) -> tuple[float, float]:
+        """What is maximised: success, then fewer mean iterations."""
+        return self.history["success"][index], -self.history["mean_iterations"][index]
+
+    def kept(self) -> dict[str, Any]:
+        """The kept snapshot as ``config.json`` records it (its step, success, iterations)."""
+        best = self.best_index
+        return {
+            "rule": RULE,
+            "first_seed": self.first_seed,
+            "episodes": self.episodes,
+            "kept_timesteps": int(self.history["timesteps"][best]),
+            "success": self.history["success"][best],
+            "mean_iterations": self.history["mean_iterations"][best],
+        }
 
     def validate(self) -> tuple[float, float]:
         """Run the current policy on the validation tasks; save it if it is the best so far.
@@ -84,7 +101,6 @@ class SelectionCallback(BaseCallback):
         out = rollout(self._env, self.model, self._tasks, self._limit)
         success = float(np.mean(out["success"]))
         mean_it = float(np.mean(out["iterations"]))
-        self._last = self.num_timesteps
         for key, value in zip(self.history, (self.num_timesteps, success, mean_it), strict=True):
             self.history[key].append(value)
         self.logger.record("eval/success", success)
@@ -96,8 +112,8 @@ class SelectionCallback(BaseCallback):
             success=np.array(self.history["success"]),
             mean_iterations=np.array(self.history["mean_iterations"]),
         )
-        if self.best is None or (success, -mean_it) > self.best:
-            self.best = (success, -mean_it)
-            self.best_index = len(self.history["success"]) - 1
+        latest = len(self.history["success"]) - 1
+        if self.best_index < 0 or self._key(latest) > self._key(self.best_index):
+            self.best_index = latest
             self.model.save(str(self._out / "best_model.zip"))
         return success, mean_it
