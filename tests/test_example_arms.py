@@ -57,6 +57,7 @@ def _symmetric(*degrees: float) -> tuple[tuple[float, float], ...]:
     return tuple((-v * DEG, v * DEG) for v in degrees)
 
 
+# fmt: off
 ARMS = {
     # Universal Robots' DH table of the UR5e; datasheet: +-360 deg on every joint.
     "ur5e": Published(
@@ -65,7 +66,7 @@ ARMS = {
         ((0, 0.1625, 0, PI / 2), (0, 0, -0.425, 0), (0, 0, -0.3922, 0),
          (0, 0.1333, 0, PI / 2), (0, 0.0997, 0, -PI / 2), (0, 0.0996, 0, 0)),
         _symmetric(360, 360, 360, 360, 360, 360),
-    ),  # fmt: skip
+    ),
     # Franka's modified DH table, the flange row d = 0.107, the datasheet's limits [rad].
     "panda": Published(
         "panda.xml",
@@ -75,7 +76,7 @@ ARMS = {
         ((-2.8973, 2.8973), (-1.7628, 1.7628), (-2.8973, 2.8973), (-3.0718, -0.0698),
          (-2.8973, 2.8973), (-0.0175, 3.7525), (-2.8973, 2.8973)),
         tool=tr(0, 0, 0.107),
-    ),  # fmt: skip
+    ),
     # KUKA LBR iiwa 14 R820: a = 0, the datasheet's limits.
     "iiwa14": Published(
         "iiwa14.xml",
@@ -83,7 +84,7 @@ ARMS = {
         ((0, 0.36, 0, -PI / 2), (0, 0, 0, PI / 2), (0, 0.42, 0, PI / 2), (0, 0, 0, -PI / 2),
          (0, 0.4, 0, -PI / 2), (0, 0, 0, PI / 2), (0, 0.126, 0, 0)),
         _symmetric(170, 120, 170, 120, 170, 120, 175),
-    ),  # fmt: skip
+    ),
     # Kinova Gen3 7-DoF user guide's classic DH table (base row alpha = pi); 1, 3, 5, 7 continuous.
     "gen3": Published(
         "gen3.xml",
@@ -95,7 +96,7 @@ ARMS = {
         (None, (-128.9 * DEG, 128.9 * DEG), None, (-147.8 * DEG, 147.8 * DEG), None,
          (-120.3 * DEG, 120.3 * DEG), None),
         base=rx(PI),
-    ),  # fmt: skip
+    ),
     # KUKA youBot arm: the candle pose at q = 0; datasheet limits relative to it.
     "youbot": Published(
         "youbot.xml",
@@ -104,8 +105,9 @@ ARMS = {
          (-PI / 2, 0, 0, -PI / 2), (0, 0.2175, 0, 0)),
         ((-169 * DEG, 169 * DEG), (-65 * DEG, 90 * DEG), (-151 * DEG, 146 * DEG),
          (-102.5 * DEG, 102.5 * DEG), (-167.5 * DEG, 167.5 * DEG)),
-    ),  # fmt: skip
+    ),
 }
+# fmt: on
 
 SITE = "tool"
 
