@@ -17,6 +17,7 @@ the restart policy (starts, which attempt is kept) is :mod:`.restarts`', for bot
 
 from __future__ import annotations
 
+import threading
 import time
 from collections import deque
 from collections.abc import Iterator
@@ -41,6 +42,7 @@ __all__ = [
     "PACES",
     "Pace",
     "kernel_spec",
+    "pin_driver",
     "restarts_kernel",
     "solve_kernel",
     "unsupported",
@@ -559,33 +561,72 @@ def _mean(values: deque[float]) -> float:
 #: The thread policy of each entry point (solve_kernel, restarts_kernel).
 PACES = {"solve": Pace(), "restarts": Pace()}
 
+#: Guards the policies' state when several Python threads solve at once.
+_PACE_LOCK = threading.Lock()
 
-#: Work buffers by (n, m, threads), allocated once: a driver call holds the GIL from start to
-#: end (none is compiled ``nogil``), so two calls never use one set at the same time, and every
-#: buffer is written before it is read. (Allocating 17 arrays per call cost ~10 us, a quarter
-#: of a single-task solve.)
-_BUFFERS: dict[tuple[int, int, int], tuple[np.ndarray, ...]] = {}
+#: The driver every eligible batch runs (``"serial"`` or ``"parallel"``), or None: the policy
+#: chooses (:func:`pin_driver`).
+_PINNED: list[str | None] = [None]
+
+
+@contextmanager
+def pin_driver(mode: str | None) -> Iterator[None]:
+    """Run every batch of at least ``PARALLEL_MIN`` tasks with ``mode``'s driver (``"serial"``
+    or ``"parallel"``; None: the thread policy) while the context lasts, in every thread.
+
+    The drivers give the same results bit for bit, so this changes only the time; tests pin
+    the parallel driver so that what they check does not depend on the machine's load.
+    """
+    if mode not in (None, "serial", "parallel"):
+        raise ValueError(f"`mode` must be 'serial', 'parallel' or None, got {mode!r}")
+    old = _PINNED[0]
+    _PINNED[0] = mode
+    try:
+        yield
+    finally:
+        _PINNED[0] = old
+
+
+class _Buffers(threading.local):
+    """One Python thread's work buffers by ``(n, m, threads)``, allocated on its first call.
+
+    Per thread, not per process: a parallel driver call releases the GIL while its OpenMP team
+    runs, so two Python threads calling :func:`solve_kernel` at once would otherwise share (and
+    corrupt) one set of buffers, and a task could be reported converged from another task's
+    error. Within one call each OpenMP thread uses its own row (:func:`_work_buffers`).
+    (Allocating 17 arrays per call cost ~10 us, a quarter of a single-task solve.)
+    """
+
+    def __init__(self) -> None:
+        self.sets: dict[tuple[int, int, int, int], tuple[np.ndarray, ...]] = {}
+
+
+_BUFFERS = _Buffers()
 
 
 def _work_buffers(robot: Robot, threads: int) -> tuple[np.ndarray, ...]:
-    """Work buffers of ``threads`` threads, in the order of ``WORK``: thread ``k`` uses row
-    ``k * PAD`` of each, so no two threads write to one cache line (rows are at least 8 bytes,
-    ``PAD`` rows at least 64 apart; sharing a line made two threads slower than one)."""
-    n, m = int(robot.n), int(robot.m)
-    key = (n, m, threads)
-    if key not in _BUFFERS:
-        _BUFFERS[key] = _allocate(n, m, threads)
-    return _BUFFERS[key]
+    """The calling thread's work buffers of ``threads`` kernel threads, in the order of
+    ``WORK``: kernel thread ``k`` uses row ``k * PAD`` of each, so no two threads write to one
+    cache line (rows are at least 8 bytes, ``PAD`` rows at least 64 apart; sharing a line made
+    two threads slower than one)."""
+    n, m, g = int(robot.n), int(robot.m), int(robot.goal_dim)
+    key = (n, m, g, threads)
+    sets = _BUFFERS.sets
+    if key not in sets:
+        sets[key] = _allocate(n, m, threads, g)
+    return sets[key]
 
 
-def _allocate(n: int, m: int, threads: int) -> tuple[np.ndarray, ...]:
+def _allocate(n: int, m: int, threads: int, g: int | None = None) -> tuple[np.ndarray, ...]:
+    """Buffers for ``n`` joints, ``m`` task rows and goals of ``g`` entries (default m)."""
     rows = threads * PAD if threads > 1 else 1  # (one thread: row 0 only)
+    g = m if g is None else g
 
     def f(*shape: int) -> np.ndarray:
         return np.zeros((rows, *shape))
 
     return (
-        f(m), f(m, n), f(m), f(n), f(m), f(m, n), f(m), f(m, m), f(m, m), f(m, m), f(m), f(n),
+        f(g), f(m, n), f(m), f(n), f(g), f(m, n), f(m), f(m, m), f(m, m), f(m, m), f(m), f(n),
         f(m), np.ones((rows, n), dtype=bool), f(n), f(m, m), f(m, m),
     )  # fmt: skip
 
@@ -617,8 +658,9 @@ def _kernel_args(
     spec = kernel_spec(robot)
     assert AVAILABLE and spec is not None, "no compiled kernel for this robot"
     fkj, par = spec
-    q = np.ascontiguousarray(q, dtype=float)
-    goal = np.ascontiguousarray(goal, dtype=float)
+    q = np.require(q, dtype=np.float64, requirements=["C", "W"])
+    # a broadcast goal (one start, many goals) is read-only: the drivers take writable arrays
+    goal = np.require(goal, dtype=np.float64, requirements=["C", "W"])
     limits = (robot.lower, robot.upper, robot.limited)
     return (address(fkj), par, q, goal, limits, options), q
 
@@ -630,15 +672,21 @@ def _paced(
     policy ``PACES[name]`` chooses, and tell it the time per iteration (the increase of the
     ``iterations`` array in place)."""
     pace, threads = PACES[name], nb.get_num_threads()
-    mode = pace.choose(n_tasks, threads)
+    pinned = _PINNED[0]
+    if pinned is not None and Pace.eligible(n_tasks, threads):
+        mode = pinned
+    else:
+        with _PACE_LOCK:
+            mode = pace.choose(n_tasks, threads)
     before, start = int(iterations.sum()), time.perf_counter()
     if mode == "serial":
         drivers[0](*args, _work_buffers(robot, 1))
     else:
         with _chunks():
             drivers[1](*args, _work_buffers(robot, threads))
-    if Pace.eligible(n_tasks, threads):
-        pace.record(mode, time.perf_counter() - start, int(iterations.sum()) - before)
+    if pinned is None and Pace.eligible(n_tasks, threads):
+        with _PACE_LOCK:
+            pace.record(mode, time.perf_counter() - start, int(iterations.sum()) - before)
 
 
 def solve_kernel(
