@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import os
 from collections.abc import Sequence
 
@@ -32,20 +33,17 @@ def has_display() -> bool:
 
 
 def scene_model(robot: Robot) -> mujoco.MjModel:
-    """The robot's ``scene.xml``; for an arm loaded from a file (no scene of its own), its MJCF
-    with a light and the goal marker (a mocap body ``goal``, a red sphere of 2 % of the reach
-    that collides with nothing) added through :class:`mujoco.MjSpec`."""
+    """The robot's ``scene.xml``; for an arm loaded from a file (no scene of its own), the scene
+    made when it was loaded (``spec.scene``: its model with a light and the goal marker, see
+    :func:`jacobian_ik.models.mjcf.scene_model`), else that scene built from its file."""
     if robot.spec.package:
         return mujoco.MjModel.from_xml_path(str(robot.spec.xml_path(scene=True)))
-    spec = mujoco.MjSpec.from_file(str(robot.spec.xml_path()))
+    if robot.spec.scene is not None:  # built when the arm was loaded: the file is not read again
+        return copy.copy(robot.spec.scene)  # a copy: the renderer sets its offscreen size
+    from ..models.mjcf import scene_model as arm_scene
+
     reach = robot.spec.reach.workspace / 1.2 if robot.spec.reach is not None else 1.0
-    spec.worldbody.add_light(pos=[0.0, 0.0, 3.0 * reach], dir=[0.0, 0.0, -1.0])
-    goal = spec.worldbody.add_body(name="goal", mocap=True)
-    goal.add_geom(
-        type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.02 * reach, 0, 0], rgba=[0.9, 0.1, 0.1, 0.8],
-        contype=0, conaffinity=0,
-    )  # fmt: skip
-    return spec.compile()
+    return arm_scene(mujoco.MjSpec.from_file(str(robot.spec.xml_path())), reach)
 
 
 class ReachRenderer:

@@ -17,6 +17,7 @@ from .errors import InvalidInputError
 
 __all__ = [
     "MAX_ABS",
+    "MAX_LENGTH",
     "check_bool",
     "check_int",
     "check_positive",
@@ -29,6 +30,12 @@ __all__ = [
 #: far beyond any robot, and small enough that nothing downstream overflows (a joint sum, a
 #: squared error, a damping |e|^2 / 2 all stay finite). Larger values are rejected, not reduced.
 MAX_ABS = 1e9
+
+#: Bound on a length read from a robot model [m] (a body, joint or site position, a slide
+#: joint's range or reference): a thousand kilometres, far beyond any arm, so that a chain of
+#: such links keeps its task coordinates well within :data:`MAX_ABS`. A model with a longer
+#: one is refused at load.
+MAX_LENGTH = 1e6
 
 #: Array kinds accepted as real numbers: signed, unsigned integers and floats.
 _REAL_KINDS = "iuf"

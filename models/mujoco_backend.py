@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 from typing import Any
 
 import mujoco
 import numpy as np
 
+from .errors import InvalidInputError
 from .robot import Robot, RobotSpec
 
 __all__ = ["MujocoRobot"]
@@ -38,25 +40,44 @@ class MujocoRobot(Robot):
     so one ``MujocoRobot`` may be used by several threads at once. Pickling keeps the model and
     drops the per-thread data (it is made again on the next call). Batched inputs are evaluated
     one configuration at a time.
+
+    Args:
+        spec: The robot's spec.
+        model: An already compiled model (e.g. by a loader of another file format, see
+            :func:`jacobian_ik.models.mjcf.robot_from_model`); it is kept in ``spec.model``.
+            None: ``spec.model``, else the model compiled from ``spec.xml_path()``.
+
+    Raises:
+        InvalidInputError: ``model`` has no site ``spec.site`` or no joint of ``spec.joints``.
     """
 
     backend = "mujoco"
 
-    def __init__(self, spec: RobotSpec) -> None:
+    def __init__(self, spec: RobotSpec, model: mujoco.MjModel | None = None) -> None:
+        if model is None:
+            model = spec.model
+        elif spec.model is not model:
+            spec = dataclasses.replace(spec, model=model)
         super().__init__(spec)
-        self.model = mujoco.MjModel.from_xml_path(str(spec.xml_path()))
+        if model is None:
+            model = mujoco.MjModel.from_xml_path(str(spec.xml_path()))
+        self.model = model
         #: qpos / dof addresses of the moving joints: None when they are all of the model's
         #: (the built-in robots); an arm loaded from a file holds its other joints at ``qpos0``.
         self.qpos_adr: np.ndarray | None = None
         self.dof_adr: np.ndarray | None = None
         if spec.joints:
             ids = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in spec.joints]
+            if min(ids) < 0:
+                missing = [j for j, i in zip(spec.joints, ids) if i < 0]
+                raise InvalidInputError(f"`model` has no joint {', '.join(map(repr, missing))}")
             self.qpos_adr = np.array([int(self.model.jnt_qposadr[j]) for j in ids])
             self.dof_adr = np.array([int(self.model.jnt_dofadr[j]) for j in ids])
         else:
             assert self.model.nq == self.n, (self.model.nq, self.n)
         self.site_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, spec.site)
-        assert self.site_id >= 0, spec.site
+        if self.site_id < 0:
+            raise InvalidInputError(f"`model` has no site {spec.site!r} (`spec.site`)")
         self._pos_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "pos"]
         self._rot_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "rot"]
         self._rotvec_rows = [(i, r.axis) for i, r in enumerate(spec.task) if r.kind == "rotvec"]

@@ -16,13 +16,18 @@ __all__ = ["MAX_ABS", "Robot", "RobotSpec", "TaskRow", "rotation_error"]
 
 def rotation_error(q_goal: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Rotation vector ``(..., 3)`` of ``R(q_goal) R(q)^T`` for unit quaternions (w, x, y, z):
-    the axis times the angle in [0, pi] (the shorter way round; the sign of a quaternion does
-    not matter)."""
+    the axis times the angle in [0, pi] (the shorter way round).
+
+    The sign of either quaternion does not change the result, bit for bit: the relative
+    quaternion ``(w, v)`` is taken with ``w >= 0``, and at exactly 180 degrees (``w == 0``, where
+    both axes ``+v`` and ``-v`` are valid answers) with the first nonzero entry of ``v``
+    positive."""
     w1, v1 = q_goal[..., :1], q_goal[..., 1:]
     w2, v2 = q[..., :1], -q[..., 1:]  # the conjugate of q
     w = w1 * w2 - np.sum(v1 * v2, axis=-1, keepdims=True)
     v = w1 * v2 + w2 * v1 + np.cross(v1, v2)
-    v = np.where(w < 0, -v, v)
+    first = np.take_along_axis(v, np.argmax(v != 0, axis=-1)[..., None], axis=-1)
+    v = np.where((w < 0) | ((w == 0) & (first < 0)), -v, v)
     w = np.abs(w)
     s = np.linalg.norm(v, axis=-1, keepdims=True)
     angle = 2.0 * np.arctan2(s, w)

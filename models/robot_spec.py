@@ -21,6 +21,8 @@ import numpy as np
 from .errors import InvalidInputError
 
 if TYPE_CHECKING:
+    import mujoco
+
     from .robot import Robot
 
 __all__ = ["ReachDefaults", "RobotSpec", "SelectDefaults", "TaskRow"]
@@ -130,6 +132,11 @@ class RobotSpec:
         goal_grid: The paper's goal offsets for Tables 2-4 (eqs 22-24), or None.
         joints: The moving joints by name, for a robot loaded from an MJCF file whose model
             has others (held at ``qpos0``); empty: every joint of the model moves.
+        model: The compiled :class:`mujoco.MjModel` of a robot loaded from a file (the MuJoCo
+            kinematics and the envs use it; the file is not read again), or None: the model is
+            compiled from :meth:`xml_path`. Not compared; pickled with the spec.
+        scene: The render scene of a robot loaded from a file (its model with a light and the
+            goal marker, a mocap body ``goal``), or None: the envs build it from the file.
     """
 
     name: str
@@ -153,6 +160,8 @@ class RobotSpec:
     select: SelectDefaults | None = None
     goal_grid: GoalGrid | None = None
     joints: tuple[str, ...] = ()
+    model: mujoco.MjModel | None = field(default=None, compare=False, repr=False)
+    scene: mujoco.MjModel | None = field(default=None, compare=False, repr=False)
 
     @property
     def n(self) -> int:

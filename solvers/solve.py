@@ -157,6 +157,11 @@ def solve(
     Returns:
         A :class:`SolveResult`. An unreachable goal ends as ``stalled``, ``limit`` or
         ``max_iter``, never ``converged``; nothing returned is NaN or inf.
+
+    Raises:
+        InvalidInputError: an invalid argument, or a method of :data:`NEEDS_FULL_RANK` on a
+            robot with fewer joints than task rows (``n < m``, e.g. a 5-joint arm's pose): its
+            ``M = J J^T`` is singular at every configuration, so it could not take one step.
     """
     t_start = time.perf_counter()
     opts = _options(
@@ -176,6 +181,7 @@ def solve(
         seed=seed,
         engine=engine,
     )
+    _check_rank(robot, opts.method)
     q, xf, lead = _tasks(robot, q0, goal)
     compiled = _use_kernel(robot, opts, q.shape[0])
     limits = opts.joint_limits and bool(robot.limited.any())
@@ -190,6 +196,23 @@ def solve(
         first = attempt(q, xf, opts.patience, opts.limit_rtol())
         best = with_restarts(run, robot, opts, xf, first)
     return _result(robot, best, lead, time.perf_counter() - t_start)
+
+
+#: Methods whose ``B`` needs ``M = J J^T`` of full rank m: ``pinv`` (``M^-1``) and ``adjoint``
+#: (``adj(M)``, whose range is M's null space, which ``J^T`` maps to zero, when M has rank
+#: m - 1). With fewer joints than task rows they never take a step.
+NEEDS_FULL_RANK = ("pinv", "adjoint")
+
+
+def _check_rank(robot: Robot, method: str) -> None:
+    """InvalidInputError for a method of :data:`NEEDS_FULL_RANK` when ``n < m``."""
+    if method in NEEDS_FULL_RANK and robot.n < robot.m:
+        raise InvalidInputError(
+            f"`method` {method!r} needs M = J J^T invertible, but {robot.name!r} has "
+            f"{robot.n} joints for {robot.m} task rows (M has rank <= {robot.n} < {robot.m} "
+            "everywhere, so every task would end 'singular' or 'stalled' without moving); use "
+            "levenberg, lm, mlm, transpose, approx1 or approx2"
+        )
 
 
 def _use_kernel(robot: Robot, opts: SolveOptions, n_tasks: int) -> bool:
