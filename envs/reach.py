@@ -29,13 +29,22 @@ from .validation import (
     check_goal_pair,
     check_options,
     check_positive,
+    check_reachable,
     check_render,
     check_seed,
     check_task_options,
     real_array,
 )
 
-__all__ = ["CONTROLS", "ENGINES", "RESET_OPTIONS", "TOLERANCES", "ReachEnv", "resolve_tolerance"]
+__all__ = [
+    "CONTROLS",
+    "ENGINES",
+    "RESET_OPTIONS",
+    "TOLERANCES",
+    "ReachEnv",
+    "render_modes",
+    "resolve_tolerance",
+]
 
 #: Implementations of the step: ``auto`` uses the compiled one where it applies.
 ENGINES = ("auto", "numpy", "numba")
@@ -48,6 +57,15 @@ CONTROLS = ("joint", "task")
 
 #: ``tolerance`` presets: ``"ik"`` the IK-precision default, ``"rl"`` about one action's reach.
 TOLERANCES = ("ik", "rl")
+
+
+def render_modes() -> list[str]:
+    """The reach env's render modes on this machine: ``"rgb_array"`` always (headless with
+    ``MUJOCO_GL=egl``), ``"human"`` (the MuJoCo viewer) only where an X11 or Wayland display
+    exists, so that Gymnasium's ``check_env``, which makes the env in every listed mode, passes
+    headless."""
+    display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    return ["human", "rgb_array"] if display else ["rgb_array"]
 
 
 class ReachEnv(TrailRendering, gym.Env):
@@ -122,6 +140,13 @@ class ReachEnv(TrailRendering, gym.Env):
     RL agent learns the ``"rl"`` task in tens of thousands of steps; the ``"ik"`` one is the hard
     case.
 
+    ## Rendering
+
+    ``render_mode="rgb_array"`` (headless: ``MUJOCO_GL=egl``) or ``"human"`` (the MuJoCo viewer).
+    The class's ``metadata`` lists both; an instance's lists the modes this machine has
+    (:func:`render_modes`: ``"human"`` only with a display), and ``"human"`` without a display
+    is refused when the env is made.
+
     ## Version History
 
     * v0: Initial version: joint-step actions, the flat (or goal-conditioned Dict) observation
@@ -137,6 +162,14 @@ class ReachEnv(TrailRendering, gym.Env):
       Since issue 15 (opt-in options, the defaults unchanged, so still v0): ``control="task"``
       with ``controller`` and ``task_step``, the ``tolerance`` presets ``"ik"``/``"rl"``, and
       ``reward_type="log"``.
+      After 0.3.0 (error paths only, so still v0): a ``reset()`` that raises ends the episode
+      (``step()`` raises ``ResetNeeded`` until a reset succeeds; under ``gym.make`` the
+      TimeLimit had zeroed its counter, and the old episode ran past its limit); a
+      ``goal_distance`` beyond the robot's largest task distance is refused when the env is
+      made and a goal range no draw reaches raises InvalidInputError naming
+      ``goal_distance`` (was RuntimeError); ``render_mode="human"`` without a display is
+      refused when the env is made and the instance's ``metadata`` lists only the modes this
+      machine has.
 
     Args:
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`, or a
@@ -189,8 +222,7 @@ class ReachEnv(TrailRendering, gym.Env):
         self.controller = check_controller(controller)
         check_choice("backend", backend, BACKENDS)
         self.goal_conditioned = check_bool("goal_conditioned", goal_conditioned)
-        modes = tuple(self.metadata["render_modes"])
-        self.width, self.height = check_render(render_mode, width, height, modes)
+        self.width, self.height = self._check_render(render_mode, width, height)
         self.robot_name = robot.name if isinstance(robot, RobotSpec) else robot
         self.backend = backend
         self.robot = robot_of(robot, backend, pose=True)
@@ -212,6 +244,7 @@ class ReachEnv(TrailRendering, gym.Env):
         #: ``dx`` of a full task-space action ``(m,)`` (the default also in joint mode).
         self.task_step = _task_step(defaults, self.robot.m, task_step, self.control)
         self.layout = ObsLayout(self.robot, defaults.workspace)
+        check_reachable(self.goal_distance, self.robot, defaults.workspace)
         #: The compiled step, or None for the numpy path.
         self.kernel = self._make_kernel(engine)
         self.observation_space = self.layout.space(self.goal_conditioned)
@@ -225,8 +258,23 @@ class ReachEnv(TrailRendering, gym.Env):
         self.q = self.robot.home.copy()
         self.x = self.robot.fk(self.q)
         self.goal: np.ndarray | None = None
+        #: True from a successful reset() until a reset() raises.
+        self._started = False
         self.trail: deque[np.ndarray] = deque(maxlen=TRAIL_LENGTH)
         self._renderer: Any = None
+
+    def _check_render(self, render_mode: str | None, width: int, height: int) -> tuple[int, int]:
+        """Check the render arguments and set the instance's ``metadata`` to this machine's
+        render modes (:func:`render_modes`); the frame size ``(width, height)``."""
+        modes = render_modes()
+        # the instance's own metadata (the class's lists every mode the env implements)
+        self.metadata = {**type(self).metadata, "render_modes": modes}  # type: ignore[misc]
+        if render_mode == "human" and "human" not in modes:
+            raise InvalidInputError(
+                '`render_mode` "human" needs a display (DISPLAY or WAYLAND_DISPLAY); headless, '
+                'use render_mode="rgb_array" with MUJOCO_GL=egl'
+            )
+        return check_render(render_mode, width, height, tuple(modes))
 
     def _make_kernel(self, engine: str) -> StepKernel | None:
         """The compiled step where ``engine`` asks for it and it applies, else None."""
@@ -256,8 +304,12 @@ class ReachEnv(TrailRendering, gym.Env):
     ) -> tuple[Any, dict[str, Any]]:
         """Start an episode; ``options`` may hold ``q0`` (n,) and ``goal`` (m,) (no other key).
 
-        Everything is validated before the env changes: a raise leaves it as it was.
+        Everything is validated before the env changes: a raise leaves the robot, goal,
+        generator and trail as they were, but ends the episode: ``step()`` raises
+        ``ResetNeeded`` until a reset succeeds (a ``TimeLimit`` around the env has already
+        zeroed its step counter, so the old episode cannot go on).
         """
+        self._started = False  # until this reset succeeds
         seed = check_seed(seed)
         opts = check_options(options, RESET_OPTIONS)
         q0, goal = check_task_options(self.robot, self.layout.task_high, opts)
@@ -267,6 +319,7 @@ class ReachEnv(TrailRendering, gym.Env):
             super().reset(seed=seed)
             q, x, goal = self._draw_task(q0, goal)
         self.q, self.x, self.goal = q, x, goal
+        self._started = True
         self.trail.clear()
         self.trail.append(self.q.copy())
         obs = self._get_obs()
@@ -293,8 +346,10 @@ class ReachEnv(TrailRendering, gym.Env):
 
     def step(self, action: ArrayLike) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Apply ``dq = step_size * action``; return obs, reward, terminated, False, info."""
-        if self.goal is None:
-            raise gym.error.ResetNeeded("call reset() before step()")
+        if not self._started:
+            raise gym.error.ResetNeeded(
+                "call reset() before step() (and after a reset that raised)"
+            )
         if self.kernel is not None:
             return self._fast_step(action)
         a = check_action(action, (self.action_dim,))

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import seeding
 
-from ..models import Robot
+from ..models import InvalidInputError, Robot
 
 __all__ = [
     "GOAL_MODES",
@@ -84,7 +84,8 @@ def sample_goal(
     ``fk`` replaces ``robot.fk`` (the compiled kinematics of the env's fast path).
 
     Raises:
-        RuntimeError: no candidate in ``batch * max_batches`` draws (a range that is too narrow).
+        InvalidInputError: no candidate in ``batch * max_batches`` draws (a range that is too
+            narrow or too far for ``spread``), naming ``goal_distance`` and ``goal_spread``.
     """
     args = (distance, spread, batch, max_batches, fk)
     return sample_goals(robot, [rng], q0[None], x0[None], *args)[0]
@@ -128,7 +129,11 @@ def sample_goals(
         pending = pending[~found]
     if pending.size == 0:
         return goals
-    raise RuntimeError(f"no goal at a distance in {distance} found for {robot.name!r}")
+    raise InvalidInputError(
+        f"no goal at a task distance in `goal_distance` {distance} from the start found for "
+        f"{robot.name!r} in {batch * max_batches} draws within `goal_spread` {spread:g} of it "
+        "per joint; widen `goal_distance` or `goal_spread`"
+    )
 
 
 @contextmanager

@@ -43,6 +43,7 @@ from .validation import (
     check_nonnegative,
     check_options,
     check_positive,
+    check_reachable,
     check_render,
     check_seed,
     check_task_options,
@@ -102,6 +103,12 @@ class MethodSelectEnv(TrailRendering, gym.Env):
       and rewards differ from v0 in the last bits (and so may an episode's length where a step
       sits on a threshold). A lock that leaves a task row without free joints drops that row
       (it made B undefined before: no move). Same spaces, step rule and reward.
+      After 0.3.0 (error paths only, so still v1; ``MethodSelect-v0`` alike): a ``reset()``
+      that raises ends the episode (``step()`` raises ``ResetNeeded`` until a reset succeeds;
+      under ``gym.make`` the TimeLimit had zeroed its counter, and the old episode ran past
+      its limit); a ``goal_distance`` beyond the robot's largest task distance is refused when
+      the env is made and a goal range no draw reaches raises InvalidInputError naming
+      ``goal_distance`` (was RuntimeError).
     * v0: Initial version: the paper's methods as a ``Discrete`` action set, the task-space
       bounded step rule, the :class:`SelectLayout` observation and the progress-minus-cost reward.
       Since issue 11 (same behaviour for valid input, so still v0) these are rejected with an
@@ -178,6 +185,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         self.robot = robot_of(robot, backend)
         #: Bounds of goals passed as reset options (the reach env's observation bounds).
         self.task_high = task_bounds(self.robot, reach.workspace)
+        check_reachable(self.goal_distance, self.robot, reach.workspace)
         self.core = SelectCore(
             self.robot, methods, step_value, step_space, self.tolerance, alpha, engine=engine
         )
@@ -206,8 +214,12 @@ class MethodSelectEnv(TrailRendering, gym.Env):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode; ``options`` may hold ``q0`` (n,) and ``goal`` (m,) (no other key).
 
-        Everything is validated before the env changes: a raise leaves it as it was.
+        Everything is validated before the env changes: a raise leaves the task, generator and
+        trail as they were, but ends the episode: ``step()`` raises ``ResetNeeded`` until a
+        reset succeeds (a ``TimeLimit`` around the env has already zeroed its step counter, so
+        the old episode cannot go on).
         """
+        self._started = False  # until this reset succeeds
         seed = check_seed(seed)
         opts = check_options(options, RESET_OPTIONS)
         q0, goal = check_task_options(self.robot, self.task_high, opts)
@@ -239,7 +251,9 @@ class MethodSelectEnv(TrailRendering, gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply method ``methods[action]`` for one iteration."""
         if not self._started:
-            raise gym.error.ResetNeeded("call reset() before step()")
+            raise gym.error.ResetNeeded(
+                "call reset() before step() (and after a reset that raised)"
+            )
         a = check_index(action, self.core.k)
         facts = self.core.step(np.array([a]))
         if self.render_mode is not None:

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike
 from ..models import InvalidInputError, Robot, checks
 from ..models.checks import MAX_ABS, check_bool, check_int, check_positive, check_real
 from ..solvers import ALPHAS, METHODS
+from .layout import error_bounds
 from .sampling import wrap_task
 
 __all__ = [
@@ -48,6 +49,7 @@ __all__ = [
     "check_options",
     "check_positive",
     "check_q0",
+    "check_reachable",
     "check_real",
     "check_render",
     "check_seed",
@@ -150,6 +152,19 @@ def check_distance(value: Any) -> tuple[float, float]:
             f"`goal_distance` must satisfy 0 <= low < high <= {MAX_ABS:g}, got {value!r}"
         )
     return low, high
+
+
+def check_reachable(distance: tuple[float, float], robot: Robot, workspace: float) -> None:
+    """Refuse a ``goal_distance`` whose low end no goal can reach: beyond the largest task
+    distance of ``robot``, twice ``workspace`` on each position row and pi on each angular one
+    (:func:`jacobian_ik.envs.layout.error_bounds`, the bounds of the observed error)."""
+    largest = float(np.linalg.norm(error_bounds(robot, workspace)))
+    if distance[0] > largest:
+        raise InvalidInputError(
+            f"`goal_distance` {distance} is unreachable for {robot.name!r}: no goal lies farther "
+            f"than {largest:.4g} from the start (twice the workspace bound {workspace:g} on each "
+            f"position row, pi on each angular row); pass a low end below {largest:.4g}"
+        )
 
 
 def check_seed(seed: Any, name: str = "seed") -> int | None:

@@ -85,7 +85,10 @@ def _flat(obs: Any) -> np.ndarray:
 
 
 def _state(env: Any) -> bytes:
-    return pickle.dumps(vars(env))
+    # a reset that raises also ends the episode (its flag `_started`: tests/test_env_edges.py);
+    # compute_reward is a bound method of the env (it would pickle the flag too)
+    skip = ("_started", "compute_reward")
+    return pickle.dumps({key: v for key, v in vars(env).items() if key not in skip})
 
 
 def _q_inside(robot, q: np.ndarray) -> bool:

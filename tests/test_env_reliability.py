@@ -30,7 +30,10 @@ FREE_JOINT_ROBOTS = tuple(name for name in ROBOTS if not load(name).limited.all(
 
 def _state(env: object) -> bytes:
     """Everything the env holds (arrays, generators, trails, counters), as bytes."""
-    return pickle.dumps(vars(env))
+    # a reset that raises also ends the episode (its flag `_started`: tests/test_env_edges.py);
+    # compute_reward is a bound method of the env (it would pickle the flag too)
+    skip = ("_started", "compute_reward")
+    return pickle.dumps({key: v for key, v in vars(env).items() if key not in skip})
 
 
 def _raises_and_keeps(env: object, call, match: str | None = None) -> None:
@@ -73,17 +76,17 @@ def test_vector_reset_with_one_bad_row_changes_no_row(robot_name: str, engine: s
 
 @pytest.mark.parametrize("kind", ["single", "vector", "selector"])
 def test_reset_that_cannot_draw_a_goal_changes_nothing(kind: str):
-    """A goal range no candidate reaches raises RuntimeError and leaves env and generator as
-    they were (the seed is not applied)."""
-    far = (50.0, 60.0)  # planar3 reaches 6 m: no goal is 50 m away
+    """A goal range no candidate reaches raises InvalidInputError naming goal_distance and
+    leaves env and generator as they were (the seed is not applied)."""
+    far = {"goal_distance": (1.0, 2.0), "goal_spread": 1e-6}  # goals within 1e-6 rad of q0
     if kind == "vector":
-        env: object = ReachVectorEnv(2, robot="planar3", goal_distance=far)
+        env: object = ReachVectorEnv(2, robot="planar3", **far)
     elif kind == "single":
-        env = ReachEnv("planar3", goal_distance=far)
+        env = ReachEnv("planar3", **far)
     else:
-        env = MethodSelectEnv("planar3", goal_distance=far)
+        env = MethodSelectEnv("planar3", **far)
     before = _state(env)
-    with pytest.raises(RuntimeError, match="no goal"):
+    with pytest.raises(InvalidInputError, match=r"no goal.*`goal_distance`"):
         env.reset(seed=3)  # type: ignore[attr-defined]
     assert _state(env) == before
 
@@ -168,6 +171,7 @@ def test_complex_values_are_rejected(robot_name: str):
             env, lambda env=env, q0=q0: env.reset(options={"q0": q0}), "`q0`.*complex"
         )
         _raises_and_keeps(env, lambda env=env, g=goal: env.reset(options={"goal": g}), "`goal`")
+        env.reset(seed=1)  # type: ignore[attr-defined]  # (a reset that raised ended the episode)
         if name == "selector":
             _raises_and_keeps(env, lambda env=env: env.step(1 + 0j), "`action`")
             continue
