@@ -22,7 +22,6 @@ minimum over the rounds of each rate's ratio to the reference measured in the sa
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -33,6 +32,7 @@ import numpy as np
 
 import jacobian_ik.envs
 from jacobian_ik.envs import SELECT_IDS
+from jacobian_ik.models.atomic import atomic_write_json
 
 sys.path.insert(0, str(Path(__file__).parent))
 from load import competing
@@ -148,8 +148,7 @@ def main() -> None:
                 f" (min x{row['min_ratio']:.2f})"
             )
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump(result, f, indent=2)
+        atomic_write_json(args.json, result)
 
 
 if __name__ == "__main__":

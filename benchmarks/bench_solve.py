@@ -17,7 +17,6 @@ issue 14. ``--load 1`` runs one competing CPU-bound process (a busy loop) throug
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -31,6 +30,7 @@ import peers
 from load import competing
 
 from jacobian_ik.models import load
+from jacobian_ik.models.atomic import atomic_write_json
 from jacobian_ik.solvers import solve
 
 RESTARTS = 20
@@ -177,7 +177,7 @@ def main() -> None:
     for line in targets(quiet, loaded, None):
         print("  " + line)
     if args.json:
-        Path(args.json).write_text(json.dumps({"args": vars(args), **result}, indent=2))
+        atomic_write_json(args.json, {"args": vars(args), **result})
 
 
 if __name__ == "__main__":

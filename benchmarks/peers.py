@@ -72,6 +72,7 @@ from typing import Any
 import numpy as np
 
 from jacobian_ik.models import Robot, load, spec
+from jacobian_ik.models.atomic import atomic_write_text
 from jacobian_ik.solvers import solve
 
 TOL = 1e-6  #: position tolerance [m]
@@ -778,7 +779,7 @@ def main() -> None:
             "reproduce": repro,
         }
         text = json.dumps(_finite(doc), indent=2, allow_nan=False)
-        Path(args.json_path).write_text(text + "\n")
+        atomic_write_text(args.json_path, text + "\n")
         print(f"wrote {args.json_path}")
 
 

@@ -19,12 +19,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import shutil
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
+from jacobian_ik.models.atomic import atomic_copy, atomic_path, atomic_write_text
 from jacobian_ik.train.commands.train_reach import command_line
 from jacobian_ik.train.reach_grid import (
     GRID,
@@ -112,7 +112,8 @@ def figure(records: list[GridRecord], path: Path) -> None:
     axes[0].set_ylabel("validation success (50 goals unless noted)")
     axes[-1].legend(loc="lower right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
 
 
 def ship(records: list[GridRecord]) -> None:
@@ -129,7 +130,7 @@ def ship(records: list[GridRecord]) -> None:
         dest = ROOT / "train" / "models" / f"reach-{robot}"
         dest.mkdir(parents=True, exist_ok=True)
         copy_portable(Path(chosen.path) / "model.zip", dest / "model.zip")
-        shutil.copy(Path(chosen.path) / "vecnormalize.pkl", dest / "vecnormalize.pkl")
+        atomic_copy(Path(chosen.path) / "vecnormalize.pkl", dest / "vecnormalize.pkl")
         config = json.loads((Path(chosen.path) / "config.json").read_text())
         settings = ReachTrainConfig(**{k: v for k, v in config.items() if k in fields})
         # the output directory as the docs write it, not this machine's path
@@ -144,7 +145,7 @@ def ship(records: list[GridRecord]) -> None:
             "validation_success": chosen.validation_success,
             f"test_success_{TEST_EPISODES}_goals_from_seed_{TEST_SEED}": chosen.test_success,
         }
-        (dest / "config.json").write_text(json.dumps(config, indent=2) + "\n")
+        atomic_write_text(dest / "config.json", json.dumps(config, indent=2) + "\n")
         print(f"{robot}: shipped {chosen.run} (validation success {chosen.validation_success})")
 
 
@@ -164,7 +165,7 @@ def main() -> None:
         "grid": {k: [v[0], v[1], v[2]] for k, v in GRID.items()},
         "runs": [asdict(r) for r in records],
     }
-    (ROOT / "docs" / "reach_grid.json").write_text(json.dumps(doc, indent=2) + "\n")
+    atomic_write_text(ROOT / "docs" / "reach_grid.json", json.dumps(doc, indent=2) + "\n")
     print(table(records))
     for r in records:
         print(

@@ -16,9 +16,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import shutil
 from pathlib import Path
 
+from jacobian_ik.models.atomic import atomic_copy, atomic_write_text
 from jacobian_ik.train.commands.train import command_line
 from jacobian_ik.train.training import TrainConfig, copy_portable
 
@@ -66,11 +66,11 @@ def main() -> None:
         target.mkdir(parents=True, exist_ok=True)
         copy_portable(run / "model.zip", target / "model.zip")
         if (run / "distilled.json").is_file():
-            shutil.copy(run / "distilled.json", target / "distilled.json")
+            atomic_copy(run / "distilled.json", target / "distilled.json")
         elif (target / "distilled.json").is_file():
             (target / "distilled.json").unlink()
             print(f"{robot}: no distilled.json in {run}; the old one was removed")
-        (target / "config.json").write_text(json.dumps(config, indent=2) + "\n")
+        atomic_write_text(target / "config.json", json.dumps(config, indent=2) + "\n")
 
 
 if __name__ == "__main__":

@@ -19,7 +19,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from jacobian_ik.train.arguments import MAX_SEED, writable_dir, writable_file
+from jacobian_ik.train.arguments import (
+    MAX_EVAL_EPISODES,
+    MAX_N_ENVS,
+    MAX_SEED,
+    writable_dir,
+    writable_file,
+)
 from jacobian_ik.train.cli import build_parser, main
 from jacobian_ik.train.selector import shipped_model
 
@@ -287,9 +293,9 @@ INT_OPTIONS = [
     ("evaluate", "--seed", 0, MAX_SEED),
     ("reproduce", "--seed", 0, MAX_SEED),
     ("train", "--timesteps", 1, None),
-    ("train", "--n-envs", 1, None),
+    ("train", "--n-envs", 1, MAX_N_ENVS),
     ("train", "--eval-freq", 1, None),
-    ("train", "--eval-episodes", 1, None),
+    ("train", "--eval-episodes", 1, MAX_EVAL_EPISODES),
     ("train", "--seed", 0, MAX_SEED),
     ("evaluate-selector", "--episodes", 1, None),
     ("evaluate-selector", "--seed", 0, MAX_SEED),

@@ -7,40 +7,52 @@ the environment that a command runs before any work (it raises
 as a usage error). Nothing here writes: an output directory is only checked to be creatable; the
 command creates it when it writes.
 
-Output paths:
+Output paths (writability is tried, not only asked: a temporary file is created and removed,
+so ``/proc``, ``/sys`` or a read-only mount is refused here, not after the work):
 
-* a file (``--json``, ``--plot``) may exist (it is overwritten) or not; its directory must exist
-  and be writable (a missing directory is refused, not created);
+* a file (``--json``, ``--plot``) may exist (it is replaced atomically, see
+  :mod:`jacobian_ik.models.atomic`; it must then be a regular file, so ``/dev/full`` is refused)
+  or not; its directory must exist and be writable (a missing directory is refused, not created);
 * a directory (``--out``, ``--video``) may exist or not; a missing one is created with its parents
-  when the command writes, so the nearest existing ancestor must be a writable directory.
+  by :func:`prepare_dir`, which each command calls after its other checks and before any work,
+  so the nearest existing ancestor must be a writable directory.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib.util
 import math
 import os
 import sys
+import tempfile
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TypeVar
 
 from ..models import InvalidInputError
 
 __all__ = [
+    "MAX_EVAL_EPISODES",
+    "MAX_N_ENVS",
     "MAX_SEED",
+    "MAX_TASK_DIM",
+    "before_work",
+    "bounded_int",
     "check",
     "existing_file",
     "finite_float",
     "gl_problem",
+    "method_names",
     "model_file",
     "model_path",
     "nonnegative_int",
     "plot_file",
     "positive_float",
     "positive_int",
+    "prepare_dir",
     "require",
     "seed",
     "tolerance_arg",
@@ -50,6 +62,18 @@ __all__ = [
 
 #: The largest seed: NumPy's legacy ``np.random.seed`` (which SB3 calls) takes 0 .. 2**32 - 1.
 MAX_SEED = 2**32 - 1
+
+#: The largest task dimension m of an arm the package solves: a full pose (3 position and 3
+#: rotation rows, ``load(path, task="pose")``). ``methods --m`` takes 1 .. this (a test holds it
+#: to the registry and the MJCF pose task).
+MAX_TASK_DIM = 6
+
+#: The most parallel training envs of ``train`` and ``sweep`` (each PPO rollout holds
+#: 256 x n_envs steps in one process; 8 is the default).
+MAX_N_ENVS = 1024
+
+#: The most validation tasks of ``train`` and ``sweep`` (run at once, as one batch).
+MAX_EVAL_EPISODES = 1_000_000
 
 T = TypeVar("T")
 
@@ -75,6 +99,39 @@ def nonnegative_int(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
     return value
+
+
+def bounded_int(low: int, high: int) -> Callable[[str], int]:
+    """An argparse type: an integer in ``[low, high]``."""
+
+    def parse(text: str) -> int:
+        value = _int(text)
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be in {low} .. {high}, got {value}")
+        return value
+
+    parse.__name__ = f"int_{low}_{high}"
+    return parse
+
+
+def method_names(text: str) -> str:
+    """An action set: distinct names of :data:`jacobian_ik.solvers.METHODS`, comma-separated
+    (``transpose,mlm``); returned as given, without spaces."""
+    names = [name.strip() for name in text.split(",")]
+    if not all(names):
+        raise argparse.ArgumentTypeError(
+            f"expected method names separated by commas (e.g. transpose,mlm), got {text!r}"
+        )
+    from ..solvers import METHODS  # only now: importing the solvers is not free
+
+    unknown = [name for name in names if name not in METHODS]
+    if unknown:
+        raise argparse.ArgumentTypeError(
+            f"unknown method {unknown[0]!r}; known: {', '.join(METHODS)}"
+        )
+    if len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"a method is named twice in {text!r}")
+    return ",".join(names)
 
 
 def seed(text: str) -> int:
@@ -110,10 +167,21 @@ def tolerance_arg(text: str) -> str | float:
 
 
 def _check_writable_dir(directory: Path, what: str) -> None:
+    """``directory`` is a directory where a file can really be created (tried: a temporary
+    file is created and removed; ``os.access`` alone says yes to root under ``/proc``)."""
     if not directory.is_dir():
         raise argparse.ArgumentTypeError(f"{what} {str(directory)!r} is not a directory")
     if not os.access(directory, os.W_OK | os.X_OK):
         raise argparse.ArgumentTypeError(f"{what} {str(directory)!r} is not writable")
+    try:
+        fd, probe = tempfile.mkstemp(dir=directory, prefix=".jacobian-ik-probe-")
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(
+            f"{what} {str(directory)!r} is not writable (creating a file there: "
+            f"{exc.strerror or exc})"
+        ) from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 def _nonempty(text: str) -> Path:
@@ -127,6 +195,8 @@ def writable_file(text: str) -> str:
     path = _nonempty(text)
     if text.endswith(("/", os.sep)) or path.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r} is a directory, expected a file name")
+    if path.exists() and not path.is_file():
+        raise argparse.ArgumentTypeError(f"{text!r} exists and is not a regular file")
     if path.exists() and not os.access(path, os.W_OK):
         raise argparse.ArgumentTypeError(f"{text!r} is not writable")
     parent = path.parent
@@ -149,6 +219,36 @@ def writable_dir(text: str) -> str:
         ancestor = ancestor.parent
     _check_writable_dir(ancestor, f"{text!r} cannot be created:")
     return text
+
+
+def prepare_dir(option: str, text: str) -> Path:
+    """Create the output directory ``text`` of ``option`` (with its parents) and check a file can
+    be created in it; for a command to call after its other checks, before any work.
+
+    Raises:
+        InvalidInputError: naming ``option``, if the directory cannot be created or written.
+    """
+    path = Path(check(option, writable_dir, text))
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidInputError(
+            f"argument {option}: cannot create {text!r} ({exc.strerror or exc})"
+        ) from None
+    check(option, writable_dir, text)
+    return path
+
+
+@contextlib.contextmanager
+def before_work() -> Iterator[None]:
+    """The checks of a command before its work: a ``ValueError`` they raise (a library check of
+    an argument's value) is reported as a usage error (exit 2), as an ``InvalidInputError``."""
+    try:
+        yield
+    except InvalidInputError:
+        raise
+    except ValueError as exc:
+        raise InvalidInputError(str(exc)) from exc
 
 
 def plot_file(text: str) -> str:

@@ -19,8 +19,13 @@ from typing import NoReturn
 from ..models import BACKENDS, DEFAULT_ROBOT, ROBOTS
 from . import __version__
 from .arguments import (
+    MAX_EVAL_EPISODES,
+    MAX_N_ENVS,
+    MAX_TASK_DIM,
+    bounded_int,
     existing_file,
     finite_float,
+    method_names,
     model_file,
     model_path,
     nonnegative_int,
@@ -45,7 +50,8 @@ _EPILOG = (
     "Exit codes: 0 success, 2 usage error (a bad argument, refused before any work), "
     "1 runtime failure, 130 interrupted. Errors are one line on stderr; --debug shows the "
     "traceback. Output directories (--out, --video) are created if missing; an output file's "
-    "directory (--json, --plot) must exist."
+    "directory (--json, --plot) must exist. Every output file is written atomically (a "
+    "temporary file beside it, then renamed): a failed write leaves the previous file intact."
 )
 #: Top-level module of an optional dependency -> the extra that installs it.
 _EXTRAS = {
@@ -62,7 +68,7 @@ _EXTRAS = {
 #: The exit codes of :func:`main`.
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
-_FILE = "; overwritten if it exists; its directory must exist (it is not created)"
+_FILE = "; replaced atomically if it exists; its directory must exist (it is not created)"
 _DIR = "; created with its parents if missing"
 
 
@@ -133,6 +139,21 @@ def _add_robot_q(p: argparse.ArgumentParser) -> None:
         help="task coordinates, for a robot with several variants (a wrong name lists them); "
         "default: the robot's first",
     )
+    p.add_argument(
+        "--no-limits",
+        action="store_true",
+        help="accept joint values outside the robot's joint limits (refused by default)",
+    )
+
+
+def _rl_episode_steps() -> str:
+    """The RL episode length of every robot that has one (``ReachDefaults.rl_episode_steps``)."""
+    steps = {
+        name: spec.reach.rl_episode_steps
+        for name, spec in ROBOTS.items()
+        if spec.reach is not None and spec.reach.rl_episode_steps is not None
+    }
+    return ", ".join(f"{name} {value}" for name, value in steps.items())
 
 
 def _add_robot_option(p: argparse.ArgumentParser) -> None:
@@ -149,7 +170,12 @@ def _add_kinematics(sub) -> None:
     p = _add_parser(
         sub, "methods", help="list the Jacobian methods (solve()'s names, Table 1 cost)"
     )
-    p.add_argument("--m", type=positive_int, default=3, help="task dimension of the cost")
+    p.add_argument(
+        "--m",
+        type=bounded_int(1, MAX_TASK_DIM),
+        default=3,
+        help=f"task dimension of the cost, 1 .. {MAX_TASK_DIM} (a full pose)",
+    )
     p.set_defaults(func=_lazy("methods"))
     p = _add_parser(sub, "fk", help="forward kinematics at a configuration")
     _add_robot_q(p)
@@ -260,14 +286,20 @@ def _add_train(sub) -> None:
         metavar="DIR",
         help=f"model, config, logs (default runs/selector){_DIR}",
     )
-    p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs (>= 1)")
+    p.add_argument(
+        "--n-envs",
+        type=bounded_int(1, MAX_N_ENVS),
+        default=8,
+        help=f"parallel envs, 1 .. {MAX_N_ENVS}",
+    )
     _add_learning_rate(p)
     p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
     p.add_argument(
         "--eval-episodes",
-        type=positive_int,
+        type=bounded_int(1, MAX_EVAL_EPISODES),
         default=1000,
-        help="validation tasks (seed + 10 000 on; the snapshot solving most is kept)",
+        help=f"validation tasks, 1 .. {MAX_EVAL_EPISODES} (seed + 10 000 on; the snapshot "
+        "solving most is kept)",
     )
     p.add_argument(
         "--cost",
@@ -275,7 +307,12 @@ def _add_train(sub) -> None:
         choices=("iterations", "flops"),
         help="the reward's cost per decision",
     )
-    p.add_argument("--methods", default=None, help="action set, e.g. transpose,mlm (default)")
+    p.add_argument(
+        "--methods",
+        type=method_names,
+        default=None,
+        help="action set: distinct method names, e.g. transpose,mlm (default)",
+    )
     p.add_argument(
         "--step",
         type=positive_float,
@@ -331,8 +368,7 @@ def _add_train_reach(sub) -> None:
         "--episode-steps",
         type=positive_int,
         default=None,
-        help="episode length (default: the robot's RL preset: planar3 100, planar4 100, scara 50, "
-        "puma 50)",
+        help=f"episode length (default: the robot's RL preset: {_rl_episode_steps()})",
     )
     p.add_argument("--timesteps", type=positive_int, default=50_000, help="training steps")
     _add_seed(p, 0, "seed of the agent and the training goals")
@@ -426,20 +462,29 @@ def _add_sweep(sub) -> None:
         "--out", type=writable_dir, required=True, metavar="DIR", help=f"the sweep's output{_DIR}"
     )
     p.add_argument(
-        "--address", default=None, help="join this Ray cluster (default: start Ray here)"
+        "--address",
+        default=None,
+        help="join this Ray cluster: auto or host:port (checked to answer before any work; "
+        "default: start Ray here)",
     )
     p.add_argument(
         "--cpus-per-trial", type=positive_float, default=1.0, help="CPUs per trial (default 1)"
     )
     p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"), help="SB3 algorithm")
-    p.add_argument("--n-envs", type=positive_int, default=8, help="parallel envs per trial")
+    p.add_argument(
+        "--n-envs",
+        type=bounded_int(1, MAX_N_ENVS),
+        default=8,
+        help=f"parallel envs per trial, 1 .. {MAX_N_ENVS}",
+    )
     _add_learning_rate(p)
     p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
     p.add_argument(
         "--eval-episodes",
-        type=positive_int,
+        type=bounded_int(1, MAX_EVAL_EPISODES),
         default=1000,
-        help="each trial's own validation tasks (seed + 10 000 on; keeps the best snapshot)",
+        help=f"each trial's own validation tasks, 1 .. {MAX_EVAL_EPISODES} (seed + 10 000 on; "
+        "keeps the best snapshot)",
     )
     p.add_argument(
         "--validation-episodes",

@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from ..models.atomic import atomic_path, atomic_write_json
 from .reach_training import ReachTrainConfig, reach_env_kwargs, resolved_kwargs
 
 __all__ = [
@@ -46,6 +47,7 @@ __all__ = [
     "grid_runs",
     "run_reach_grid",
     "shipped_choice",
+    "validation_curve",
 ]
 
 #: First seed of the held-out test goals (goal ``i`` from ``TEST_SEED + i``).
@@ -100,7 +102,7 @@ def grid_runs(
     return runs
 
 
-def _curve(run: Path) -> tuple[list[int], list[float], float | None]:
+def validation_curve(run: Path) -> tuple[list[int], list[float], float | None]:
     """Validation success vs environment steps (SB3's ``evaluations.npz``) and the validation
     success of the kept checkpoint (the first evaluation with the best mean return, as
     ``EvalCallback`` keeps it)."""
@@ -125,9 +127,10 @@ def held_out_test(
     agent, config = load_reach_agent(run / "model.zip")
     kwargs = reach_env_kwargs(config)
     row, success = agent_episodes(config["robot"], agent, "agent", kwargs, episodes, seed)
-    np.save(run / "test_goals.npy", success)
+    with atomic_path(run / "test_goals.npy") as tmp:
+        np.save(tmp, success)
     doc = {"episodes": episodes, "seed": seed, **asdict(row)}
-    (run / "test.json").write_text(json.dumps(doc, indent=2) + "\n")
+    atomic_write_json(run / "test.json", doc)
     return doc
 
 
@@ -175,7 +178,7 @@ def _record(
     name: str, run: Path, config: ReachTrainConfig, status: str, error: str = ""
 ) -> GridRecord:
     """The record of a run from its files."""
-    steps, success, kept = _curve(run)
+    steps, success, kept = validation_curve(run)
     test_path = run / "test.json"
     test = json.loads(test_path.read_text()) if test_path.is_file() else {}
     saved = run / "config.json"
@@ -212,7 +215,7 @@ def run_reach_grid(
         for name, run, config in runs
     ]
     out.mkdir(parents=True, exist_ok=True)
-    (out / "grid.json").write_text(json.dumps([asdict(r) for r in records], indent=2) + "\n")
+    atomic_write_json(out / "grid.json", [asdict(r) for r in records])
     return records
 
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -34,12 +35,14 @@ from typing import Any
 import numpy as np
 
 from ..models import InvalidInputError
+from ..models.atomic import atomic_write_json
 from .training import TrainConfig
 
 __all__ = [
     "VALIDATION_SEED",
     "SweepRecord",
     "best_validation_score",
+    "check_address",
     "fit_grid",
     "run_sweep",
     "trial_dir",
@@ -181,8 +184,35 @@ def run_sweep(
         records.update(_fit(todo, out, address, cpus_per_trial))
     ordered = [records[robot, seed] for robot in robots for seed in range(seeds)]
     out.mkdir(parents=True, exist_ok=True)
-    (out / "sweep.json").write_text(json.dumps([asdict(r) for r in ordered], indent=2) + "\n")
+    atomic_write_json(out / "sweep.json", [asdict(r) for r in ordered])
     return ordered
+
+
+def check_address(address: str | None, timeout: float = 3.0) -> None:
+    """Check, before Ray starts, that a cluster answers at ``address`` (``host:port`` of its GCS,
+    as ``ray start --head`` prints it; ``ray://host:port`` for Ray Client): a TCP connection
+    within ``timeout`` seconds. ``None`` (start Ray here) and ``"auto"`` (Ray looks up the
+    cluster of this machine and says at once when there is none) are not tried.
+
+    Raises:
+        InvalidInputError: naming the address, if it is malformed or nothing answers there
+            (``ray.init`` would otherwise retry for minutes).
+    """
+    if address is None or address == "auto":
+        return
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    host = host.strip("[]")
+    if not (sep and host and port.isdigit() and 0 < int(port) < 65536):
+        raise InvalidInputError(
+            f"`address` must be auto or host:port (e.g. 127.0.0.1:6379), got {address!r}"
+        )
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as exc:
+        raise InvalidInputError(
+            f"no Ray cluster answers at {address!r} ({exc.strerror or exc}); start one with "
+            "`ray start --head`, or leave the address out to start Ray on this machine"
+        ) from None
 
 
 def fit_grid(
@@ -201,6 +231,7 @@ def fit_grid(
     from ray import tune
 
     if not ray.is_initialized():
+        check_address(address)
         if address is None:
             os.environ.setdefault("RAY_worker_niceness", "0")
         ray.init(address=address, include_dashboard=False, log_to_driver=False)

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
-__all__ = ["format_table", "is_numeric"]
+from ..models.atomic import atomic_path
+
+__all__ = ["format_table", "is_numeric", "save_figure"]
 
 
 def is_numeric(cell: object) -> bool:
@@ -48,5 +51,6 @@ def save_figure(fig: Any, axes: Any, title: str, path: str, dpi: int) -> None:
         ax.tick_params(axis="x", rotation=45)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
+    with atomic_path(path) as tmp:  # the format from the suffix as given (none: PNG)
+        fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".").lower() or "png")
     plt.close(fig)

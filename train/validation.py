@@ -24,6 +24,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from ..envs import SELECT_DEFAULTS, MethodSelectEnv
+from ..models.atomic import atomic_path
 from .selector import held_out_tasks, rollout
 
 __all__ = ["RULE", "SelectionCallback"]
@@ -106,14 +107,16 @@ class SelectionCallback(BaseCallback):
         self.logger.record("eval/success", success)
         self.logger.record("eval/mean_iterations", mean_it)
         self._out.mkdir(parents=True, exist_ok=True)
-        np.savez(
-            self._out / "evaluations.npz",
-            timesteps=np.array(self.history["timesteps"], dtype=np.int64),
-            success=np.array(self.history["success"]),
-            mean_iterations=np.array(self.history["mean_iterations"]),
-        )
+        with atomic_path(self._out / "evaluations.npz") as tmp:
+            np.savez(
+                tmp,
+                timesteps=np.array(self.history["timesteps"], dtype=np.int64),
+                success=np.array(self.history["success"]),
+                mean_iterations=np.array(self.history["mean_iterations"]),
+            )
         latest = len(self.history["success"]) - 1
         if self.best_index < 0 or self._key(latest) > self._key(self.best_index):
             self.best_index = latest
-            self.model.save(str(self._out / "best_model.zip"))
+            with atomic_path(self._out / "best_model.zip") as tmp:
+                self.model.save(str(tmp))
         return success, mean_it

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ...models.atomic import atomic_path
+
 __all__ = ["write_figures"]
 
 HIST_BINS = 18  # K of section 2.1: 10-degree bins over [0, 180]
@@ -105,7 +107,8 @@ def write_figures(out: Path, angles: dict[str, np.ndarray], paths: dict) -> list
         _histograms(np.atleast_1d(axes), angles, labels)
         fig.suptitle(title)
         fig.tight_layout()
-        fig.savefig(out / fname, dpi=110)
+        with atomic_path(out / fname) as tmp:
+            fig.savefig(tmp, dpi=110)
         plt.close(fig)
         written.append(out / fname)
 
@@ -119,7 +122,8 @@ def write_figures(out: Path, angles: dict[str, np.ndarray], paths: dict) -> list
             ax.legend(fontsize=8)
     fig.suptitle("Fig. 4: task-space trajectories (black dot: start)")
     fig.tight_layout()
-    fig.savefig(out / "fig4.png", dpi=110)
+    with atomic_path(out / "fig4.png") as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     written.append(out / "fig4.png")
     return written

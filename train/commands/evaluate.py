@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
+import tempfile
 import warnings
 from dataclasses import asdict
 from pathlib import Path
@@ -15,7 +15,8 @@ from ...envs.defaults import reach_defaults
 from ...envs.evaluate import POLICIES, EvalRow, evaluate
 from ...envs.reach import resolve_tolerance
 from ...models import InvalidInputError, RobotSpec, load
-from ..arguments import gl_problem, require
+from ...models.atomic import atomic_write_json
+from ..arguments import before_work, gl_problem, prepare_dir, require
 from ..progress import progress_bar
 from ..tables import format_table, save_figure
 
@@ -78,26 +79,38 @@ def _check_video(robot: str, backend: str) -> None:
 
 
 def _videos(robot: str, backend: str, seed: int, directory: str) -> None:
-    import gymnasium as gym
-    from gymnasium.wrappers import RecordVideo
-
+    """One video per policy, each recorded into a temporary directory inside ``directory`` and
+    then renamed into it (atomic, as every output: a failed recording leaves the old file)."""
     bar = progress_bar(len(POLICIES), "videos", unit="video")
     for method, alpha in POLICIES:
-        env = gym.make(ENV_IDS[robot], backend=backend, render_mode="rgb_array")
-        label = method if alpha is None else f"{method}-{alpha}"
-        with warnings.catch_warnings():  # every method writes into DIR: not an overwrite
-            warnings.filterwarnings("ignore", message=".*Overwriting existing videos")
-            env = RecordVideo(env, directory, name_prefix=f"{robot}-{label}", disable_logger=True)
-        policy = JacobianPolicy(env, method, alpha=alpha)
-        obs, _ = env.reset(seed=seed)
-        done = False
-        while not done:
-            obs, _, term, trunc, _ = env.step(policy.predict(obs)[0])
-            done = term or trunc
-        env.close()
+        with tempfile.TemporaryDirectory(dir=directory, prefix=".videos-") as tmp:
+            _record(robot, backend, seed, method, alpha, tmp)
+            for video in sorted(Path(tmp).iterdir()):
+                os.replace(video, Path(directory) / video.name)
         bar.update()
     bar.close()
     print(f"videos written to {directory}")
+
+
+def _record(
+    robot: str, backend: str, seed: int, method: str, alpha: str | None, directory: str
+) -> None:
+    """One episode of a scripted policy, recorded by Gymnasium's RecordVideo into ``directory``."""
+    import gymnasium as gym
+    from gymnasium.wrappers import RecordVideo
+
+    env = gym.make(ENV_IDS[robot], backend=backend, render_mode="rgb_array")
+    label = method if alpha is None else f"{method}-{alpha}"
+    with warnings.catch_warnings():  # the (new, empty) temporary directory exists already
+        warnings.filterwarnings("ignore", message=".*Overwriting existing videos")
+        env = RecordVideo(env, directory, name_prefix=f"{robot}-{label}", disable_logger=True)
+    policy = JacobianPolicy(env, method, alpha=alpha)
+    obs, _ = env.reset(seed=seed)
+    done = False
+    while not done:
+        obs, _, term, trunc, _ = env.step(policy.predict(obs)[0])
+        done = term or trunc
+    env.close()
 
 
 def _agent(args: argparse.Namespace) -> tuple[Any, dict[str, Any]] | None:
@@ -133,10 +146,13 @@ def _robot(args: argparse.Namespace) -> tuple[str | RobotSpec, str, str]:
 
 def run(args: argparse.Namespace) -> int:
     """The ``evaluate`` subcommand: table, optional JSON, plot and videos. Returns 0."""
-    robot, backend, name = _robot(args)
-    if args.video:
-        _check_video(args.robot, args.backend)
-    agent = _agent(args)
+    with before_work():
+        robot, backend, name = _robot(args)
+        if args.video:
+            _check_video(args.robot, args.backend)
+        agent = _agent(args)
+        if args.video:
+            prepare_dir("--video", args.video)
     d = reach_defaults(robot)
     settings: dict[str, Any] = {}
     if agent is not None:
@@ -185,7 +201,7 @@ def run(args: argparse.Namespace) -> int:
             "agent": None if agent is None else agent[1],
             "rows": [asdict(r) for r in rows],
         }
-        Path(args.json_path).write_text(json.dumps(payload, indent=2))
+        atomic_write_json(args.json_path, payload)  # NaN (nothing solved) as null
     if args.plot:
         _plot(rows, args.plot, title)
     if args.video:

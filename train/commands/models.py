@@ -54,8 +54,33 @@ def _robot_and_q(args: argparse.Namespace) -> tuple[Robot, np.ndarray]:
     q = np.array(args.q, dtype=float)
     if q.shape != (robot.n,):
         raise InvalidInputError(f"{args.robot} has {robot.n} joints, got {q.size} values")
+    if not getattr(args, "no_limits", False):
+        _check_limits(robot, q)
     q = np.where(robot.revolute, np.deg2rad(q), q)
     return robot, q
+
+
+def _check_limits(robot: Robot, q: np.ndarray) -> None:
+    """Refuse a joint value (degrees or metres, as typed) outside its joint's limits, naming the
+    joint and its range (``--no-limits`` skips this)."""
+    for j in range(robot.n):
+        if not robot.limited[j]:
+            continue
+        lo, hi = robot.lower[j], robot.upper[j]
+        if robot.revolute[j]:
+            lo, hi = np.rad2deg([lo, hi])
+        # the limits as printed (rounded to 1e-9 of their unit) are accepted
+        if not lo - 1e-9 * max(1.0, abs(lo)) <= q[j] <= hi + 1e-9 * max(1.0, abs(hi)):
+            unit = "deg" if robot.revolute[j] else "m"
+            raise InvalidInputError(
+                f"joint {j + 1} ({_joint_name(robot, j)}) = {q[j]:g} {unit} is outside its "
+                f"limits [{lo:g}, {hi:g}] {unit}; --no-limits evaluates it anyway"
+            )
+
+
+def _joint_name(robot: Robot, j: int) -> str:
+    joints = robot.spec.joints
+    return joints[j] if j < len(joints) else f"q{j + 1}"
 
 
 def _task_value_rows(robot: Robot, x: np.ndarray) -> list[list[str]]:

@@ -8,15 +8,15 @@ computed angles and trajectories to :func:`jacobian_ik.solvers.paper.figures.wri
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from concurrent.futures import Future, ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
+from ...models.atomic import atomic_write_json
 from ...solvers.paper import reproduce as paper
 from ...solvers.paper.paper_data import TABLE1, TABLE6, TABLES_234
-from ..arguments import check, require, writable_dir
+from ..arguments import prepare_dir, require
 from ..cli import REPRODUCE_OUT
 from ..progress import progress_bar
 from ..tables import format_table
@@ -192,7 +192,7 @@ def _figures_dir(args: argparse.Namespace) -> Path | None:
     if args.no_figures:
         return None
     require("matplotlib", "the figures (use --no-figures to skip them)", "plot")
-    return Path(check("--out", writable_dir, args.out or REPRODUCE_OUT))
+    return prepare_dir("--out", args.out or REPRODUCE_OUT)
 
 
 def _compute_all(
@@ -232,7 +232,7 @@ def run(args: argparse.Namespace) -> int:
     result["seconds"] = time.perf_counter() - t_start
     result["readings"] = paper.default_readings()
     if args.json_path:
-        Path(args.json_path).write_text(json.dumps(result, indent=2, default=float))
+        atomic_write_json(args.json_path, result, default=float)
         print(f"wrote {args.json_path}")
     print(f"\nreproduce took {result['seconds']:.1f} s")
     return 0

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import json
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 from ...envs import SELECT_DEFAULTS
 from ...models import InvalidInputError, JacobianIKError
+from ...models.atomic import atomic_write_json
+from ..arguments import before_work
 from ..selector import COMPARED, SelectorRow, evaluate_selector, load_model, shipped_model
 from ..tables import format_table, save_figure
 
@@ -161,7 +162,8 @@ def selected_models(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any]
 
 def run(args: argparse.Namespace) -> int:
     """The ``evaluate-selector`` subcommand. Returns 0."""
-    models, config, paths = selected_models(args)
+    with before_work():
+        models, config, paths = selected_models(args)
     env_kwargs = config.get("env_kwargs", {})
     rows = evaluate_selector(
         args.robot,
@@ -193,7 +195,7 @@ def run(args: argparse.Namespace) -> int:
             "config": config,
             "rows": [asdict(r) for r in rows],
         }
-        Path(args.json_path).write_text(json.dumps(payload, indent=2))
+        atomic_write_json(args.json_path, payload)
     if args.plot:
         _plot(rows, args.plot, title)
     return 0

@@ -6,9 +6,10 @@ import argparse
 import json
 from typing import Any
 
-from ...models import ROBOTS
+from ...models import ROBOTS, InvalidInputError
+from ..arguments import before_work, prepare_dir, require
 from ..selector import shipped_model
-from ..sweep import SweepRecord, run_sweep
+from ..sweep import SweepRecord, check_address, run_sweep
 from ..tables import format_table
 from ..training import TrainConfig
 
@@ -55,15 +56,22 @@ def sweep_table(records: list[SweepRecord]) -> str:
 def run(args: argparse.Namespace) -> int:
     """The ``sweep`` subcommand. Returns 0, or 1 if a trial failed (all are recorded)."""
     robots: list[str] = list(dict.fromkeys(args.robot or ROBOTS))
-    template = TrainConfig(
-        robot=robots[0],
-        algo=args.algo,
-        n_envs=int(args.n_envs),
-        eval_freq=int(args.eval_freq),
-        eval_episodes=int(args.eval_episodes),
-    )
-    if args.learning_rate is not None:
-        template.algo_kwargs["learning_rate"] = float(args.learning_rate)
+    require("ray", "sweep", "sweep")
+    with before_work():
+        template = TrainConfig(
+            robot=robots[0],
+            algo=args.algo,
+            n_envs=int(args.n_envs),
+            eval_freq=int(args.eval_freq),
+            eval_episodes=int(args.eval_episodes),
+        )
+        if args.learning_rate is not None:
+            template.algo_kwargs["learning_rate"] = float(args.learning_rate)
+        try:
+            check_address(args.address)
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"argument --address: {exc}") from None
+        prepare_dir("--out", args.out)
     kwargs: dict[str, Any] = {"address": args.address, "cpus_per_trial": args.cpus_per_trial}
     kwargs["validation_episodes"] = int(args.validation_episodes)
     budgets = _budgets(robots, args.timesteps)

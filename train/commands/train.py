@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from ..arguments import before_work, prepare_dir
 from ..training import TrainConfig, algo_kwargs, train
 
 __all__ = ["command_line", "config_from_args", "run"]
@@ -44,7 +45,7 @@ def _env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     env_kwargs: dict[str, Any] = {}
     if args.cost != "iterations":
         env_kwargs["cost"] = args.cost
-    if args.methods:
+    if args.methods is not None:  # checked by arguments.method_names: never empty
         env_kwargs["methods"] = list(args.methods.split(","))
     if args.step is not None:
         env_kwargs["step"] = args.step
@@ -78,14 +79,29 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
     return config
 
 
+def kept_line(validation: dict[str, Any] | None) -> str:
+    """The kept snapshot's validation result as ``train`` prints it (``config.validation``)."""
+    if not validation or validation.get("success") is None:
+        return "no validation ran: model.zip is the final policy"
+    return (
+        f"kept the snapshot of step {validation['kept_timesteps']}: validation success "
+        f"{100 * validation['success']:.1f} %, mean iterations "
+        f"{validation['mean_iterations']:.1f} on {validation['episodes']} tasks from seed "
+        f"{validation['first_seed']}"
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     """The ``train`` subcommand. Returns 0."""
-    config = config_from_args(args)
-    _check_env(config.robot, config.env_kwargs)
+    with before_work():
+        config = config_from_args(args)
+        _check_env(config.robot, config.env_kwargs)
+        prepare_dir("--out", args.out)
     config.command = command_line(config, args.out)
     path = train(config, args.out, progress_bar=not args.no_progress)
     print(
         f"trained {config.algo} on {config.robot} for {config.timesteps} steps in "
         f"{config.seconds:.0f} s; model: {path}"
     )
+    print(kept_line(config.validation))
     return 0

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
+from ..arguments import before_work, prepare_dir
 from ..reach_training import ReachTrainConfig, episode_steps, train_reach, uses_her
 
 __all__ = ["command_line", "run"]
@@ -38,7 +40,36 @@ def run(args: argparse.Namespace) -> int:
     from ...envs import ENV_IDS
     from ..reach_training import reach_env_kwargs
 
-    config = ReachTrainConfig(
+    with before_work():
+        config = _config(args)
+        gym.make(ENV_IDS[config.robot], **reach_env_kwargs(config)).close()  # the options
+        prepare_dir("--out", args.out)
+    config.command = command_line(config, args.out)
+    path = train_reach(config, args.out, progress_bar=not args.no_progress)
+    print(
+        f"trained {config.algo} on {config.robot} ({config.control} control, tolerance "
+        f"{config.tolerance}) for {config.timesteps} steps in {config.seconds:.0f} s; model: {path}"
+    )
+    print(kept_line(Path(args.out)))
+    return 0
+
+
+def kept_line(out: Path) -> str:
+    """The kept snapshot's validation success (SB3's ``evaluations.npz`` in ``out``)."""
+    from ..reach_grid import validation_curve
+
+    steps, _, kept = validation_curve(out)
+    if kept is None:
+        return "no validation ran: model.zip is the final policy"
+    return (
+        f"kept the snapshot with the best mean validation return: validation success "
+        f"{100 * kept:.1f} % (evaluated {len(steps)} times)"
+    )
+
+
+def _config(args: argparse.Namespace) -> ReachTrainConfig:
+    """The training run of these arguments."""
+    return ReachTrainConfig(
         robot=args.robot,
         algo=args.algo,
         her=args.her,
@@ -52,11 +83,3 @@ def run(args: argparse.Namespace) -> int:
         eval_freq=int(args.eval_freq),
         eval_episodes=int(args.eval_episodes),
     )
-    gym.make(ENV_IDS[config.robot], **reach_env_kwargs(config)).close()  # options, before work
-    config.command = command_line(config, args.out)
-    path = train_reach(config, args.out, progress_bar=not args.no_progress)
-    print(
-        f"trained {config.algo} on {config.robot} ({config.control} control, tolerance "
-        f"{config.tolerance}) for {config.timesteps} steps in {config.seconds:.0f} s; model: {path}"
-    )
-    return 0
