@@ -49,25 +49,24 @@ def test_the_agent_applies_the_saved_observation_normalizer(tmp_path):
     """train-reach normalises observations (VecNormalize) and saves the statistics beside the
     model; the loaded agent acts on raw observations exactly as the model on normalised ones.
     Without the statistics the model is refused (it would act on the wrong inputs)."""
-    import pickle
-
     from jacobian_ik.models import InvalidInputError
-    from jacobian_ik.train.reach_training import load_reach_agent
+    from jacobian_ik.train.reach_training import load_normalizer, load_reach_agent
 
     out = tmp_path / "run"
     args = ["train-reach", "--robot", "scara", "--timesteps", "400", "--eval-freq", "200"]
     assert main([*args, "--eval-episodes", "2", "--out", str(out), "--no-progress"]) == 0
     agent, config = load_reach_agent(out / "model.zip")
     assert config["normalize"] and config["max_episode_steps"] == DEFAULTS["scara"].rl_episode_steps
-    with (out / "vecnormalize.pkl").open("rb") as f:
-        stats = pickle.load(f)
-    obs = gym.make(ENV_IDS["scara"], **reach_env_kwargs(config)).reset(seed=5)[0]
+    env = gym.make(ENV_IDS["scara"], **reach_env_kwargs(config))
+    stats = load_normalizer(out / "vecnormalize.json", env)  # JSON, no pickle
+    obs = env.reset(seed=5)[0]
     by_hand = (obs - stats.obs_rms.mean) / np.sqrt(stats.obs_rms.var + stats.epsilon)
     expected = agent.model.predict(np.clip(by_hand, -10, 10), deterministic=True)[0]
     assert np.allclose(agent.predict(obs)[0], expected)
     assert not np.allclose(stats.obs_rms.mean, 0.0)  # statistics were gathered
-    (out / "vecnormalize.pkl").unlink()
-    with pytest.raises(InvalidInputError, match=r"vecnormalize\.pkl"):
+    assert not (out / "vecnormalize.pkl").exists()
+    (out / "vecnormalize.json").unlink()
+    with pytest.raises(InvalidInputError, match=r"vecnormalize\.json"):
         load_reach_agent(out / "model.zip")
 
 

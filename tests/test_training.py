@@ -102,6 +102,7 @@ def test_learning_rate_per_robot_and_the_command_repeats_the_run() -> None:
 def test_copy_portable_drops_the_log_path_and_keeps_the_weights(tmp_path) -> None:
     """A model copied for shipping loads with the same weights and no log directory of the
     training machine (SB3 saves ``tensorboard_log`` as an absolute path)."""
+    import shutil
     import zipfile
 
     from jacobian_ik.train.training import copy_portable
@@ -109,6 +110,7 @@ def test_copy_portable_drops_the_log_path_and_keeps_the_weights(tmp_path) -> Non
     _train(tmp_path, "run", seed=1)
     src, dst = tmp_path / "run" / "model.zip", tmp_path / "shipped.zip"
     copy_portable(src, dst)
+    shutil.copy(src.with_name("config.json"), dst.with_name("config.json"))  # load_model needs it
     with zipfile.ZipFile(src) as z:
         assert str(tmp_path) in z.read("data").decode()  # the copy has something to remove
     with zipfile.ZipFile(dst) as z:

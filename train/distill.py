@@ -35,11 +35,13 @@ import numpy as np
 
 from ..envs import MethodSelectEnv, SelectLayout
 from ..models import InvalidInputError
+from ..models.atomic import atomic_write_text
 
 __all__ = [
     "DISTILL_SEED",
     "FEATURE_OPS",
     "FILE_NAME",
+    "FINGERPRINT",
     "DistilledGate",
     "collect",
     "decision_budget",
@@ -48,6 +50,7 @@ __all__ = [
     "feature_names",
     "feature_ops",
     "load_distilled",
+    "model_fingerprint",
     "save_distilled",
 ]
 
@@ -110,6 +113,9 @@ class DistilledGate:
     names: tuple[str, ...]
     ops: int
 
+    def __post_init__(self) -> None:
+        _check_tree(self)
+
     def predict(self, obs: Any, deterministic: bool = True) -> tuple[np.ndarray, None]:
         """Actions of a batch of observations ``(N, size)`` (or one ``(size,)``), as SB3."""
         x = np.asarray(obs, dtype=np.float32)
@@ -155,18 +161,137 @@ class DistilledGate:
         }
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> DistilledGate:
+    def from_json(cls, data: Any, where: str = "distilled gate") -> DistilledGate:
+        """The gate of :meth:`to_json`'s output, checked against the file format (types, equal
+        lengths, index ranges, one tree, finite thresholds, the size bounds); anything else is
+        an InvalidInputError starting with ``where`` and naming the field."""
+        bad = f"{where}: not a distilled gate"
+        if not isinstance(data, dict) or data.get("kind") != "decision_tree":
+            raise InvalidInputError(f'{bad} (an object with "kind": "decision_tree")')
+        names = data.get("names")
+        if not isinstance(names, list) or not 0 < len(names) <= MAX_FEATURES:
+            raise InvalidInputError(f"{bad}: `names` must be a list of 1 to {MAX_FEATURES} names")
+        if not all(isinstance(name, str) for name in names):
+            raise InvalidInputError(f"{bad}: `names` must be strings")
+        arrays = {
+            key: _int_array(data, key, bad, low, high)
+            for key, low, high in (
+                ("feature", -1, len(names) - 1),
+                ("left", -1, MAX_NODES - 1),
+                ("right", -1, MAX_NODES - 1),
+                ("action", 0, MAX_ACTION),
+            )
+        }
+        ops = data.get("ops")
+        if isinstance(ops, bool) or not isinstance(ops, int) or not 0 <= ops <= MAX_OPS:
+            raise InvalidInputError(f"{bad}: `ops` must be an integer in [0, {MAX_OPS}]")
         try:
-            arrays = {k: np.asarray(data[k], dtype=np.int64) for k in ("feature", "left", "right")}
             return cls(
-                threshold=np.asarray(data["threshold"], dtype=np.float32),
-                action=np.asarray(data["action"], dtype=np.int64),
-                names=tuple(data["names"]),
-                ops=int(data["ops"]),
+                threshold=_float_array(data, "threshold", bad),
+                names=tuple(names),
+                ops=ops,
                 **arrays,
             )
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InvalidInputError(f"not a distilled gate ({exc})") from exc
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"{bad}: {exc}") from None
+
+    def check_env(self, env: MethodSelectEnv, where: str = "distilled gate") -> None:
+        """Raise InvalidInputError unless the gate was made for ``env``: its feature names are
+        the env's observation indices, its actions the env's methods and its ``ops`` the cost
+        :func:`feature_ops` gives its tree."""
+        names = feature_names(env.core.layout, env.methods)
+        if self.names != names:
+            raise InvalidInputError(
+                f"{where}: its features are not the observation of this selector env "
+                f"({len(self.names)} names, the env has {len(names)})"
+            )
+        leaves = self.feature < 0
+        if np.any(self.action[leaves] >= len(env.methods)):
+            raise InvalidInputError(f"{where}: an action beyond the env's {len(env.methods)}")
+        ops = _path_ops(
+            self.feature, self.left, self.right, feature_ops(env.core.layout, env.robot.n)
+        )
+        if ops != self.ops:
+            raise InvalidInputError(f"{where}: `ops` is {self.ops}, its tree costs {ops}")
+
+
+#: Bounds of a distilled gate's file (the gates ``distill`` makes have at most 31 nodes and
+#: depth 4): nodes, depth, feature names, an action index, ``ops``, the file's bytes.
+MAX_NODES = 4096
+MAX_DEPTH = 64
+MAX_FEATURES = 4096
+MAX_ACTION = 255
+MAX_OPS = 10**6
+MAX_FILE_BYTES = 4 << 20
+
+
+def _int_array(data: dict[str, Any], key: str, bad: str, low: int, high: int) -> np.ndarray:
+    """``data[key]``, a list of at most :data:`MAX_NODES` integers in ``[low, high]``."""
+    value = data.get(key)
+    if not isinstance(value, list) or not 0 < len(value) <= MAX_NODES:
+        raise InvalidInputError(f"{bad}: `{key}` must be a list of 1 to {MAX_NODES} integers")
+    for i, v in enumerate(value):
+        if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
+            raise InvalidInputError(f"{bad}: `{key}[{i}]` must be an integer in [{low}, {high}]")
+    return np.asarray(value, dtype=np.int64)
+
+
+def _float_array(data: dict[str, Any], key: str, bad: str) -> np.ndarray:
+    """``data[key]``, a list of at most :data:`MAX_NODES` finite float32 numbers."""
+    value = data.get(key)
+    if not isinstance(value, list) or not 0 < len(value) <= MAX_NODES:
+        raise InvalidInputError(f"{bad}: `{key}` must be a list of 1 to {MAX_NODES} numbers")
+    for i, v in enumerate(value):
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise InvalidInputError(f"{bad}: `{key}[{i}]` must be a number, got {v!r}")
+        if not abs(v) <= float(np.finfo(np.float32).max):  # also NaN, inf, 10**400
+            raise InvalidInputError(f"{bad}: `{key}[{i}]` must be a finite float32, got {v!r}")
+    return np.asarray(value, dtype=np.float32)
+
+
+def _check_tree(gate: DistilledGate) -> None:
+    """Raise InvalidInputError unless ``gate``'s arrays are one tree (see
+    :meth:`DistilledGate.from_json`): equal lengths, leaves ``feature == left == right ==
+    -1``, children in range, every node reached exactly once from node 0, depth and size
+    bounded, thresholds finite."""
+    arrays = {k: getattr(gate, k) for k in ("feature", "threshold", "left", "right", "action")}
+    size = gate.feature.size
+    for key, array in arrays.items():
+        if array.ndim != 1 or array.size != size:
+            raise InvalidInputError(f"`{key}` has {array.size} entries, `feature` {size}")
+    if not 0 < size <= MAX_NODES:
+        raise InvalidInputError(f"a tree of 1 to {MAX_NODES} nodes, got {size}")
+    if not np.all(np.isfinite(gate.threshold)):
+        raise InvalidInputError("`threshold` must be finite")
+    if np.any(gate.action < 0) or np.any(gate.feature < -1):
+        raise InvalidInputError("`action` must be >= 0 and `feature` >= -1")
+    if np.any(gate.feature >= len(gate.names)):
+        raise InvalidInputError(f"`feature` must index `names` ({len(gate.names)} of them)")
+    leaf = gate.feature < 0
+    if np.any(gate.left[leaf] != -1) or np.any(gate.right[leaf] != -1):
+        raise InvalidInputError("a leaf (`feature` -1) has `left` and `right` -1")
+    children = np.concatenate([gate.left[~leaf], gate.right[~leaf]])
+    if np.any((children < 0) | (children >= size)):
+        raise InvalidInputError(f"`left` and `right` of a test must be nodes in [0, {size})")
+    _check_reached(gate.left, gate.right, leaf)
+
+
+def _check_reached(left: np.ndarray, right: np.ndarray, leaf: np.ndarray) -> None:
+    """Every node reached exactly once from node 0 (no cycle, no shared or orphan node),
+    depth at most :data:`MAX_DEPTH`; iterative (no recursion on a file's nesting)."""
+    seen = np.zeros(leaf.size, dtype=bool)
+    stack = [(0, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if seen[node]:
+            raise InvalidInputError(f"node {node} is reached twice (a cycle or a shared node)")
+        if depth > MAX_DEPTH:
+            raise InvalidInputError(f"deeper than {MAX_DEPTH} tests")
+        seen[node] = True
+        if not leaf[node]:
+            stack += [(int(left[node]), depth + 1), (int(right[node]), depth + 1)]
+    if not seen.all():
+        raise InvalidInputError(f"node {int(np.argmin(seen))} is not reached from node 0")
 
 
 def _path_ops(feature: np.ndarray, left: np.ndarray, right: np.ndarray, cost: np.ndarray) -> int:
@@ -441,16 +566,100 @@ def distill_model(
     return distill(env, agent, train_tasks, val_tasks, limit, decision_budget(env), rounds=rounds)
 
 
-def save_distilled(gate: DistilledGate, path: str | Path, extra: dict[str, Any]) -> Path:
-    """Write ``gate`` (and ``extra``: how it was made) as JSON; returns the path."""
+#: The field of ``distilled.json`` holding :func:`model_fingerprint` of its model.
+FINGERPRINT = "model_weights_sha256"
+
+#: Largest weights member (``policy.pth``) of a model.zip that is fingerprinted.
+MAX_WEIGHTS_BYTES = 256 << 20
+
+
+def model_fingerprint(path: str | Path) -> str:
+    """The sha256 of a saved SB3 model's weights (the ``policy.pth`` member of its zip, which
+    shipping with :func:`jacobian_ik.train.training.copy_portable` keeps byte for byte): what
+    ties a ``distilled.json`` to the model it was distilled from. Read without unpickling."""
+    import hashlib
+    import zipfile
+
     path = Path(path)
-    path.write_text(json.dumps({**gate.to_json(), **extra}, indent=2) + "\n")
+    if not path.is_file():
+        raise InvalidInputError(f"no model at {path} to fingerprint")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            info = archive.getinfo("policy.pth")
+            if info.file_size > MAX_WEIGHTS_BYTES:
+                raise InvalidInputError(f"{path}: policy.pth larger than {MAX_WEIGHTS_BYTES} bytes")
+            digest = hashlib.sha256()
+            with archive.open(info) as f:
+                for chunk in iter(lambda: f.read(1 << 20), b""):
+                    digest.update(chunk)
+    except (zipfile.BadZipFile, KeyError, OSError) as exc:
+        raise InvalidInputError(f"{path}: not an SB3 model.zip with policy.pth ({exc})") from None
+    return digest.hexdigest()
+
+
+def save_distilled(gate: DistilledGate, path: str | Path, extra: dict[str, Any]) -> Path:
+    """Write ``gate`` (and ``extra``: how it was made) as JSON, atomically; returns the path.
+
+    ``extra["model"]``, where given, is the file name of the model beside ``path`` that the
+    gate was distilled from: its :func:`model_fingerprint` is recorded as ``FINGERPRINT``, and
+    :func:`load_distilled` refuses the file once that model has changed (a retrain)."""
+    path = Path(path)
+    record = {**gate.to_json(), **extra}
+    if "model" in extra:
+        record[FINGERPRINT] = model_fingerprint(_model_beside(path, extra["model"]))
+    atomic_write_text(path, json.dumps(record, indent=2) + "\n")
     return path
 
 
-def load_distilled(path: str | Path) -> DistilledGate:
-    """A distilled gate from its JSON file."""
-    path = Path(path)
+def _model_beside(path: Path, name: Any) -> Path:
+    """The model a gate file names: a plain file name in the file's own directory."""
+    if not isinstance(name, str) or not name or Path(name).name != name or name in (".", ".."):
+        raise InvalidInputError(f"{path}: `model` must be a file name beside it, got {name!r}")
+    return path.parent / name
+
+
+def _read_json(path: Path) -> Any:
+    """The JSON of a gate file, at most :data:`MAX_FILE_BYTES`; InvalidInputError for a
+    missing, oversized, empty, malformed or too deeply nested file."""
     if not path.is_file():
         raise InvalidInputError(f"no distilled gate at {path}")
-    return DistilledGate.from_json(json.loads(path.read_text()))
+    try:
+        with path.open("rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
+            raise InvalidInputError(f"{path}: not a distilled gate (over {MAX_FILE_BYTES} bytes)")
+        return json.loads(raw.decode())
+    except (ValueError, RecursionError, OSError) as exc:  # JSONDecodeError, UnicodeDecodeError
+        raise InvalidInputError(f"{path}: not a distilled gate (not JSON: {exc})") from None
+
+
+def load_distilled(path: str | Path, check_model: bool = True) -> DistilledGate:
+    """A distilled gate from its JSON file, checked (:meth:`DistilledGate.from_json`).
+
+    Args:
+        path: The ``distilled.json``.
+        check_model: The file must name the model beside it it was distilled from (``model``)
+            and that model's :func:`model_fingerprint` (``FINGERPRINT``, written by
+            :func:`save_distilled`); a file without them, or of another model (a retrain into
+            the same directory), is refused. False: a gate on its own.
+
+    Raises:
+        InvalidInputError: naming the file and the field.
+    """
+    path = Path(path)
+    data = _read_json(path)
+    gate = DistilledGate.from_json(data, str(path))
+    if check_model:
+        model = _model_beside(path, data.get("model"))
+        recorded, found = data.get(FINGERPRINT), model_fingerprint(model)
+        if recorded != found:
+            why = (
+                f"records no fingerprint of its model ({FINGERPRINT}: from an older version)"
+                if recorded is None
+                else f"was distilled from another model than {model} (its weights changed)"
+            )
+            raise InvalidInputError(
+                f"{path} {why}; distill it again (`jacobian-ik distill --model {model}`) "
+                "or delete it"
+            )
+    return gate

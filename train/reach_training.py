@@ -12,8 +12,9 @@ model), TensorBoard logging and the progress bar. ``torch`` runs single-threaded
 selector (:mod:`jacobian_ik.train.training`).
 
 The output directory holds ``model.zip`` (the checkpoint with the best validation return,
-as SB3's ``EvalCallback`` keeps it) and ``vecnormalize.pkl`` (the normalisation statistics of
-that moment), ``final_model.zip`` and ``final_vecnormalize.pkl``, ``config.json`` (the env
+as SB3's ``EvalCallback`` keeps it) and ``vecnormalize.json`` (the normalisation statistics of
+that moment, JSON: :func:`save_normalizer`; no pickle), ``final_model.zip`` and
+``final_vecnormalize.json``, ``config.json`` (the env
 settings and everything needed to repeat the run; ``jacobian-ik evaluate --model`` reads it),
 ``evaluations.npz`` (SB3's validation record: steps, returns, successes) and ``tb/``.
 :func:`load_reach_agent` returns a :class:`ReachAgent` that takes raw observations.
@@ -33,21 +34,31 @@ import numpy as np
 
 from ..envs import DEFAULTS, ENV_IDS
 from ..models import InvalidInputError
+from ..models.atomic import atomic_copy, atomic_path, atomic_write_text
 from ..models.checks import check_int
 from .training import _tensorboard_dir, _versions, algo_class
 
 __all__ = [
     "JOINT_OFF_POLICY_KWARGS",
+    "NORMALIZER_FILE",
     "N_ENVS",
     "REACH_ALGOS",
     "ReachAgent",
     "ReachTrainConfig",
+    "convert_normalizer",
     "default_reward",
     "episode_steps",
+    "load_normalizer",
+    "load_pickled_normalizer",
     "load_reach_agent",
+    "normalizer_from_json",
+    "normalizer_json",
     "normalizer_path",
+    "reach_env",
     "reach_env_kwargs",
+    "read_reach_config",
     "resolved_kwargs",
+    "save_normalizer",
     "shipped_reach_agent",
     "train_reach",
     "uses_her",
@@ -108,7 +119,7 @@ class ReachTrainConfig:
         eval_episodes: Validation episodes.
         normalize: Normalise observations (and the dense reward) with SB3's ``VecNormalize``,
             as rl-zoo3 does for the Fetch and Panda reach tasks; its statistics are saved as
-            ``vecnormalize.pkl`` beside ``model.zip`` (``final_vecnormalize.pkl`` beside
+            ``vecnormalize.json`` beside ``model.zip`` (``final_vecnormalize.json`` beside
             ``final_model.zip``) and :func:`load_reach_agent` applies them.
         n_envs: Training envs (None: :data:`N_ENVS` of the algorithm).
     """
@@ -256,11 +267,192 @@ def _envs(config: ReachTrainConfig, gamma: float) -> tuple[Any, Any]:
     return env, eval_env
 
 
-def normalizer_path(model_path: str | Path) -> Path:
+#: File name of the normaliser statistics beside ``model.zip`` (JSON, no pickle).
+NORMALIZER_FILE = "vecnormalize.json"
+
+#: The ``format`` field of a normaliser file (:func:`save_normalizer`).
+NORMALIZER_FORMAT = "jacobian-ik VecNormalize statistics v1"
+
+#: Largest normaliser file read (the shipped ones are about 2 kB).
+MAX_NORMALIZER_BYTES = 1 << 20
+
+
+def normalizer_path(model_path: str | Path, pickle: bool = False) -> Path:
     """Where the ``VecNormalize`` statistics of a saved model are: ``model.zip`` ->
-    ``vecnormalize.pkl``, ``final_model.zip`` -> ``final_vecnormalize.pkl``, beside it."""
+    ``vecnormalize.json``, ``final_model.zip`` -> ``final_vecnormalize.json``, beside it
+    (``pickle=True``: the ``.pkl`` of SB3's own ``VecNormalize.save``, the old format)."""
     path = Path(model_path)
-    return path.with_name(path.stem.replace("model", "vecnormalize") + ".pkl")
+    return path.with_name(
+        path.stem.replace("model", "vecnormalize") + (".pkl" if pickle else ".json")
+    )
+
+
+def _rms_json(rms: Any) -> dict[str, Any]:
+    return {
+        "mean": np.asarray(rms.mean, dtype=np.float64).tolist(),
+        "var": np.asarray(rms.var, dtype=np.float64).tolist(),
+        "count": float(rms.count),
+    }
+
+
+def normalizer_json(vec: Any) -> dict[str, Any]:
+    """What :func:`save_normalizer` writes: the statistics and settings of a ``VecNormalize``
+    that acting on observations needs (floats as JSON's shortest round-trip decimals)."""
+    obs_rms = vec.obs_rms
+    keys = getattr(vec, "norm_obs_keys", None)
+    return {
+        "format": NORMALIZER_FORMAT,
+        "norm_obs": bool(vec.norm_obs),
+        "norm_reward": bool(vec.norm_reward),
+        "norm_obs_keys": None if keys is None else [str(k) for k in keys],
+        "clip_obs": float(vec.clip_obs),
+        "clip_reward": float(vec.clip_reward),
+        "gamma": float(vec.gamma),
+        "epsilon": float(vec.epsilon),
+        "obs_rms": (
+            {str(k): _rms_json(v) for k, v in obs_rms.items()}
+            if isinstance(obs_rms, dict)
+            else _rms_json(obs_rms)
+        ),
+        "ret_rms": _rms_json(vec.ret_rms),
+    }
+
+
+def save_normalizer(vec: Any, path: str | Path) -> Path:
+    """Write a ``VecNormalize``'s statistics as JSON (:func:`normalizer_json`), atomically."""
+    path = Path(path)
+    atomic_write_text(path, json.dumps(normalizer_json(vec), indent=2) + "\n")
+    return path
+
+
+def _rms(value: Any, shape: tuple[int, ...], where: str) -> Any:
+    """A ``RunningMeanStd`` from its JSON, checked: shapes, finite, ``var >= 0``, ``count > 0``."""
+    from stable_baselines3.common.running_mean_std import RunningMeanStd
+
+    if not isinstance(value, dict) or set(value) != {"mean", "var", "count"}:
+        raise InvalidInputError(f"{where} must be an object with mean, var and count")
+    rms = RunningMeanStd(shape=shape)
+    for name in ("mean", "var"):
+        try:
+            array = np.asarray(value[name], dtype=np.float64)
+        except (TypeError, ValueError, OverflowError):
+            raise InvalidInputError(f"{where}.{name} must be an array of numbers") from None
+        if array.shape != shape or not np.all(np.isfinite(array)):
+            raise InvalidInputError(f"{where}.{name} must be {shape} finite numbers")
+        setattr(rms, name, array)
+    count = value["count"]
+    if isinstance(count, bool) or not isinstance(count, int | float) or not 0 < count < np.inf:
+        raise InvalidInputError(f"{where}.count must be a positive finite number, got {count!r}")
+    if np.any(rms.var < 0):
+        raise InvalidInputError(f"{where}.var must be >= 0")
+    rms.count = float(count)
+    return rms
+
+
+def _setting(data: dict[str, Any], name: str, kind: type, where: str) -> Any:
+    """``data[name]``: a bool (``kind`` bool) or a finite number >= 0 (``kind`` float)."""
+    value: Any = data.get(name)
+    if kind is bool:
+        ok = isinstance(value, bool)
+    else:
+        number = isinstance(value, int | float) and not isinstance(value, bool)
+        ok = number and bool(np.isfinite(value)) and value >= 0
+    if not ok:
+        raise InvalidInputError(f"{where}: `{name}` must be a {kind.__name__}, got {value!r}")
+    return float(value) if kind is float else value
+
+
+def _obs_rms(data: dict[str, Any], space: Any, where: str) -> tuple[Any, list[str] | None]:
+    """The observation statistics (one per key of a Dict space) and the normalised keys."""
+    from gymnasium import spaces
+
+    if not isinstance(space, spaces.Dict):
+        return _rms(data.get("obs_rms"), tuple(space.shape or ()), f"{where}: `obs_rms`"), None
+    keys = data.get("norm_obs_keys")
+    if not isinstance(keys, list) or not set(keys) <= set(space.spaces):
+        raise InvalidInputError(f"{where}: `norm_obs_keys` must list keys of {list(space.spaces)}")
+    stats = data.get("obs_rms")
+    if not isinstance(stats, dict) or set(stats) != set(keys):
+        raise InvalidInputError(f"{where}: `obs_rms` must hold the statistics of {keys}")
+    shapes = {k: tuple(space.spaces[k].shape or ()) for k in keys}
+    return {k: _rms(stats[k], shapes[k], f"{where}: `obs_rms.{k}`") for k in keys}, keys
+
+
+def normalizer_from_json(data: Any, env: Any, where: str = "normalizer") -> Any:
+    """A ``VecNormalize`` (frozen: ``training`` off, no wrapped env) from
+    :func:`normalizer_json`'s output, for ``env``'s spaces; InvalidInputError naming the field
+    that is missing, of the wrong type or shape, or not finite."""
+    import inspect
+
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    if not isinstance(data, dict) or data.get("format") != NORMALIZER_FORMAT:
+        raise InvalidInputError(f"{where}: not a normaliser file (`format` {NORMALIZER_FORMAT!r})")
+    settings = {name: _setting(data, name, bool, where) for name in ("norm_obs", "norm_reward")}
+    for name in ("clip_obs", "clip_reward", "gamma", "epsilon"):
+        settings[name] = _setting(data, name, float, where)
+    obs_rms, keys = _obs_rms(data, env.observation_space, where)
+    state = {
+        **settings,
+        "norm_obs_keys": keys,
+        "obs_rms": obs_rms,
+        "ret_rms": _rms(data.get("ret_rms"), (), f"{where}: `ret_rms`"),
+        "training": False,
+        "num_envs": 1,
+        "observation_space": env.observation_space,
+        "action_space": env.action_space,
+        "returns": np.zeros(1),
+        "render_mode": None,
+    }
+    vec = VecNormalize.__new__(VecNormalize)
+    vec.__setstate__(state)
+    vec.class_attributes = dict(inspect.getmembers(VecNormalize))  # as VecEnvWrapper sets it
+    return vec
+
+
+def load_normalizer(path: str | Path, env: Any) -> Any:
+    """The ``VecNormalize`` saved by :func:`save_normalizer` at ``path`` (for ``env``'s
+    spaces); a missing, oversized, malformed or inconsistent file is an InvalidInputError."""
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"no normaliser file at {path}")
+    try:
+        with path.open("rb") as f:
+            raw = f.read(MAX_NORMALIZER_BYTES + 1)
+        if len(raw) > MAX_NORMALIZER_BYTES:
+            raise InvalidInputError(f"{path}: larger than {MAX_NORMALIZER_BYTES} bytes")
+        data = json.loads(raw.decode())
+    except (ValueError, RecursionError, OSError) as exc:  # JSONDecodeError, UnicodeDecodeError
+        raise InvalidInputError(f"{path}: not a JSON normaliser file ({exc})") from None
+    return normalizer_from_json(data, env, str(path))
+
+
+def load_pickled_normalizer(path: str | Path, env: Any) -> Any:
+    """The ``VecNormalize`` of SB3's own ``VecNormalize.save`` (a pickle: it runs code when
+    loaded, so only for a file from a trusted source), checked against ``env``'s spaces by
+    passing its statistics through :func:`normalizer_from_json`."""
+    import pickle
+
+    path = Path(path)
+    try:
+        with path.open("rb") as f:
+            vec = pickle.load(f)
+        data = normalizer_json(vec)
+    except Exception as exc:  # a corrupted pickle raises anything
+        raise InvalidInputError(f"{path}: not a pickled VecNormalize ({exc})") from None
+    return normalizer_from_json(data, env, str(path))
+
+
+def convert_normalizer(model_path: str | Path) -> Path:
+    """Write ``vecnormalize.json`` beside a model from its old ``vecnormalize.pkl`` (which is
+    unpickled: only for a file from a trusted source); returns the new file's path. The
+    normalised observations are the same bit for bit (tested)."""
+    import gymnasium as gym
+
+    config = read_reach_config(Path(model_path))
+    env = gym.make(ENV_IDS[config["robot"]], **reach_env_kwargs(config))
+    vec = load_pickled_normalizer(normalizer_path(model_path, pickle=True), env)
+    return save_normalizer(vec, normalizer_path(model_path))
 
 
 def _save_normalizer_callback(path: Path) -> Any:
@@ -271,7 +463,7 @@ def _save_normalizer_callback(path: Path) -> Any:
         def _on_step(self) -> bool:
             vec = self.model.get_vec_normalize_env()
             if vec is not None:
-                vec.save(str(path))
+                save_normalizer(vec, path)
             return True
 
     return SaveNormalizer()
@@ -308,7 +500,7 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
         tensorboard_log=_tensorboard_dir(out),
         **algo_kwargs,
     )
-    on_best = _save_normalizer_callback(out / "vecnormalize.pkl") if config.normalize else None
+    on_best = _save_normalizer_callback(out / NORMALIZER_FILE) if config.normalize else None
     callback = EvalCallback(
         eval_env,
         n_eval_episodes=config.eval_episodes,
@@ -324,7 +516,7 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
     config.seconds = round(time.perf_counter() - start, 1)
     config.versions = _versions()
     _save(model, out, config.normalize)
-    (out / "config.json").write_text(json.dumps(asdict(config), indent=2, default=str) + "\n")
+    atomic_write_text(out / "config.json", json.dumps(asdict(config), indent=2, default=str) + "\n")
     env.close()
     eval_env.close()
     return out / "model.zip"
@@ -333,16 +525,17 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
 def _save(model: Any, out: Path, normalize: bool) -> None:
     """``final_model.zip`` (and its normalizer); the best model becomes ``model.zip`` (the final
     one when no validation ran)."""
-    model.save(str(out / "final_model.zip"))
+    with atomic_path(out / "final_model.zip") as tmp:
+        model.save(str(tmp))
     if normalize:
-        model.get_vec_normalize_env().save(str(normalizer_path(out / "final_model.zip")))
+        save_normalizer(model.get_vec_normalize_env(), normalizer_path(out / "final_model.zip"))
     best = out / "best_model.zip"
     if best.is_file():
         shutil.move(str(best), str(out / "model.zip"))
         return
-    shutil.copy(str(out / "final_model.zip"), str(out / "model.zip"))
+    atomic_copy(out / "final_model.zip", out / "model.zip")
     if normalize:
-        shutil.copy(str(normalizer_path(out / "final_model.zip")), str(out / "vecnormalize.pkl"))
+        atomic_copy(normalizer_path(out / "final_model.zip"), out / NORMALIZER_FILE)
 
 
 def shipped_reach_agent(robot: str) -> Path:
@@ -379,35 +572,101 @@ class ReachAgent:
         return self.model.predict(obs, deterministic=deterministic)
 
 
-def load_reach_agent(path: str | Path) -> tuple[ReachAgent, dict[str, Any]]:
-    """A ``train-reach`` agent (model and normalizer) and its ``config.json`` (next to it;
-    needed: it holds the env), loaded by :func:`jacobian_ik.train.selector.load_model`."""
-    import pickle
+#: The control modes and option types a ``train-reach`` config.json may name.
+_CONFIG_FIELDS: dict[str, tuple[type, ...]] = {
+    "control": (str,),
+    "controller": (str,),
+    "tolerance": (str, int, float),
+    "max_episode_steps": (int, type(None)),
+    "reward_type": (str, type(None)),
+    "her": (bool, type(None)),
+    "normalize": (bool,),
+}
 
+
+def read_reach_config(path: Path) -> dict[str, Any]:
+    """The ``train-reach`` config.json beside ``path``, checked: robot, algo and the env
+    options' types (InvalidInputError naming the field)."""
+    from .selector import is_reach_config, read_config
+
+    config = read_config(path)
+    where = path.with_name("config.json")
+    if config.get("algo") not in REACH_ALGOS or not is_reach_config(config):
+        raise InvalidInputError(f"--model {path}: config.json is not a train-reach config")
+    if config.get("robot") not in ENV_IDS:
+        known = ", ".join(ENV_IDS)
+        raise InvalidInputError(
+            f"{where}: `robot` must be one of {known}, got {config.get('robot')!r}"
+        )
+    for name, types in _CONFIG_FIELDS.items():
+        value = config.get(name)
+        wrong = isinstance(value, bool) and bool not in types
+        if (name in config or name in ("control", "controller")) and (
+            wrong or not isinstance(value, types)
+        ):
+            raise InvalidInputError(f"{where}: `{name}` has the wrong type: {value!r}")
+    steps = config.get("max_episode_steps")
+    if steps is not None:
+        check_int(f"{where}: max_episode_steps", steps, 1, 10**6)
+    if not isinstance(config.get("algo_kwargs", {}), dict):
+        raise InvalidInputError(f"{where}: `algo_kwargs` must be an object")
+    return config
+
+
+def reach_env(config: dict[str, Any], where: str | Path) -> Any:
+    """``gym.make`` of a checked reach config's env; a bad option is an InvalidInputError
+    naming ``where`` (the config file)."""
+    import gymnasium as gym
+
+    try:
+        return gym.make(ENV_IDS[config["robot"]], **reach_env_kwargs(config))
+    except (TypeError, ValueError, OverflowError, KeyError) as exc:
+        raise InvalidInputError(f"{where}: its env options are refused: {exc}") from None
+
+
+def load_reach_agent(
+    path: str | Path, allow_pickle: bool = False
+) -> tuple[ReachAgent, dict[str, Any]]:
+    """A ``train-reach`` agent (model and normalizer) and its ``config.json`` (next to it;
+    needed: it holds the env), checked before the model is loaded.
+
+    The model is loaded by :func:`jacobian_ik.train.selector.load_model` (no pickled entry of
+    the zip unpickled); the normaliser from ``vecnormalize.json`` (:func:`load_normalizer`).
+
+    Args:
+        path: The agent's ``model.zip``.
+        allow_pickle: Where only the old ``vecnormalize.pkl`` is beside the model: unpickle it
+            (it can run code: only for a file from a trusted source). Off (default): such a
+            model is refused, naming :func:`convert_normalizer`.
+
+    Raises:
+        InvalidInputError: a missing or malformed config.json or normaliser, a model that is
+            not a reach agent or does not match its config's env.
+    """
     from .selector import load_model
 
     path = Path(path)
-    config_file = path.parent / "config.json"
-    if not config_file.is_file():
-        raise InvalidInputError(
-            f"--model {path}: no config.json beside it (written by `jacobian-ik train-reach`)"
-        )
-    config = json.loads(config_file.read_text())
-    if config.get("algo") not in REACH_ALGOS or "control" not in config:
-        raise InvalidInputError(f"--model {path}: config.json is not a train-reach config")
-    env = None
-    if uses_her(config):  # SB3 rebuilds HER's replay buffer from the env on load
-        import gymnasium as gym
-
-        env = gym.make(ENV_IDS[config["robot"]], **reach_env_kwargs(config))
-    model, config = load_model(path, env)
+    config = read_reach_config(path)
+    where = path.with_name("config.json")
+    env = reach_env(config, where)
+    model, config = load_model(path, env if uses_her(config) else None, "reach", env)
     normalizer = None
     if config.get("normalize"):
-        stats = normalizer_path(path)
-        if not stats.is_file():
+        stats, old = normalizer_path(path), normalizer_path(path, pickle=True)
+        if stats.is_file():
+            normalizer = load_normalizer(stats, env)
+        elif old.is_file() and allow_pickle:
+            normalizer = load_pickled_normalizer(old, env)
+        elif old.is_file():
+            raise InvalidInputError(
+                f"--model {path}: its normaliser is the pickle {old.name}, which can run code "
+                f"when loaded, and is not read; if it comes from a trusted source, convert it "
+                f'once with `python -c "from jacobian_ik.train.reach_training import '
+                f"convert_normalizer; convert_normalizer('{path}')\"` (writes {stats.name}), "
+                "or pass allow_pickle=True to load_reach_agent"
+            )
+        else:
             raise InvalidInputError(
                 f"--model {path}: trained with normalisation but {stats.name} is missing"
             )
-        with stats.open("rb") as f:  # SB3's own format (VecNormalize.save pickles itself)
-            normalizer = pickle.load(f)
     return ReachAgent(model, normalizer), config

@@ -193,7 +193,12 @@ def copy_portable(src: str | Path, dst: str | Path) -> None:
 
 
 def _save(model: Any, config: TrainConfig, out: Path) -> Path:
-    """``final_model.zip``, ``model.zip`` (the best validated one) and ``config.json``."""
+    """``final_model.zip``, ``model.zip`` (the best validated one) and ``config.json``; a
+    ``distilled.json`` of an earlier run in ``out`` is removed (it was distilled from the model
+    this run replaces)."""
+    from .distill import FILE_NAME
+
+    (out / FILE_NAME).unlink(missing_ok=True)
     model.save(str(out / "final_model.zip"))
     best = out / "best_model.zip"
     if best.is_file():
