@@ -21,6 +21,7 @@ nav:
   - Learned method selection: selector.md
   - Benchmarks: benchmarks.md
   - The paper reproduced: reproduction.md
+  - Loading files you did not make: security.md
   - Development: development.md
   - API reference:
       - models: api/models.md

@@ -262,8 +262,10 @@ def _add_evaluate(sub) -> None:
         "--model",
         type=model_file,
         default=None,
-        help="add an agent row: a train-reach model.zip (its config.json beside it); every row "
-        "then runs at the agent's tolerance and episode length",
+        help="add an agent row: a train-reach model.zip (its config.json and vecnormalize.json "
+        "beside it); every row then runs at the agent's tolerance and episode length. A model.zip "
+        "holds pickles, which can run code: none is unpickled here, but load only models from a "
+        "trusted source (docs/security.md)",
     )
     agent.add_argument(
         "--agent", action="store_true", help="add the shipped reach agent of --robot as a row"
@@ -399,7 +401,9 @@ def _add_robot_and_models(p: argparse.ArgumentParser) -> None:
         type=model_path,
         nargs="+",
         default=None,
-        help="model.zip files or a sweep's DIR/<robot> of seeds (default: the shipped model)",
+        help="model.zip files or a sweep's DIR/<robot> of seeds (default: the shipped model). A "
+        "model.zip holds pickles, which can run code: none is unpickled here, but load only "
+        "models from a trusted source (docs/security.md)",
     )
 
 
