@@ -11,7 +11,7 @@ three seeds as their median with a min-max band) and ``docs/reach_grid.json``, a
 README's tables: the held-out success of every run (200 goals from seed 2 000 000, never used for
 a choice), task-rl as the median seed with a 95 % bootstrap interval over seeds and goals.
 ``--ship`` copies, per robot, the task-rl seed with the best *validation* success into
-``train/models/reach-<robot>/`` (model.zip, vecnormalize.pkl, config.json).
+``train/models/reach-<robot>/`` (model.zip, vecnormalize.json, config.json).
 """
 
 from __future__ import annotations
@@ -130,7 +130,7 @@ def ship(records: list[GridRecord]) -> None:
         dest = ROOT / "train" / "models" / f"reach-{robot}"
         dest.mkdir(parents=True, exist_ok=True)
         copy_portable(Path(chosen.path) / "model.zip", dest / "model.zip")
-        atomic_copy(Path(chosen.path) / "vecnormalize.pkl", dest / "vecnormalize.pkl")
+        atomic_copy(Path(chosen.path) / "vecnormalize.json", dest / "vecnormalize.json")
         config = json.loads((Path(chosen.path) / "config.json").read_text())
         settings = ReachTrainConfig(**{k: v for k, v in config.items() if k in fields})
         # the output directory as the docs write it, not this machine's path

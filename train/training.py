@@ -19,8 +19,7 @@ the env and repeat the run), ``evaluations.npz``, ``checkpoints/`` and ``tb/``.
 
 from __future__ import annotations
 
-import json
-import shutil
+import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -29,6 +28,7 @@ from typing import Any
 
 from ..envs import SELECT_DEFAULTS, SELECT_IDS
 from ..models import InvalidInputError
+from ..models.atomic import atomic_copy, atomic_path, atomic_write_json
 from ..models.checks import check_int
 
 __all__ = [
@@ -184,12 +184,13 @@ def copy_portable(src: str | Path, dst: str | Path) -> None:
     import re
     import zipfile
 
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
-        for info in zin.infolist():
-            data = zin.read(info.filename)
-            if info.filename == "data":
-                data = re.sub(rb'"tensorboard_log": "[^"]*"', b'"tensorboard_log": null', data)
-            zout.writestr(info, data)
+    with atomic_path(dst) as tmp, zipfile.ZipFile(src) as zin:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
+            for info in zin.infolist():
+                data = zin.read(info.filename)
+                if info.filename == "data":
+                    data = re.sub(rb'"tensorboard_log": "[^"]*"', b'"tensorboard_log": null', data)
+                zout.writestr(info, data)
 
 
 def _save(model: Any, config: TrainConfig, out: Path) -> Path:
@@ -199,13 +200,14 @@ def _save(model: Any, config: TrainConfig, out: Path) -> Path:
     from .distill import FILE_NAME
 
     (out / FILE_NAME).unlink(missing_ok=True)
-    model.save(str(out / "final_model.zip"))
+    with atomic_path(out / "final_model.zip") as tmp:
+        model.save(str(tmp))
     best = out / "best_model.zip"
     if best.is_file():
-        shutil.move(str(best), str(out / "model.zip"))
+        os.replace(best, out / "model.zip")  # a rename: atomic
     else:  # the run was shorter than one evaluation period
-        shutil.copy(str(out / "final_model.zip"), str(out / "model.zip"))
-    (out / "config.json").write_text(json.dumps(asdict(config), indent=2) + "\n")
+        atomic_copy(out / "final_model.zip", out / "model.zip")
+    atomic_write_json(out / "config.json", asdict(config))
     return out / "model.zip"
 
 
