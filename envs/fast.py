@@ -6,8 +6,9 @@ observation of :class:`jacobian_ik.envs.core.ObsLayout` and the wrapped task dis
 single env step costs one compiled call instead of ~40 numpy calls on arrays of 3-5 numbers.
 The numpy code stays the reference (``engine="numpy"``); the tests compare both step by step.
 
-It applies to the analytic kinematics and flat observations; the MuJoCo backend and
-``goal_conditioned=True`` run the numpy path.
+It applies to compiled kinematics (the analytic robots and a file arm's chain) on position
+tasks with flat observations; the MuJoCo backend, pose tasks and ``goal_conditioned=True`` run
+the numpy path.
 """
 
 from __future__ import annotations
@@ -123,7 +124,8 @@ class StepKernel:
     """
 
     def __init__(self, robot: Any, layout: Any) -> None:
-        spec = kernel_spec(robot) if AVAILABLE else None
+        # a pose task's error is the rotation vector, not the raw difference this step forms
+        spec = kernel_spec(robot) if AVAILABLE and not robot.pose else None
         self.ok = spec is not None
         if spec is None:
             return

@@ -291,6 +291,8 @@ def supported(robot: Robot, methods: tuple[str, ...]) -> list[str]:
         found.append("numba is not installed")
     elif kernel_spec(robot) is None:
         found.append(f"backend {robot.backend!r} (no compiled kinematics)")
+    elif robot.pose:
+        found.append("a pose task (the kernel's task error is the raw difference)")
     unknown = [name for name in methods if name not in KERNEL_METHODS]
     if unknown:
         found.append(f"methods {unknown} (the kernel runs {', '.join(KERNEL_METHODS)})")

@@ -28,6 +28,7 @@ from .robot import Robot
 
 __all__ = [
     "AVAILABLE",
+    "COMPILED_BACKENDS",
     "FKJ_ADDRESS",
     "FKJ_SIG",
     "FKJ_TYPE",
@@ -46,6 +47,12 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
     AVAILABLE = False
 
 
+#: Backends whose kinematics the compiled kernels may replace: the closed forms of the built-in
+#: robots and the serial chain read from a file's model (:mod:`.chain`); never ``"mujoco"``,
+#: which is the cross-check.
+COMPILED_BACKENDS = ("analytic", "chain")
+
+
 def kernel_spec(robot: Robot) -> tuple[Any, np.ndarray] | None:
     """``(fkj, params)`` of the compiled kinematics for ``robot``, or None if there is none.
 
@@ -57,7 +64,7 @@ def kernel_spec(robot: Robot) -> tuple[Any, np.ndarray] | None:
         return cached
     module = robot.spec.compiled
     spec = None
-    if AVAILABLE and robot.backend == "analytic" and module is not None:
+    if AVAILABLE and robot.backend in COMPILED_BACKENDS and module is not None:
         fkj, params = importlib.import_module(module).kernel(robot)
         spec = fkj, np.ascontiguousarray(params, dtype=np.float64)
     robot.__dict__["_kernel_spec"] = spec
@@ -122,6 +129,20 @@ if nb is not None:
         return out
 
 
+if nb is not None:
+
+    @nb.njit((FKJ_ADDRESS, _VECTOR, types.float64[:, ::1], types.int64, types.int64), cache=True)
+    def fkj_rows(fk_address, par, q, g, m):
+        """k(q) ``(N, g)`` and J(q) ``(N, m, n)`` for configurations ``q (N, n)``."""
+        fkj = as_fkj(fk_address)
+        k, n = q.shape
+        out = np.empty((k, g))
+        jac = np.empty((k, m, n))
+        for i in range(k):
+            fkj(par, q[i], out[i], jac[i])
+        return out, jac
+
+
 def fast_fk(robot: Robot, q: np.ndarray) -> np.ndarray:
     """k(q) ``(..., m)`` through the compiled kinematics where the robot has them (several
     times faster on large batches: the numpy models also build J), else ``robot.fk``; the two
@@ -130,6 +151,6 @@ def fast_fk(robot: Robot, q: np.ndarray) -> np.ndarray:
     if spec is None:
         return robot.fk(q)
     q = robot.check_q(q)
-    flat = np.ascontiguousarray(q.reshape(-1, robot.n), dtype=np.float64)
-    x = fk_rows(address(spec[0]), spec[1], flat, int(robot.m))
-    return x.reshape(*q.shape[:-1], robot.m)
+    flat = np.require(q.reshape(-1, robot.n), np.float64, ["C", "W"])
+    x = fk_rows(address(spec[0]), spec[1], flat, int(robot.goal_dim))
+    return x.reshape(*q.shape[:-1], robot.goal_dim)

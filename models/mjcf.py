@@ -28,6 +28,8 @@ from xml.etree import ElementTree
 import mujoco
 import numpy as np
 
+from . import FILE_BACKENDS
+from .chain import ChainRobot
 from .checks import MAX_ABS, MAX_LENGTH
 from .errors import InvalidInputError
 from .mujoco_backend import MujocoRobot
@@ -317,7 +319,8 @@ def load_mjcf(
     site: str | None = None,
     task: str | None = "position",
     joints: Any = None,
-) -> MujocoRobot:
+    backend: str | None = None,
+) -> Robot:
     """Any serial-chain arm of an MJCF file, with the :class:`Robot` interface of the built-in
     robots (n, m, task names, limits, home, batch-first ``fk`` and ``jacobian``).
 
@@ -337,6 +340,8 @@ def load_mjcf(
         joints: Names of the moving joints (None: every joint on the chain from the world to
             the site); each must be a hinge or slide joint on that chain. The model's other
             joints stay at their reference (``qpos0``).
+        backend: ``"chain"`` (None: the compiled chain, the default) or ``"mujoco"``
+            (:func:`robot_from_model`).
 
     Raises:
         InvalidInputError: a missing or unloadable file, an included or named file that is not
@@ -347,7 +352,7 @@ def load_mjcf(
     mjspec, model = _model(file)
     return robot_from_model(
         model, name=file.stem.lower(), source=str(file.resolve()), site=site, task=task,
-        joints=joints, mjspec=mjspec,
+        joints=joints, mjspec=mjspec, backend=backend,
     )  # fmt: skip
 
 
@@ -361,7 +366,8 @@ def robot_from_model(
     task: str | None = "position",
     joints: Any = None,
     mjspec: mujoco.MjSpec | None = None,
-) -> MujocoRobot:
+    backend: str | None = None,
+) -> Robot:
     """The arm of an already compiled model: what :func:`load_mjcf` does after compiling, for
     any loader that produces a :class:`mujoco.MjModel` (MJCF, URDF, ...). The robot keeps
     ``model`` (nothing is read again from ``source``).
@@ -377,6 +383,10 @@ def robot_from_model(
         mjspec: The :class:`mujoco.MjSpec` ``model`` was compiled from, if there is one: the
             render scene (``spec.scene``: the model with a light and the goal marker) is built
             from it now. None: the envs build the scene from ``source`` when they render.
+        backend: ``"chain"`` (None, the default: the compiled serial chain read from the model,
+            :class:`~jacobian_ik.models.chain.ChainRobot`, which the solver's and the envs'
+            kernels run) or ``"mujoco"`` (``mj_kinematics`` + ``mj_jacSite`` on the model, the
+            cross-check; the numpy loop).
 
     Raises:
         InvalidInputError: an unknown site, task or joint, a joint off the site's chain (not
@@ -389,6 +399,11 @@ def robot_from_model(
     task = "position" if task is None else task
     if task not in MJCF_TASKS:
         raise InvalidInputError(f"`task` must be one of {', '.join(MJCF_TASKS)}, got {task!r}")
+    backend = "chain" if backend is None else backend
+    if backend not in FILE_BACKENDS:
+        raise InvalidInputError(
+            f"`backend` of a model file must be one of {', '.join(FILE_BACKENDS)}, got {backend!r}"
+        )
     site_id = _site(model, site)
     site_name = _name(model, mujoco.mjtObj.mjOBJ_SITE, site_id)
     chain = _chain(model, int(model.site_bodyid[site_id]))
@@ -411,9 +426,11 @@ def robot_from_model(
         site=site_name,
         task_name=task,
         joints=tuple(_name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in picked),
+        compiled="jacobian_ik.models.chain",
         model=model,
+        wraps=True,
     )
-    robot = MujocoRobot(spec)
+    robot: Robot = MujocoRobot(spec) if backend == "mujoco" else ChainRobot(spec)
     _check_home(robot)
     reach = reach_defaults_for(robot)
     spec = dataclasses.replace(spec, reach=reach)
@@ -424,7 +441,7 @@ def robot_from_model(
     return robot
 
 
-def _check_home(robot: MujocoRobot) -> None:
+def _check_home(robot: Robot) -> None:
     """The kinematics at home are finite, within bounds and consistent: the Jacobian equals
     central differences of ``fk`` (what the per-element checks do not cover: e.g. a body's
     inertial frame far away makes MuJoCo's Jacobian lose every digit)."""

@@ -135,6 +135,10 @@ class RobotSpec:
         model: The compiled :class:`mujoco.MjModel` of a robot loaded from a file (the MuJoCo
             kinematics and the envs use it; the file is not read again), or None: the model is
             compiled from :meth:`xml_path`. Not compared; pickled with the spec.
+        wraps: Whether the solver treats a limited hinge whose range is wider than a turn
+            modulo 2 pi (:mod:`jacobian_ik.solvers.limits`): True for an arm loaded from a file,
+            False for the paper's robots (so the PUMA's +-266 deg wrist blocks at its limits as
+            in the paper and every reproduced number stays as it was).
         scene: The render scene of a robot loaded from a file (its model with a light and the
             goal marker, a mocap body ``goal``), or None: the envs build it from the file.
     """
@@ -162,6 +166,7 @@ class RobotSpec:
     joints: tuple[str, ...] = ()
     model: mujoco.MjModel | None = field(default=None, compare=False, repr=False)
     scene: mujoco.MjModel | None = field(default=None, compare=False, repr=False)
+    wraps: bool = False
 
     @property
     def n(self) -> int:

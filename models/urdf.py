@@ -33,8 +33,17 @@ import mujoco
 import numpy as np
 
 from .errors import InvalidInputError
+from .robot import Robot
 
-__all__ = ["CHAIN_JOINT_TYPES", "FILL_INERTIA", "FILL_MASS", "SITE", "urdf_model", "urdf_spec"]
+__all__ = [
+    "CHAIN_JOINT_TYPES",
+    "FILL_INERTIA",
+    "FILL_MASS",
+    "SITE",
+    "load_urdf",
+    "urdf_model",
+    "urdf_spec",
+]
 
 #: The default name of the site added at ``body``.
 SITE = "ik_site"
@@ -275,3 +284,48 @@ def urdf_model(
     except ValueError as exc:
         raise InvalidInputError(f"`path`: MuJoCo cannot compile {Path(path)}: {exc}") from None
     return model, name
+
+
+def load_urdf(
+    path: str | os.PathLike[str],
+    body: str,
+    offset: Sequence[float] = (0.0, 0.0, 0.0),
+    *,
+    quat: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
+    task: str | None = "position",
+    joints: Sequence[str] | None = None,
+    backend: str | None = None,
+    geoms: bool = True,
+) -> Robot:
+    """The serial arm of a URDF file from its root link to ``body`` (plus ``offset`` in that
+    link's frame), with the interface of every other robot (``jacobian_ik.models.load(path,
+    body=..., offset=...)``).
+
+    Args:
+        path: The URDF file.
+        body: The end-effector link.
+        offset: The end effector's position in ``body``'s frame [m].
+        quat: Its orientation in that frame (w, x, y, z), for pose tasks.
+        task: ``"position"`` or ``"pose"``, as :func:`jacobian_ik.models.mjcf.load_mjcf`.
+        joints: The moving joints (None: every joint on the chain).
+        backend: ``"chain"`` (default) or ``"mujoco"``, as
+            :func:`jacobian_ik.models.mjcf.robot_from_model`.
+        geoms: Keep the URDF's geometry (False: drop it, e.g. when its mesh files are absent).
+
+    Raises:
+        InvalidInputError: everything :func:`urdf_spec` and
+            :func:`jacobian_ik.models.mjcf.robot_from_model` refuse.
+    """
+    from .mjcf import robot_from_model
+
+    spec, name = urdf_spec(path, body, offset=offset, quat=quat, geoms=geoms)
+    try:
+        model = spec.compile()
+    except ValueError as exc:
+        raise InvalidInputError(f"`path`: MuJoCo cannot compile {Path(path)}: {exc}") from None
+    file = Path(path)
+    return robot_from_model(
+        model, name=file.stem.lower(), source=str(file.resolve()),
+        title=f"{file.name} ({body})", site=name, task=task, joints=joints, mjspec=spec,
+        backend=backend,
+    )  # fmt: skip

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..models import Robot
+from .limits import blocking
 from .methods import Method
 from .rules import LOCK_ATOL, LOCK_PUSH_RTOL
 
@@ -66,7 +67,8 @@ def limited_direction(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`method_direction` with an active set for the joint limits.
 
-    A limited joint within ``atol`` of a bound that ``d`` pushes further out is locked: its
+    A blocking joint (:func:`.limits.blocking`: limited, and not a hinge whose range is wider
+    than a turn) within ``atol`` of a bound that ``d`` pushes further out is locked: its
     Jacobian column is zeroed and the direction recomputed without it; a task row that the
     locks leave without any free joint (the SCARA's z when its quill is locked) is dropped from
     that recomputation, so the other rows are still solved. ``M = J J^T`` may be passed
@@ -78,7 +80,7 @@ def limited_direction(
     """
     mm, ok, d, u = method_direction(meth, J, e, alpha, damping, M)
     push = LOCK_PUSH_RTOL * np.max(np.abs(d), axis=-1, keepdims=True)  # rounding is no push
-    blocked = robot.limited & (
+    blocked = blocking(robot) & (
         ((q <= robot.lower + atol) & (d < -push)) | ((q >= robot.upper - atol) & (d > push))
     )
     rows = np.flatnonzero(np.any(blocked, axis=-1))

@@ -30,6 +30,7 @@ from ..models import Robot
 from ..models.checks import MAX_ABS
 from ..models.compiled import AVAILABLE, kernel_spec, nb
 from .kernel_methods import METHOD_CODES
+from .limits import TWO_PI, blocking
 from .restarts import keeps_compiled, uniform_compiled
 from .rules import CONVERGED, LIMIT, MAX_ITER, SINGULAR, STALLED
 
@@ -85,7 +86,14 @@ if nb is not None:
     from numba import types
 
     from ..models.compiled import FKJ_ADDRESS, as_fkj
-    from .kernel_methods import LEVENBERG, LM, direction, dls_direction, full_scale
+    from .kernel_methods import (
+        LEVENBERG,
+        LM,
+        chol_direction,
+        direction,
+        dls_direction,
+        full_scale,
+    )
 
     _F = types.float64
     _RO_VECTOR = types.Array(_F, 1, "C", readonly=True)
@@ -145,12 +153,50 @@ if nb is not None:
         return blocked
 
     @nb.njit(cache=True, inline="always")
+    def _rotation_error(goal, x, e):
+        """e[3:6] = the rotation vector of R(goal[3:7]) R(x[3:7])^T:
+        :func:`jacobian_ik.models.robot.rotation_error`'s arithmetic and sign rule."""
+        w1, a1, b1, c1 = goal[3], goal[4], goal[5], goal[6]
+        w2, a2, b2, c2 = x[3], -x[4], -x[5], -x[6]
+        w = w1 * w2 - (a1 * a2 + b1 * b2 + c1 * c2)
+        v0 = w1 * a2 + w2 * a1 + (b1 * c2 - c1 * b2)
+        v1 = w1 * b2 + w2 * b1 + (c1 * a2 - a1 * c2)
+        v2 = w1 * c2 + w2 * c1 + (a1 * b2 - b1 * a2)
+        first = v0 if v0 != 0.0 else (v1 if v1 != 0.0 else v2)
+        if w < 0.0 or (w == 0.0 and first < 0.0):
+            v0, v1, v2 = -v0, -v1, -v2
+        w = abs(w)
+        s = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        angle = 2.0 * np.arctan2(s, w)
+        scale = angle / max(s, 1e-300) if s > 1e-12 else 2.0 / max(w, 1e-300)
+        e[3], e[4], e[5] = scale * v0, scale * v1, scale * v2
+
+    @nb.njit(cache=True, inline="always")
     def _norm_err(goal, x, e):
+        """e = the task error from ``x`` to ``goal`` (:meth:`Robot.task_error`: raw differences,
+        or for a pose, ``x`` and ``goal`` of 7 entries, the position difference and the rotation
+        vector); returns its norm."""
+        if x.shape[0] != e.shape[0]:  # a pose: position and quaternion
+            for i in range(3):
+                e[i] = goal[i] - x[i]
+            _rotation_error(goal, x, e)
+        else:
+            for i in range(x.shape[0]):
+                e[i] = goal[i] - x[i]
         s = 0.0
-        for i in range(x.shape[0]):
-            e[i] = goal[i] - x[i]
+        for i in range(e.shape[0]):
             s += e[i] * e[i]
         return np.sqrt(s)
+
+    @nb.njit(cache=True, inline="always")
+    def _wrap(v, lo, hi):
+        """:func:`.limits.into_limits` of one wrapping joint: the fewest whole turns that bring
+        ``v`` into ``[lo, hi]`` (the same arithmetic)."""
+        if v > hi:
+            v = v + (-np.ceil((v - hi) / TWO_PI)) * TWO_PI
+        elif v < lo:
+            v = v + np.ceil((lo - v) / TWO_PI) * TWO_PI
+        return min(max(v, lo), hi)
 
     @nb.njit(cache=True, inline="always")
     def _trial(fkj, par, q, d, xi, lower, upper, limited, joint_limits, qn, xn, Jn, goal, en):
@@ -161,6 +207,8 @@ if nb is not None:
             v = q[j] + xi * d[j]
             if joint_limits and limited[j]:
                 v = min(max(v, lower[j]), upper[j])
+            elif joint_limits and upper[j] - lower[j] > TWO_PI:  # a hinge that wraps
+                v = _wrap(v, lower[j], upper[j])
             qn[j] = v
             wild = wild or not abs(v) <= MAX_ABS
         if wild:
@@ -197,8 +245,9 @@ if nb is not None:
         m, n = J.shape
         for j in range(n):
             q[j] = qn[j]
-        for i in range(m):
+        for i in range(x.shape[0]):  # (m entries, or 7 for a pose)
             x[i] = xn[i]
+        for i in range(m):
             e[i] = en[i]
             for j in range(n):
                 J[i, j] = Jn[i, j]
@@ -247,7 +296,7 @@ if nb is not None:
         )
         cols[:] = True
         ok, past = False, False
-        dls = (code == LEVENBERG or code == LM) and 2 <= e.shape[0] <= 3
+        dls = code == LEVENBERG or code == LM  # unlocked: written out (m <= 3), or Cholesky
         for attempt in range(2):  # one call site of direction (each inlined copy compiles)
             locked = attempt == 1
             # lock only from a direction that was formed: where B is undefined numpy's d is 0
@@ -258,8 +307,10 @@ if nb is not None:
                 and _lock(q, d, lower, upper, limited, lock_atol, push_rtol, cols)
             ):
                 break
-            if not locked and dls:  # the unlocked damped least squares, written out
+            if not locked and dls and 2 <= e.shape[0] <= 3:  # damped least squares, unlocked
                 ok_now = dls_direction(J, e, lam, code == LM, tiny_trace, cols, buffers)
+            elif not locked and dls:
+                ok_now = chol_direction(J, e, lam, code == LM, tiny_trace, cols, buffers)
             else:
                 ok_now = direction(J, e, lam, meth, cols, locked, buffers, guards)
             past = locked and ok and not ok_now  # B defined before locking but not after
@@ -633,7 +684,7 @@ def _allocate(n: int, m: int, threads: int, g: int | None = None) -> tuple[np.nd
 
 def _no_paths(robot: Robot, n_tasks: int) -> tuple[np.ndarray, np.ndarray]:
     """The empty recording (:data:`PATHS` with no rows per task, no memory)."""
-    return np.zeros((n_tasks, 0, int(robot.n))), np.zeros((n_tasks, 0, int(robot.m)))
+    return np.zeros((n_tasks, 0, int(robot.n))), np.zeros((n_tasks, 0, int(robot.goal_dim)))
 
 
 @contextmanager
@@ -661,7 +712,11 @@ def _kernel_args(
     q = np.require(q, dtype=np.float64, requirements=["C", "W"])
     # a broadcast goal (one start, many goals) is read-only: the drivers take writable arrays
     goal = np.require(goal, dtype=np.float64, requirements=["C", "W"])
-    limits = (robot.lower, robot.upper, robot.limited)
+    # the kernel's ``limited`` is the blocking joints; a joint it does not block whose range is
+    # wider than a turn wraps (:mod:`.limits`)
+    block = blocking(robot)
+    block.setflags(write=False)
+    limits = (robot.lower, robot.upper, block)
     return (address(fkj), par, q, goal, limits, options), q
 
 
@@ -711,7 +766,7 @@ def solve_kernel(
     out = (np.zeros(n_tasks, dtype=np.int64), np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks))
     passes = np.zeros(n_tasks, dtype=np.int64)
     if record:
-        paths = (np.zeros((n_tasks, rows, robot.n)), np.zeros((n_tasks, rows, robot.m)))
+        paths = (np.zeros((n_tasks, rows, robot.n)), np.zeros((n_tasks, rows, robot.goal_dim)))
     else:
         paths = _no_paths(robot, n_tasks)
     drivers = (_solve_serial, _solve_parallel)

@@ -286,7 +286,7 @@ if nb is not None:
     def _motion(J, e, M, B, cols, be, d, u):
         """B e, d = J^T B e over the columns ``cols`` and u = M B e; False if B e is not
         finite."""
-        m, n = J.shape
+        m = J.shape[0]
         for i in range(m):
             s = 0.0
             for k in range(m):
@@ -294,6 +294,13 @@ if nb is not None:
             if not np.isfinite(s):
                 return False
             be[i] = s
+        _joint_motion(J, M, cols, be, d, u)
+        return True
+
+    @nb.njit(cache=True, inline="always")
+    def _joint_motion(J, M, cols, be, d, u):
+        """d = J^T be over the columns ``cols`` and u = M be."""
+        m, n = J.shape
         for j in range(n):
             s = 0.0
             if cols[j]:
@@ -305,6 +312,52 @@ if nb is not None:
             for k in range(m):
                 s += M[i, k] * be[k]
             u[i] = s
+
+    @nb.njit(cache=True, inline="always")
+    def chol_direction(J, e, lam, lm, tiny_trace, cols, work):
+        """:func:`direction` of levenberg (``lm`` False) or lm with every joint free, for any m
+        (a pose's 6 rows): ``B e`` as the solution of ``(M + lam D) y = e`` by a Cholesky
+        factorisation (m^3 / 6 multiplications, against Gauss-Jordan's m^3 for B itself; B is
+        never formed, only B e is used). Defined where ``M + lam D`` is positive definite with a
+        trace above ``tiny_trace`` (numpy's test, ``det > 0`` of that symmetric matrix, up to
+        rounding); True where B e is finite."""
+        M, _, A, _, _, be, d, u = work
+        m = J.shape[0]
+        gram(J, cols, M)
+        tr = 0.0
+        for i in range(m):
+            for k in range(i + 1):
+                A[i, k] = M[i, k]
+            A[i, i] = M[i, i] + lam * (M[i, i] if lm else 1.0)
+            tr += A[i, i]
+        if not tr > tiny_trace:
+            return False
+        for j in range(m):  # A = L L^T, L in the lower triangle
+            s = A[j, j]
+            for k in range(j):
+                s -= A[j, k] * A[j, k]
+            if not s > 0.0:
+                return False
+            diag = np.sqrt(s)
+            A[j, j] = diag
+            for i in range(j + 1, m):
+                t = A[i, j]
+                for k in range(j):
+                    t -= A[i, k] * A[j, k]
+                A[i, j] = t / diag
+        for i in range(m):  # L y = e
+            s = e[i]
+            for k in range(i):
+                s -= A[i, k] * be[k]
+            be[i] = s / A[i, i]
+        for i in range(m - 1, -1, -1):  # L^T (B e) = y
+            s = be[i]
+            for k in range(i + 1, m):
+                s -= A[k, i] * be[k]
+            if not np.isfinite(s / A[i, i]):
+                return False
+            be[i] = s / A[i, i]
+        _joint_motion(J, M, cols, be, d, u)
         return True
 
     @nb.njit(cache=True, inline="always")

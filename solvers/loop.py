@@ -16,6 +16,7 @@ import numpy as np
 from ..models import MAX_ABS, Robot
 from . import rules
 from .direction import limited_direction, method_direction
+from .limits import blocking, into_limits
 from .methods import Method, adaptive_damping
 from .options import SolveOptions
 from .step import step_coefficient
@@ -218,7 +219,7 @@ def _update(
     """
     q_new = qa + xi[:, None] * d
     if limits:
-        q_new = robot.clip(q_new)
+        q_new = into_limits(robot, q_new)
     wild = ~np.all(np.abs(q_new) <= MAX_ABS, axis=-1)
     if wild.any():
         q_new[wild] = qa[wild]
@@ -295,6 +296,8 @@ def _settle(
 
 
 def _at_limit(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """Per task of ``q (K, n)``: a limited joint within ``rules.AT_LIMIT_ATOL`` of a bound."""
+    """Per task of ``q (K, n)``: a blocking joint (:func:`.limits.blocking`) within
+    ``rules.AT_LIMIT_ATOL`` of a bound."""
     near = rules.AT_LIMIT_ATOL
-    return np.any(robot.limited & ((q <= robot.lower + near) | (q >= robot.upper - near)), axis=-1)
+    at = (q <= robot.lower + near) | (q >= robot.upper - near)
+    return np.any(blocking(robot) & at, axis=-1)

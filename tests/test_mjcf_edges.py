@@ -101,7 +101,8 @@ def test_the_good_arm_loads_and_its_kinematics_are_finite(tmp_path):
 
 def test_a_jacobian_that_disagrees_with_fk_is_refused(tmp_path):
     """A far-away geom on a branch of the chain's tree makes MuJoCo's Jacobian lose its digits
-    (finite, but wrong): load compares it with differences of fk at home and refuses."""
+    (finite, but wrong): load with the MuJoCo backend compares it with differences of fk at home
+    and refuses; the compiled chain, which reads no geom, gets it right."""
     xml = ARM.format(**GOOD).replace(
         '<body name="link2"',
         '<body name="far"><geom type="sphere" size="0.02" pos="1e300 0 0"/></body>\n'
@@ -110,7 +111,11 @@ def test_a_jacobian_that_disagrees_with_fk_is_refused(tmp_path):
     path = tmp_path / "far.xml"
     path.write_text(xml)
     with pytest.raises(InvalidInputError, match="differs from the differences"):
-        load(path, site="tip")
+        load(path, site="tip", backend="mujoco")
+    chain = load(path, site="tip")
+    q, h = chain.home, 1e-6
+    diffs = [(chain.fk(q + h * ej) - chain.fk(q - h * ej)) / (2 * h) for ej in np.eye(chain.n)]
+    np.testing.assert_allclose(chain.jacobian(q), np.stack(diffs, axis=-1), atol=1e-8)
 
 
 def test_an_unnamed_only_site_is_refused_with_a_message(tmp_path):
@@ -275,7 +280,7 @@ def test_an_env_keeps_the_loaded_arm_when_its_file_changes(tmp_path, change):
     """Load an arm, delete or rewrite its file, then make the reach env on its spec: reset,
     step and render(rgb_array) work, on the loaded robot (same fk), not on the file."""
     path = arm_file(tmp_path)
-    robot = load(path)
+    robot = load(path, backend="mujoco")
     if change == "delete":
         path.unlink()
     else:
