@@ -56,6 +56,7 @@ import inspect
 import logging
 import os
 import platform
+import subprocess
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -807,6 +808,19 @@ def print_result(result: dict[str, Any]) -> None:
         print(f"  {v['target']} -> {v['verdict']}")
 
 
+def _git() -> dict[str, Any]:
+    """The commit of the tree and how many solver/model files differ from it (uncommitted)."""
+    root = Path(__file__).resolve().parents[1]
+
+    def git(*args: str) -> str:
+        done = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, check=False)
+        return done.stdout.strip()
+
+    changed = git("status", "--porcelain", "--", "solvers", "models")
+    count = len(changed.splitlines()) if changed else 0
+    return {"commit": git("rev-parse", "HEAD"), "uncommitted_solver_model_files": count}
+
+
 def machine() -> dict[str, Any]:
     """CPU, cores, Python, versions and the load average."""
     cpu = platform.processor()
@@ -824,6 +838,7 @@ def machine() -> dict[str, Any]:
         except importlib.metadata.PackageNotFoundError:
             vers[dist] = "not installed"
     return {
+        "git": _git(),
         "cpu": cpu,
         "cores": os.cpu_count(),
         "python": platform.python_version(),
@@ -896,6 +911,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         f"the nominal pose, {TOL:g} m per axis and {TOL:g} rad, checked by a fresh MuJoCo "
         f"model; ours: solve(..., {tolerance_kwargs('pose')}); mink and pinocchio on the "
         f"first {opts.slow_tasks} targets"
+    )
+    tree = meta["git"]
+    print(
+        f"tree: commit {tree['commit'][:10]}, {tree['uncommitted_solver_model_files']} "
+        "uncommitted files under solvers/ and models/"
     )
     print(
         f"machine: {meta['cpu']}, {meta['cores']} cores, load average "
