@@ -126,12 +126,37 @@ def chain_params(model: mujoco.MjModel, joints: list[int], site: int) -> np.ndar
 
 def mat2quat(mat: np.ndarray) -> np.ndarray:
     """Unit quaternions (w, x, y, z) ``(..., 4)`` of rotation matrices ``(..., 3, 3)`` by
-    :func:`mujoco.mju_mat2Quat`'s rule (the largest of w, x, y, z taken from the diagonal)."""
-    m = mat.reshape(-1, 9)
-    out = np.empty((m.shape[0], 4))
-    for i in range(m.shape[0]):
-        _quat_from(m[i], out[i])
-    return out.reshape(*mat.shape[:-2], 4)
+    :func:`mujoco.mju_mat2Quat`'s rule (the largest of w, x, y, z taken from the diagonal): the
+    same operations as the compiled :func:`_quat_from`, over a batch."""
+    r = np.asarray(mat, dtype=float).reshape(-1, 9).T
+    t = r[0] + r[4] + r[8]
+    cases = [
+        t > 0.0,
+        (r[0] > r[4]) & (r[0] > r[8]),
+        r[4] > r[8],
+    ]
+    quat = np.empty((4, r.shape[1]))
+    with np.errstate(divide="ignore", invalid="ignore"):  # (the branches not taken)
+        big = [
+            0.5 * np.sqrt(1.0 + r[0] + r[4] + r[8]),
+            0.5 * np.sqrt(1.0 + r[0] - r[4] - r[8]),
+            0.5 * np.sqrt(1.0 - r[0] + r[4] - r[8]),
+            0.5 * np.sqrt(1.0 - r[0] - r[4] + r[8]),
+        ]
+        w = [
+            (big[0], 0.25 * (r[7] - r[5]) / big[0], 0.25 * (r[2] - r[6]) / big[0],
+             0.25 * (r[3] - r[1]) / big[0]),
+            (0.25 * (r[7] - r[5]) / big[1], big[1], 0.25 * (r[1] + r[3]) / big[1],
+             0.25 * (r[2] + r[6]) / big[1]),
+            (0.25 * (r[2] - r[6]) / big[2], 0.25 * (r[1] + r[3]) / big[2], big[2],
+             0.25 * (r[5] + r[7]) / big[2]),
+            (0.25 * (r[3] - r[1]) / big[3], 0.25 * (r[2] + r[6]) / big[3],
+             0.25 * (r[5] + r[7]) / big[3], big[3]),
+        ]  # fmt: skip
+    for i in range(4):
+        quat[i] = np.select(cases, [w[0][i], w[1][i], w[2][i]], w[3][i])
+    norm = np.sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3])
+    return (quat / norm).T.reshape(*np.shape(mat)[:-2], 4)
 
 
 def _quat_from(r: Any, quat: Any) -> None:

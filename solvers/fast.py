@@ -93,6 +93,8 @@ if nb is not None:
         direction,
         dls_direction,
         full_scale,
+        lock_columns,
+        step_xi,
     )
 
     _F = types.float64
@@ -108,12 +110,14 @@ if nb is not None:
     #: backtrack, alpha value, alpha by_trace, step, joint step)``, then ``rules.KERNEL_RULES``
     #: ``(lock_atol, at_limit_atol, halvings, tiny, stall_rtol, lock_push_rtol)`` and the
     #: methods' guards ``(SINGULAR_RTOL, TINY_TRACE)``, then the progress an attempt at a joint
-    #: limit must make (:meth:`SolveOptions.limit_rtol`).
+    #: limit must make (:meth:`SolveOptions.limit_rtol`), and the parts test ``(tol_pos, tol_rot,
+    #: rot_rows)`` (``tol_pos`` < 0: the norm test ``|e| <= tol``).
     OPTIONS = types.Tuple(
         (
             *(_F, types.int64, types.int64, types.boolean, _F, types.int64),
             *(types.boolean, types.boolean, _F, types.boolean, _F, types.boolean),
             *(_F, _F, types.int64, _F, _F, _F, _F, _F, _F),
+            *(_F, _F, types.int64),
         )
     )
 
@@ -132,25 +136,6 @@ if nb is not None:
         types.int64[::1],
         _F[::1],
     )
-
-    @nb.njit(cache=True, inline="always")
-    def _lock(q, d, lower, upper, limited, atol, push_rtol, cols):
-        """Active set: unset ``cols[j]`` for each limited joint within ``atol`` of a bound that
-        d pushes further out (by more than ``push_rtol`` of the largest ``|d_j|``: a push at
-        rounding level is no push); True if any was."""
-        blocked = False
-        push = 0.0
-        for j in range(q.shape[0]):
-            push = max(push, abs(d[j]))
-        push *= push_rtol
-        for j in range(q.shape[0]):
-            if limited[j] and (
-                (q[j] <= lower[j] + atol and d[j] < -push)
-                or (q[j] >= upper[j] - atol and d[j] > push)
-            ):
-                cols[j] = False
-                blocked = True
-        return blocked
 
     @nb.njit(cache=True, inline="always")
     def _rotation_error(goal, x, e):
@@ -189,6 +174,21 @@ if nb is not None:
         return np.sqrt(s)
 
     @nb.njit(cache=True, inline="always")
+    def _passed(e, err, options):
+        """The convergence test: ``|e| <= tol``, or (``tol_pos >= 0``) the position rows within
+        ``tol_pos`` and the trailing ``rot_rows`` rotation rows within ``tol_rot``."""
+        tol, tol_pos, tol_rot, rot_rows = options[0], options[21], options[22], options[23]
+        if tol_pos < 0.0:
+            return err <= tol
+        m = e.shape[0]
+        sp, sr = 0.0, 0.0
+        for i in range(m - rot_rows):
+            sp += e[i] * e[i]
+        for i in range(m - rot_rows, m):
+            sr += e[i] * e[i]
+        return np.sqrt(sp) <= tol_pos and np.sqrt(sr) <= tol_rot
+
+    @nb.njit(cache=True, inline="always")
     def _wrap(v, lo, hi):
         """:func:`.limits.into_limits` of one wrapping joint: the fewest whole turns that bring
         ``v`` into ``[lo, hi]`` (the same arithmetic)."""
@@ -216,28 +216,6 @@ if nb is not None:
                 qn[j] = q[j]
         fkj(par, qn, xn, Jn)
         return _norm_err(goal, xn, en)
-
-    @nb.njit(cache=True, inline="always")
-    def _coefficient(e, d, u, scale, h, joint, tiny):
-        """xi of :func:`jacobian_ik.solvers.step_coefficient`: ``min(scale, xi*)`` for the full
-        step (``h < 0``), else ``min(h / |v|, xi*)`` with v = d (``joint``) or u; ``xi* =
-        <e, u> / |u|^2``, 0 where the method ascends."""
-        eu = 0.0
-        uu = 0.0
-        for i in range(e.shape[0]):
-            eu += e[i] * u[i]
-            uu += u[i] * u[i]
-        xs = eu / max(uu, tiny) if (eu > 0.0 and uu > tiny) else 0.0
-        if h < 0.0:
-            return min(scale, xs)
-        vv = 0.0
-        if joint:
-            for j in range(d.shape[0]):
-                vv += d[j] * d[j]
-        else:
-            vv = uu
-        length = np.sqrt(vv)
-        return min(h / max(length, tiny) if length > tiny else 0.0, xs)
 
     @nb.njit(cache=True, inline="always")
     def _accept(q, x, e, J, qn, xn, en, Jn):
@@ -304,7 +282,7 @@ if nb is not None:
             if locked and not (
                 ok
                 and joint_limits
-                and _lock(q, d, lower, upper, limited, lock_atol, push_rtol, cols)
+                and lock_columns(q, d, lower, upper, limited, lock_atol, push_rtol, cols)
             ):
                 break
             if not locked and dls and 2 <= e.shape[0] <= 3:  # damped least squares, unlocked
@@ -318,7 +296,7 @@ if nb is not None:
         if not ok:
             return False, past, 0.0
         scale = full_scale(code, M, value, by_trace, tiny_trace)
-        return True, past, _coefficient(e, d, u, scale, h, joint, tiny)
+        return True, past, step_xi(e, d, u, scale, h, joint, tiny)
 
     # Not inlined: the four drivers call one compiled copy (inlined, each driver compiled its
     # own, minutes on a cold cache); without reference counting, as the drivers.
@@ -332,7 +310,7 @@ if nb is not None:
         numpy loop records every lockstep iteration, moving or not).
         """
         lower, upper, limited = limits
-        tol, max_iter, patience = options[0], options[1], options[2]
+        max_iter, patience = options[1], options[2]
         joint_limits, backtrack = options[6], options[7]
         at_limit_atol, halvings, stall_rtol = options[13], options[14], options[16]
         limit_rtol = options[20]
@@ -341,7 +319,7 @@ if nb is not None:
         fkj(par, q, x, J)
         err = _norm_err(goal, x, e)
         _record(path, 0, q, x)
-        if err <= tol:
+        if _passed(e, err, options):
             return 0, CONVERGED, err, 0
         iterations, best, since, status = 0, err, 0, MAX_ITER
         for p in range(1, max_iter + 1):
@@ -375,7 +353,7 @@ if nb is not None:
             improved = err < best * (1.0 - rtol)
             best = err if improved else best
             since = 0 if improved else since + 1
-            if err <= tol:
+            if _passed(e, err, options):
                 return iterations, CONVERGED, err, p
             if not moved or since >= patience:
                 if not joint_limits:

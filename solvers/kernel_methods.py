@@ -8,6 +8,10 @@ task rows a lock leaves without joints. Every sum runs in index order, as the nu
 :mod:`.direction`; the inverses are the 2x2/3x3 adjugate or Gauss-Jordan (LAPACK in numpy) and
 ``approx2``'s products plain loops (BLAS in numpy), so those differ in the last bits.
 
+The active set's lock (:func:`lock_columns`) and the step coefficient (:func:`step_xi`) are
+here too: the solver's kernel (:mod:`.fast`) and the selector's
+(:mod:`jacobian_ik.envs.select_fast`) call these one set of compiled functions.
+
 Methods are passed by code (their index in :data:`METHOD_CODES`); ``adjoint`` (an eigen-
 decomposition) and ``alpha="a5"`` (the largest eigenvalue) are left to numpy.
 """
@@ -402,3 +406,44 @@ if nb is not None:
             B[0, 1] = -a1 * inv
             B[1, 0] = -a1 * inv
         return _motion(J, e, M, B, cols, be, d, u)
+
+    @nb.njit(cache=True, inline="always")
+    def lock_columns(q, d, lower, upper, limited, atol, push_rtol, cols):
+        """Active set: unset ``cols[j]`` for each limited joint within ``atol`` of a bound that
+        d pushes further out (by more than ``push_rtol`` of the largest ``|d_j|``: a push at
+        rounding level is no push); True if any was."""
+        blocked = False
+        push = 0.0
+        for j in range(q.shape[0]):
+            push = max(push, abs(d[j]))
+        push *= push_rtol
+        for j in range(q.shape[0]):
+            if limited[j] and (
+                (q[j] <= lower[j] + atol and d[j] < -push)
+                or (q[j] >= upper[j] - atol and d[j] > push)
+            ):
+                cols[j] = False
+                blocked = True
+        return blocked
+
+    @nb.njit(cache=True, inline="always")
+    def step_xi(e, d, u, scale, h, joint, tiny):
+        """xi of :func:`jacobian_ik.solvers.step_coefficient`: ``min(scale, xi*)`` for the full
+        step (``h < 0``), else ``min(h / |v|, xi*)`` with v = d (``joint``) or u; ``xi* =
+        <e, u> / |u|^2``, 0 where the method ascends."""
+        eu = 0.0
+        uu = 0.0
+        for i in range(e.shape[0]):
+            eu += e[i] * u[i]
+            uu += u[i] * u[i]
+        xs = eu / max(uu, tiny) if (eu > 0.0 and uu > tiny) else 0.0
+        if h < 0.0:
+            return min(scale, xs)
+        vv = 0.0
+        if joint:
+            for j in range(d.shape[0]):
+                vv += d[j] * d[j]
+        else:
+            vv = uu
+        length = np.sqrt(vv)
+        return min(h / max(length, tiny) if length > tiny else 0.0, xs)

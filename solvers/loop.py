@@ -21,7 +21,7 @@ from .methods import Method, adaptive_damping
 from .options import SolveOptions
 from .step import step_coefficient
 
-__all__ = ["Attempt", "iterate"]
+__all__ = ["Attempt", "iterate", "passes", "rotation_rows"]
 
 
 class Attempt(NamedTuple):
@@ -64,11 +64,34 @@ class _State:
     traj_x: list[np.ndarray] = field(default_factory=list)
 
 
-def _start(robot: Robot, q: np.ndarray, xf: np.ndarray, tol: float, record: bool) -> _State:
+def rotation_rows(robot: Robot) -> int:
+    """The number of the task's rotation rows (an angle, or a pose's rotation vector), which
+    come last in every task of the package (:meth:`SolveOptions.part_tolerances`' test)."""
+    kinds = [row.kind in ("rot", "rotvec") for row in robot.spec.task]
+    count = sum(kinds)
+    assert not any(kinds[: len(kinds) - count]), "rotation rows come last"
+    return count
+
+
+def passes(robot: Robot, opts: SolveOptions, x: np.ndarray, xf: np.ndarray, err: np.ndarray):
+    """Where the tasks at ``x`` (goals ``xf``, distances ``err``) pass the convergence test:
+    ``err <= tol``, or (:attr:`SolveOptions.test` ``"parts"``) the position rows within
+    ``tol_pos`` and the rotation rows within ``tol_rot``."""
+    if opts.test == "norm":
+        return err <= opts.tol
+    tol_pos, tol_rot = opts.part_tolerances()
+    e = robot.task_error(x, xf)
+    k = e.shape[-1] - rotation_rows(robot)
+    pos = np.sqrt(np.sum(e[..., :k] ** 2, axis=-1))
+    rot = np.sqrt(np.sum(e[..., k:] ** 2, axis=-1))
+    return (pos <= tol_pos) & (rot <= tol_rot)
+
+
+def _start(robot: Robot, q: np.ndarray, xf: np.ndarray, opts: SolveOptions) -> _State:
     n_tasks = q.shape[0]
     x, jac = robot.fk_jacobian(q)
     err = np.linalg.norm(robot.task_error(x, xf), axis=-1)
-    active = err > tol
+    active = ~passes(robot, opts, x, xf, err)
     status = np.full(n_tasks, rules.MAX_ITER, dtype=np.int64)
     status[~active] = rules.CONVERGED
     st = _State(
@@ -83,7 +106,7 @@ def _start(robot: Robot, q: np.ndarray, xf: np.ndarray, tol: float, record: bool
         iterations=np.zeros(n_tasks, dtype=int),
         fallbacks=np.zeros(n_tasks, dtype=int),
     )
-    if record:
+    if opts.record:
         st.traj_q.append(q.copy())
         st.traj_x.append(x.copy())
     return st
@@ -110,7 +133,7 @@ def iterate(
         limit_rtol: The progress that counts for ``patience`` while a limited joint sits at a
             bound (:meth:`SolveOptions.limit_rtol`; elsewhere ``rules.STALL_RTOL``).
     """
-    st = _start(robot, q, xf, opts.tol, opts.record)
+    st = _start(robot, q, xf, opts)
     meth, fallback = opts.meth, opts.fallback_meth
     for _ in range(opts.max_iter):
         idx = np.flatnonzero(st.active)
@@ -159,7 +182,8 @@ def _iteration(
     moving = ok & (xi > 0) & np.any(q_new != qa, axis=-1)  # an update that moved q
     st.q[idx], st.x[idx], st.jac[idx], st.err[idx] = q_new, x_new, j_new, err_new
     st.iterations[idx[moving]] += 1
-    _settle(robot, opts.tol, stall, st, idx, ok, moving, joint_limits)
+    done = passes(robot, opts, x_new, xf[idx], err_new)
+    _settle(robot, done, stall, st, idx, ok, moving, joint_limits)
 
 
 def _direction(
@@ -261,7 +285,7 @@ def _backtrack(
 
 def _settle(
     robot: Robot,
-    tol: float,
+    done: np.ndarray,
     stall: tuple[int, float],
     st: _State,
     idx: np.ndarray,
@@ -283,7 +307,6 @@ def _settle(
     improved = err < st.best[idx] * (1.0 - rtol)
     st.best[idx] = np.where(improved, err, st.best[idx])
     st.since_best[idx] = np.where(improved, 0, st.since_best[idx] + 1)
-    done = err <= tol
     st.status[idx[done & ok]] = rules.CONVERGED
     stuck = ok & ~done & (~moving | (st.since_best[idx] >= patience))
     if np.any(stuck) and not joint_limits:

@@ -75,6 +75,25 @@ def _alpha(meth: Method, alpha: str | float | None) -> str | float:
     return _positive("alpha", alpha)
 
 
+#: ``tol``'s default: ``|e| <= 1e-6`` in task units.
+DEFAULT_TOL = 1e-6
+
+
+def _tolerances(tol: Any, tol_pos: Any, tol_rot: Any) -> tuple[float, float | None, float | None]:
+    """``(tol, tol_pos, tol_rot)`` validated: either the norm test (``tol``) or the parts test
+    (``tol_pos``/``tol_rot``; a part not given is bounded by ``tol``'s default), not both."""
+    parts = tol_pos is not None or tol_rot is not None
+    if parts and tol is not None:
+        raise InvalidInputError(
+            "give `tol` (a bound on |e|) or `tol_pos`/`tol_rot` (bounds on the position and "
+            "rotation parts of e), not both"
+        )
+    tol = DEFAULT_TOL if tol is None else _positive("tol", tol)
+    pos = None if tol_pos is None else _positive("tol_pos", tol_pos)
+    rot = None if tol_rot is None else _positive("tol_rot", tol_rot)
+    return tol, pos, rot
+
+
 def _damping(damping: float | str | None) -> float | str:
     if damping is None:
         return "adaptive"
@@ -111,6 +130,8 @@ class SolveOptions:
     restarts: int
     seed: int | None
     engine: str
+    tol_pos: float | None = None
+    tol_rot: float | None = None
 
     @classmethod
     def create(
@@ -121,7 +142,7 @@ class SolveOptions:
         damping: float | str | None = None,
         step: float | None = None,
         step_space: str = "task",
-        tol: float = 1e-6,
+        tol: float | None = None,
         max_iter: int | None = None,
         joint_limits: bool = True,
         backtrack: bool | None = None,
@@ -131,6 +152,8 @@ class SolveOptions:
         restarts: int = 0,
         seed: int | None = None,
         engine: str = "auto",
+        tol_pos: float | None = None,
+        tol_rot: float | None = None,
     ) -> SolveOptions:
         """Validate ``solve``'s keyword arguments and resolve their defaults.
 
@@ -146,7 +169,7 @@ class SolveOptions:
         check_step(step, step_space)
         if fallback is not None:
             _method("fallback", fallback)
-        tol = _positive("tol", tol)
+        tol, tol_pos, tol_rot = _tolerances(tol, tol_pos, tol_rot)
         bounded = int(step is not None)
         max_iter = _count(
             "max_iter",
@@ -178,7 +201,21 @@ class SolveOptions:
             restarts=restarts,
             seed=_seed(seed),
             engine=engine,
+            tol_pos=tol_pos,
+            tol_rot=tol_rot,
         )
+
+    @property
+    def test(self) -> str:
+        """The convergence test: ``"norm"`` (``|e| <= tol``) or ``"parts"`` (the position rows
+        within ``tol_pos`` and the rotation rows within ``tol_rot``)."""
+        return "norm" if self.tol_pos is None and self.tol_rot is None else "parts"
+
+    def part_tolerances(self) -> tuple[float, float]:
+        """``(tol_pos, tol_rot)`` of the parts test, a part not given bounded by ``tol``."""
+        pos = self.tol if self.tol_pos is None else self.tol_pos
+        rot = self.tol if self.tol_rot is None else self.tol_rot
+        return pos, rot
 
     @property
     def meth(self) -> Method:
@@ -212,23 +249,28 @@ class SolveOptions:
         """Patience of the restart attempts."""
         return min(self.patience, rules.RESTART_PATIENCE)
 
-    def kernel_tuple(self, patience: int, joint_limits: bool, m: int, last: bool = False) -> tuple:
+    def kernel_tuple(
+        self, patience: int, joint_limits: bool, m: int, last: bool = False, rot_rows: int = 0
+    ) -> tuple:
         """The compiled kernel's typed option tuple of an attempt (:func:`_kernel_tuple`,
         remembered: a single-task solve in a loop builds it once); ``last``: the last attempt
-        (:meth:`limit_rtol`)."""
-        return _kernel_tuple(self, int(patience), bool(joint_limits), int(m), bool(last))
+        (:meth:`limit_rtol`); ``rot_rows``: the task's trailing rotation rows (the parts
+        test)."""
+        return _kernel_tuple(
+            self, int(patience), bool(joint_limits), int(m), bool(last), int(rot_rows)
+        )
 
 
 @lru_cache(maxsize=256)
 def _kernel_tuple(
-    opts: SolveOptions, patience: int, joint_limits: bool, m: int, last: bool
+    opts: SolveOptions, patience: int, joint_limits: bool, m: int, last: bool, rot_rows: int
 ) -> tuple:
     """The compiled kernel's typed option tuple (see :data:`jacobian_ik.solvers.fast.OPTIONS`).
 
     ``damping`` is the fixed lambda, or the scale of ``|e|^2`` when ``adaptive``.
     ``(tol, max_iter, patience, adaptive, damping, code, joint_limits, backtrack, alpha value,
     alpha by_trace, step, joint step, *rules.KERNEL_RULES, SINGULAR_RTOL, TINY_TRACE,
-    limit_rtol)``:
+    limit_rtol, tol_pos, tol_rot, rot_rows)`` (``tol_pos`` -1: the norm test):
     ``code`` is the method's index in :data:`.kernel_methods.METHOD_CODES`, alpha is
     :func:`.kernel_methods.alpha_spec` (for a method without alpha: a1's, unused), ``step`` is -1
     for the full step; ``m`` is the task dimension (alpha a2 is 2m / tr M).
@@ -251,4 +293,7 @@ def _kernel_tuple(
         float(SINGULAR_RTOL),
         float(TINY_TRACE),
         opts.limit_rtol(last),
+        -1.0 if opts.test == "norm" else opts.part_tolerances()[0],
+        -1.0 if opts.test == "norm" else opts.part_tolerances()[1],
+        rot_rows,
     )

@@ -11,8 +11,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError, Robot
+from ..models.chain import mat2quat
+from ..models.checks import real_array, real_values
 from . import fast, rules
-from .loop import Attempt, iterate
+from .loop import Attempt, iterate, rotation_rows
 from .options import DEFAULT_METHOD, ENGINES, SolveOptions
 from .restarts import AttemptFn, rounds, start_key, with_restarts
 from .rules import RESTART_PATIENCE, STALL_RTOL, STATUSES
@@ -25,6 +27,7 @@ __all__ = [
     "STATUSES",
     "SolveOptions",
     "SolveResult",
+    "pose_goals",
     "solve",
 ]
 
@@ -45,6 +48,13 @@ class SolveResult:
         trajectory: With ``record=True``, configurations ``(..., T + 1, n)``; a task that
             finished early repeats its final configuration.
         task_trajectory: With ``record=True``, task positions ``(..., T + 1, m)``.
+        test: The convergence test the ``converged`` tasks passed: ``"norm"`` (``|e| <= tol``)
+            or ``"parts"`` (position rows within ``tol_pos``, rotation rows within
+            ``tol_rot``).
+        position_error: For a pose task or the parts test, the norm of the position rows of
+            each task's final error ``(...)`` [m], else None.
+        rotation_error: Likewise the norm of its rotation rows ``(...)`` [rad] (the angle of
+            the remaining rotation, for a pose).
     """
 
     q: np.ndarray
@@ -55,6 +65,9 @@ class SolveResult:
     fallbacks: np.ndarray | None = None
     trajectory: np.ndarray | None = field(default=None, repr=False)
     task_trajectory: np.ndarray | None = field(default=None, repr=False)
+    test: str = "norm"
+    position_error: np.ndarray | None = field(default=None, repr=False)
+    rotation_error: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def converged(self) -> np.ndarray:
@@ -77,7 +90,7 @@ def solve(
     damping: float | str | None = None,
     step: float | None = None,
     step_space: str = "task",
-    tol: float = 1e-6,
+    tol: float | None = None,
     max_iter: int | None = None,
     joint_limits: bool = True,
     backtrack: bool | None = None,
@@ -87,6 +100,8 @@ def solve(
     restarts: int = 0,
     seed: int | None = None,
     engine: str = "auto",
+    tol_pos: float | None = None,
+    tol_rot: float | None = None,
 ) -> SolveResult:
     """Solve ``k(q) = goal`` from ``q0`` with one of the paper's methods.
 
@@ -111,7 +126,9 @@ def solve(
         robot: A robot from :func:`jacobian_ik.models.load`.
         q0: Initial configurations ``(..., n)`` [rad, m]; must lie within the joint limits
             when ``joint_limits``.
-        goal: Goal task positions ``(..., m)``.
+        goal: Goal task positions ``(..., m)``; for a pose task, position and unit quaternion
+            (w, x, y, z) ``(..., 7)``, or homogeneous transforms ``(..., 4, 4)`` (rotation
+            orthonormal within 1e-6, last row ``0 0 0 1``).
         method: A method name of :data:`jacobian_ik.solvers.METHODS`; None for the default.
         alpha: For ``approx1``/``approx2``: ``"a1"``..``"a5"`` or a positive number (default
             ``"a1"``, the pessimistic value that always preserves convergence).
@@ -120,7 +137,14 @@ def solve(
         step: Bound on each step (None: the full step).
         step_space: ``"task"`` (bound the predicted task motion ``|J dq|``) or ``"joint"``
             (bound ``|dq|``).
-        tol: Stop when ``|e| <= tol`` (Euclidean norm over all task coordinates).
+        tol: Stop when ``|e| <= tol`` (Euclidean norm over all task coordinates; default
+            1e-6, the norm test).
+        tol_pos: With ``tol_rot``, the parts test instead of the norm: stop when the position
+            rows of e are within ``tol_pos`` [m] (Euclidean norm) and the rotation rows (a
+            pose's rotation vector, or a planar angle) within ``tol_rot`` [rad]; a part not
+            given is bounded by 1e-6. Not together with ``tol``. ``SolveResult.test`` says
+            which test the tasks passed.
+        tol_rot: The rotation rows' bound of the parts test [rad].
         max_iter: Iteration cap (default 500 for full steps, 200 000 for bounded steps).
         joint_limits: Clip the limited joints into range after each step.
         backtrack: Halve ``xi`` while the actual error grows (default: on for full steps,
@@ -180,9 +204,12 @@ def solve(
         restarts=restarts,
         seed=seed,
         engine=engine,
+        tol_pos=tol_pos,
+        tol_rot=tol_rot,
     )
     _check_rank(robot, opts.method)
-    q, xf, lead = _tasks(robot, q0, goal)
+    _check_parts(robot, opts)
+    q, xf, lead = _tasks(robot, q0, pose_goals(robot, goal))
     compiled = _use_kernel(robot, opts, q.shape[0])
     limits = opts.joint_limits and bool(robot.limited.any())
     q = _check_start(robot, q, limits)
@@ -195,7 +222,49 @@ def solve(
         run = partial(rounds, attempt, robot)
         first = attempt(q, xf, opts.patience, opts.limit_rtol())
         best = with_restarts(run, robot, opts, xf, first)
-    return _result(robot, best, lead, time.perf_counter() - t_start)
+    return _result(robot, best, lead, time.perf_counter() - t_start, opts, xf)
+
+
+def _check_parts(robot: Robot, opts: SolveOptions) -> None:
+    """``tol_rot`` needs rotation rows and ``tol_pos`` position rows in the robot's task."""
+    rot = rotation_rows(robot)
+    if opts.tol_rot is not None and rot == 0:
+        raise InvalidInputError(
+            f"`tol_rot`: the task of {robot.name!r} ({', '.join(robot.task_names)}) has no "
+            "rotation rows; use tol_pos (or tol)"
+        )
+    if opts.tol_pos is not None and rot == robot.m:
+        raise InvalidInputError(f"`tol_pos`: the task of {robot.name!r} has no position rows")
+
+
+def pose_goals(robot: Robot, goal: ArrayLike) -> ArrayLike:
+    """``goal`` as the robot's goal vectors: homogeneous transforms ``(..., 4, 4)`` of a pose
+    task become position and unit quaternion (w, x, y, z) ``(..., 7)``; anything else is
+    returned as given (:meth:`Robot.check_x` checks it).
+
+    Raises:
+        InvalidInputError: a transform that is not finite, whose last row is not ``0 0 0 1``
+            or whose rotation is not orthonormal with determinant 1 (within 1e-6).
+    """
+    if not robot.pose:
+        return goal
+    arr = np.asarray(goal)
+    if arr.ndim < 2 or arr.shape[-2:] != (4, 4):
+        return goal
+    mat = real_array(real_values(arr, "goal"), "goal")
+    bottom = mat[..., 3, :]
+    rot = mat[..., :3, :3]
+    gram = np.swapaxes(rot, -1, -2) @ rot
+    if (
+        np.abs(bottom - [0.0, 0.0, 0.0, 1.0]).max(initial=0.0) > 1e-12
+        or np.abs(gram - np.eye(3)).max(initial=0.0) > 1e-6
+        or np.abs(np.linalg.det(rot) - 1.0).max(initial=0.0) > 1e-6
+    ):
+        raise InvalidInputError(
+            "`goal` of shape (..., 4, 4) must be homogeneous transforms: last row 0 0 0 1 and "
+            "an orthonormal rotation with determinant 1 (within 1e-6)"
+        )
+    return np.concatenate([mat[..., :3, 3], mat2quat(rot)], axis=-1)
 
 
 #: Methods whose ``B`` needs ``M = J J^T`` of full rank m: ``pinv`` (``M^-1``) and ``adjoint``
@@ -310,7 +379,7 @@ def _kernel_solve(
     robot: Robot, opts: SolveOptions, joint_limits: bool, q: np.ndarray, goals: np.ndarray
 ) -> Attempt:
     """One attempt (no restarts) in the compiled kernel (:func:`.fast.solve_kernel`)."""
-    options = opts.kernel_tuple(opts.patience, joint_limits, robot.m)
+    options = opts.kernel_tuple(opts.patience, joint_limits, robot.m, rot_rows=rotation_rows(robot))
     q, iterations, codes, error, paths = fast.solve_kernel(robot, q, goals, options, opts.record)
     traj = (None, None) if paths is None else (list(paths[0]), list(paths[1]))
     return Attempt(q, iterations, codes, error, np.zeros(q.shape[0], dtype=int), *traj)
@@ -321,9 +390,13 @@ def _kernel_with_restarts(
 ) -> Attempt:
     """The first attempt and the restarts (:func:`.restarts.with_restarts`' rule) run inside
     the compiled kernel (:func:`.fast.restarts_kernel`)."""
-    first = opts.kernel_tuple(opts.patience, joint_limits, robot.m)
-    again = opts.kernel_tuple(opts.restart_patience, joint_limits, robot.m)
-    last = opts.kernel_tuple(opts.restart_patience, joint_limits, robot.m, last=True)
+    first = opts.kernel_tuple(opts.patience, joint_limits, robot.m, rot_rows=rotation_rows(robot))
+    again = opts.kernel_tuple(
+        opts.restart_patience, joint_limits, robot.m, rot_rows=rotation_rows(robot)
+    )
+    last = opts.kernel_tuple(
+        opts.restart_patience, joint_limits, robot.m, last=True, rot_rows=rotation_rows(robot)
+    )
     tries = opts.restarts if opts.max_iter > 0 else 0  # (no attempt can iterate: none is made)
     q, iterations, codes, error = fast.restarts_kernel(
         robot, q, goals, (first, again, last), tries, start_key(opts.seed)
@@ -331,8 +404,20 @@ def _kernel_with_restarts(
     return Attempt(q, iterations, codes, error, np.zeros(q.shape[0], dtype=int))
 
 
-def _result(robot: Robot, best: Attempt, lead: tuple[int, ...], seconds: float) -> SolveResult:
+def _result(
+    robot: Robot,
+    best: Attempt,
+    lead: tuple[int, ...],
+    seconds: float,
+    opts: SolveOptions,
+    xf: np.ndarray,
+) -> SolveResult:
     """The :class:`SolveResult` with the tasks' leading shape ``lead``."""
+    parts = None
+    if opts.test == "parts" or robot.pose:
+        e = robot.task_error(robot.fk(best.q), xf)
+        k = robot.m - rotation_rows(robot)
+        parts = (np.linalg.norm(e[..., :k], axis=-1), np.linalg.norm(e[..., k:], axis=-1))
     trajectory = task_trajectory = None
     if best.trajectory is not None and best.task_trajectory is not None:
         traj_q, traj_x = np.stack(best.trajectory), np.stack(best.task_trajectory)
@@ -348,4 +433,7 @@ def _result(robot: Robot, best: Attempt, lead: tuple[int, ...], seconds: float) 
         fallbacks=best.fallbacks.reshape(lead),
         trajectory=trajectory,
         task_trajectory=task_trajectory,
+        test=opts.test,
+        position_error=None if parts is None else parts[0].reshape(lead),
+        rotation_error=None if parts is None else parts[1].reshape(lead),
     )
