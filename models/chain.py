@@ -226,7 +226,7 @@ def fk_jacobian_numpy(par: np.ndarray, q: np.ndarray, pose: bool) -> tuple[np.nd
 
 
 if nb is not None:
-    from .compiled import FKJ_SIG
+    from .compiled import FKJ_SIG, lazy_njit
 
     _quat_compiled = nb.njit(cache=True, inline="always")(_quat_from)
 
@@ -283,7 +283,7 @@ if nb is not None:
             w = 1.0 if hinge else 0.0
             J[3, j], J[4, j], J[5, j] = w * z[0], w * z[1], w * z[2]
 
-    @nb.njit(FKJ_SIG, cache=True)
+    @lazy_njit(FKJ_SIG, cache=True)
     def fkj(par, q, x, J):
         """k(q) into ``x`` (3: position; 7: position and quaternion) and J(q) into ``J``
         (3 or 6 rows) for the chain ``par`` (:func:`chain_params`). One pass over the joints

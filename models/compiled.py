@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import importlib
 import os
+import sys
+import threading
 from typing import Any
 
 import numpy as np
@@ -51,6 +53,82 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
 #: robots and the serial chain read from a file's model (:mod:`.chain`); never ``"mujoco"``,
 #: which is the cross-check.
 COMPILED_BACKENDS = ("analytic", "chain")
+
+
+#: Said on stderr while a kernel compiles for longer than ``NOTICE_AFTER`` seconds.
+NOTICE = "jacobian-ik: compiling the numba kernels (first run only; cached for later runs) ..."
+NOTICE_AFTER = 0.5
+
+_NOTICE_LOCK = threading.Lock()
+_NOTICED = [False]
+
+
+class LazyKernel:
+    """A numba function with an explicit signature, compiled (or loaded from numba's on-disk
+    cache) on its first use instead of at import, so that a command compiles only the kernels
+    it runs. While a compilation takes longer than :data:`NOTICE_AFTER` seconds, :data:`NOTICE`
+    is printed once per process on stderr (a cold cache after an install; later runs load the
+    cache in milliseconds). Calls and attributes go to the compiled dispatcher
+    (:attr:`dispatcher`).
+    """
+
+    def __init__(self, py_func: Any, signature: Any, options: dict[str, Any]) -> None:
+        self.py_func = py_func
+        self.signature = signature
+        self.options = options
+        self._dispatcher: Any = None
+        self._lock = threading.Lock()
+        self.__name__ = py_func.__name__
+        self.__doc__ = py_func.__doc__
+
+    @property
+    def dispatcher(self) -> Any:
+        """The compiled numba dispatcher (compiled on the first access)."""
+        found = self._dispatcher
+        if found is None:
+            with self._lock:
+                if self._dispatcher is None:
+                    self._dispatcher = _compile(self.py_func, self.signature, self.options)
+                found = self._dispatcher
+        return found
+
+    def __call__(self, *args: Any) -> Any:
+        return self.dispatcher(*args)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.dispatcher, name)
+
+
+def _compile(py_func: Any, signature: Any, options: dict[str, Any]) -> Any:
+    """``nb.njit(signature, **options)(py_func)``, saying so on stderr if it takes a while."""
+
+    def notice() -> None:
+        with _NOTICE_LOCK:
+            if not _NOTICED[0]:
+                _NOTICED[0] = True
+                print(NOTICE, file=sys.stderr, flush=True)
+
+    timer = threading.Timer(NOTICE_AFTER, notice)
+    timer.daemon = True
+    timer.start()
+    try:
+        return nb.njit(signature, **options)(py_func)
+    finally:
+        timer.cancel()
+
+
+def lazy_njit(signature: Any, **options: Any) -> Any:
+    """``@nb.njit(signature, **options)``, compiled on first use (:class:`LazyKernel`)."""
+
+    def wrap(py_func: Any) -> LazyKernel:
+        return LazyKernel(py_func, signature, options)
+
+    return wrap
+
+
+def dispatcher(fn: Any) -> Any:
+    """The numba dispatcher of ``fn`` (a :class:`LazyKernel` compiles here)."""
+    return fn.dispatcher if isinstance(fn, LazyKernel) else fn
 
 
 def kernel_spec(robot: Robot) -> tuple[Any, np.ndarray] | None:
@@ -95,9 +173,10 @@ if nb is not None:
         """The (C wrapper, numba entry) addresses of the compiled ``fkj`` (cached per process)."""
         found = _ADDRESSES.get(fkj)
         if found is None:
+            compiled = dispatcher(fkj)
             found = _ADDRESSES[fkj] = (
-                _get_wrapper_address(fkj, FKJ_SIG),
-                _get_jit_address(fkj, FKJ_SIG),
+                _get_wrapper_address(compiled, FKJ_SIG),
+                _get_jit_address(compiled, FKJ_SIG),
             )
         return found
 
@@ -117,7 +196,7 @@ if nb is not None:
 
         return FKJ_TYPE(FKJ_ADDRESS), codegen
 
-    @nb.njit((FKJ_ADDRESS, _VECTOR, types.float64[:, ::1], types.int64), cache=True)
+    @lazy_njit((FKJ_ADDRESS, _VECTOR, types.float64[:, ::1], types.int64), cache=True)
     def fk_rows(fk_address, par, q, m):
         """k(q) ``(N, m)`` for configurations ``q (N, n)`` (each row through ``fkj``)."""
         fkj = as_fkj(fk_address)
@@ -131,7 +210,7 @@ if nb is not None:
 
 if nb is not None:
 
-    @nb.njit((FKJ_ADDRESS, _VECTOR, types.float64[:, ::1], types.int64, types.int64), cache=True)
+    @lazy_njit((FKJ_ADDRESS, _VECTOR, types.float64[:, ::1], types.int64, types.int64), cache=True)
     def fkj_rows(fk_address, par, q, g, m):
         """k(q) ``(N, g)`` and J(q) ``(N, m, n)`` for configurations ``q (N, n)``."""
         fkj = as_fkj(fk_address)

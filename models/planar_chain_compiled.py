@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .compiled import FKJ_SIG, nb
+from .compiled import FKJ_SIG, lazy_njit, nb
 from .planar_chain import chain_lengths
 from .robot import Robot
 
@@ -37,13 +37,13 @@ def _chain(par, q, x, J):
     return phi
 
 
-@nb.njit(FKJ_SIG, cache=True, fastmath=False)
+@lazy_njit(FKJ_SIG, cache=True, fastmath=False)
 def planar_fkj(par, q, x, J):
     """Task (x, y) of eq 18; ``par`` holds the link lengths l_1..l_n [m]."""
     _chain(par, q, x, J)
 
 
-@nb.njit(FKJ_SIG, cache=True, fastmath=False)
+@lazy_njit(FKJ_SIG, cache=True, fastmath=False)
 def planar_angle_fkj(par, q, x, J):
     """Task (x, y, Theta) of eq 18; ``par`` holds the link lengths l_1..l_n [m]."""
     x[2] = _chain(par, q, x, J)

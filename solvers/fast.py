@@ -85,7 +85,7 @@ def unsupported(opts: SolveOptions, n_tasks: int = 1, width: int = 0) -> list[st
 if nb is not None:
     from numba import types
 
-    from ..models.compiled import FKJ_ADDRESS, as_fkj
+    from ..models.compiled import FKJ_ADDRESS, as_fkj, lazy_njit
     from .kernel_methods import (
         LEVENBERG,
         LM,
@@ -391,7 +391,7 @@ if nb is not None:
     # call into numba's runtime, several times the arithmetic of a small arm's iteration
     # (measured on the selector's kernel: 1.38 -> 0.35 us per PUMA step). Nothing in them may
     # allocate, hence the per-thread buffers.
-    @nb.njit((*_DRIVER, types.int64[::1], PATHS, WORK), cache=True, _nrt=False)
+    @lazy_njit((*_DRIVER, types.int64[::1], PATHS, WORK), cache=True, _nrt=False)
     def _solve_serial(fk_address, par, q, goal, limits, options, it, st, er, ps, paths, work):
         fkj = as_fkj(fk_address)
         w = _thread_work(work, 0)
@@ -401,7 +401,7 @@ if nb is not None:
                 fkj, par, q[t], goal[t], limits, options, w, path
             )
 
-    @nb.njit((*_DRIVER, types.int64[::1], PATHS, WORK), cache=True, parallel=True, _nrt=False)
+    @lazy_njit((*_DRIVER, types.int64[::1], PATHS, WORK), cache=True, parallel=True, _nrt=False)
     def _solve_parallel(fk_address, par, q, goal, limits, options, it, st, er, ps, paths, work):
         fkj = as_fkj(fk_address)
         for t in nb.prange(q.shape[0]):
@@ -470,7 +470,7 @@ if nb is not None:
         *(PATHS, WORK),
     )
 
-    @nb.njit(_RESTARTS, cache=True, _nrt=False)
+    @lazy_njit(_RESTARTS, cache=True, _nrt=False)
     def _restarts_serial(
         key, tries, dist, pool, fk, par, q, goal, limits, first, again, last, it, st, er, paths,
         work,
@@ -484,7 +484,7 @@ if nb is not None:
                 it, st, er, w, path,
             )  # fmt: skip
 
-    @nb.njit(_RESTARTS, cache=True, parallel=True, _nrt=False)
+    @lazy_njit(_RESTARTS, cache=True, parallel=True, _nrt=False)
     def _restarts_parallel(
         key, tries, dist, pool, fk, par, q, goal, limits, first, again, last, it, st, er, paths,
         work,

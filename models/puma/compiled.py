@@ -6,13 +6,13 @@ from typing import Any
 
 import numpy as np
 
-from ..compiled import FKJ_SIG, nb
+from ..compiled import FKJ_SIG, lazy_njit, nb
 from ..robot import Robot
 
 __all__ = ["fkj", "kernel"]
 
 
-@nb.njit(FKJ_SIG, cache=True, fastmath=False)
+@lazy_njit(FKJ_SIG, cache=True, fastmath=False)
 def fkj(par, q, x, J):
     """Eq 20 and its Jacobian (as :class:`Puma`); ``par`` is (a2, d2, d4, d6) [m]."""
     a2, d2, d4, d6 = par[0], par[1], par[2], par[3]

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..compiled import FKJ_SIG, nb
+from ..compiled import FKJ_SIG, lazy_njit, nb
 from ..robot import Robot
 
 __all__ = ["fkj_xyphi", "fkj_xzphi", "kernel"]
@@ -35,7 +35,7 @@ def _arm(par, q, x, J):
     return s1, c1, s12, c12
 
 
-@nb.njit(FKJ_SIG, cache=True, fastmath=False)
+@lazy_njit(FKJ_SIG, cache=True, fastmath=False)
 def fkj_xzphi(par, q, x, J):
     """Eq 19: ``x = a1 c1 + a2 c12``, ``z = d1 + q3``, ``phi = q1 + q2 + q4``."""
     _arm(par, q, x, J)
@@ -46,7 +46,7 @@ def fkj_xzphi(par, q, x, J):
     J[1, 3] = 0.0
 
 
-@nb.njit(FKJ_SIG, cache=True, fastmath=False)
+@lazy_njit(FKJ_SIG, cache=True, fastmath=False)
 def fkj_xyphi(par, q, x, J):
     """Eq 23's coordinates: ``y = a1 s1 + a2 s12`` in place of z."""
     s1, c1, s12, c12 = _arm(par, q, x, J)
