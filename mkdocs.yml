@@ -18,6 +18,8 @@ nav:
   - The solver: solver.md
   - Environments: environments.md
   - Any robot arm: any-robot.md
+  - Example arms: arms.md
+  - Real arms, the TRAC-IK protocol: real-arms.md
   - Learned method selection: selector.md
   - Benchmarks: benchmarks.md
   - The paper reproduced: reproduction.md

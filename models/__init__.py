@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 
+from .arm_files import example_arms
 from .checks import MAX_ABS, real_array
 from .errors import InvalidInputError, JacobianIKError
 from .registry import DEFAULT_ROBOT, ROBOTS, on_register, register, spec, unregister
@@ -31,6 +32,7 @@ __all__ = [
     "RobotSpec",
     "SelectDefaults",
     "TaskRow",
+    "example_arms",
     "load",
     "on_register",
     "real_array",
