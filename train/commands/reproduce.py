@@ -8,8 +8,10 @@ computed angles and trajectories to :func:`jacobian_ik.solvers.paper.figures.wri
 from __future__ import annotations
 
 import argparse
+import io
 import time
 from concurrent.futures import Future, ThreadPoolExecutor, as_completed
+from contextlib import redirect_stdout
 from pathlib import Path
 from typing import Any
 
@@ -146,21 +148,45 @@ def _stats_job(table: int, seed: int) -> tuple[list[dict], list[dict], dict]:
     return rows, paper.descent_study(table, seed=seed), angles
 
 
-def _computed(tables: set[int], seed: int, bar: Any) -> dict[int, Any]:
+def _computed(tables: set[int], seed: int, bar: Any, result: dict[str, Any]) -> dict[int, Any]:
     """Tables 2-4 (with their descent checks) and Table 6, computed on two threads (numpy's
-    array loops release the GIL: 1.7x on this 2-core machine). Table 5 is not among them: it
-    times calls and runs alone; nor are the figures (matplotlib holds the GIL: on a third
-    thread they only slowed the tables)."""
-    jobs: dict[int, Future] = {}
+    array loops release the GIL: 1.7x on this 2-core machine) and each printed as soon as it
+    is done. Table 5 is not among them: it times calls and runs alone; nor are the figures
+    (matplotlib holds the GIL: on a third thread they only slowed the tables)."""
+    jobs: dict[Future, int] = {}
     with ThreadPoolExecutor(max_workers=2) as pool:
         for t in (3, 4, 2):  # the two large tables first
             if t in tables:
-                jobs[t] = pool.submit(_stats_job, t, seed)
+                jobs[pool.submit(_stats_job, t, seed)] = t
         if 6 in tables:
-            jobs[6] = pool.submit(paper.table6)
-        for _ in as_completed(jobs.values()):
+            jobs[pool.submit(paper.table6)] = 6
+        done: dict[int, Any] = {}
+        for job in as_completed(jobs):
+            t = jobs[job]
+            done[t] = job.result()
+            _emit(bar, _print_done, t, done[t], result)
             bar.update()
-        return {key: job.result() for key, job in jobs.items()}
+        return done
+
+
+def _print_done(table: int, done: Any, result: dict[str, Any]) -> None:
+    """Print Table ``table`` (2-4 with its descent check, or 6) and record it in ``result``."""
+    if table == 6:
+        result["table6"] = done[0]
+        _print_table6(result["table6"])
+    else:
+        _print_stats_tables({table: done}, result)
+
+
+def _emit(bar: Any, fn: Any, *args: Any) -> None:
+    """Run the printer ``fn(*args)`` and show its output above the progress bar at once
+    (``tqdm.write``: stdout and stderr share a terminal)."""
+    buffer = io.StringIO()
+    with redirect_stdout(buffer):
+        fn(*args)
+    text = buffer.getvalue().rstrip("\n")
+    if text:
+        bar.write(text)
 
 
 def _print_stats_tables(done: dict, result: dict[str, Any]) -> None:
@@ -195,40 +221,32 @@ def _figures_dir(args: argparse.Namespace) -> Path | None:
     return prepare_dir("--out", args.out or REPRODUCE_OUT)
 
 
-def _compute_all(
-    args: argparse.Namespace, tables: set[int], bar: Any
-) -> tuple[Any, dict[int, Any], Any]:
-    """Table 1, Table 5 (timed alone, first), then Tables 2-4 and 6."""
-    t1 = paper.table1() if 1 in tables else None
-    bar.update(1 in tables)
-    table5 = paper.table5(seed=args.seed) if 5 in tables else None
-    bar.update(5 in tables)
-    return t1, _computed(tables, args.seed, bar), table5
-
-
 def run(args: argparse.Namespace) -> int:
-    """The ``reproduce`` subcommand: print the tables, write the figures and JSON. Returns 0."""
+    """The ``reproduce`` subcommand: print each table as it is done, write the figures and the
+    JSON. Returns 0."""
     out = _figures_dir(args)
     t_start = time.perf_counter()
     tables = set(args.table or range(1, 7))
     result: dict[str, Any] = {}
     with progress_bar(len(tables) + (out is not None), "reproduce", unit="part") as bar:
-        t1, done, table5 = _compute_all(args, tables, bar)
+        if 1 in tables:
+            t1 = paper.table1()
+            _emit(bar, _print_table1, t1)
+            result.update(_table1_record(t1))
+            bar.update()
+        if 5 in tables:  # timed alone, before the threads start
+            result["table5"] = paper.table5(seed=args.seed)
+            _emit(bar, _print_table5, result["table5"])
+            bar.update()
+        done = _computed(tables, args.seed, bar, result)
         if out is not None:
             written = _figures(out, args.seed, done)
             bar.update()
-    if t1 is not None:  # printed once the bar is gone (stdout and stderr share a terminal)
-        _print_table1(t1)
-        result.update(_table1_record(t1))
-    _print_stats_tables(done, result)
-    if table5 is not None:
-        result["table5"] = table5
-        _print_table5(table5)
-    if 6 in tables:
-        result["table6"] = done[6][0]
-        _print_table6(result["table6"])
-    if out is not None:
-        print(f"\nfigures: {', '.join(str(p) for p in written)}")
+            bar.write(f"\nfigures: {', '.join(str(p) for p in written)}")
+    result = {key: result[key] for key in sorted(result, key=_RECORD_ORDER.index)}
+    if "descent" in result:  # (its robots in table order, whichever table finished first)
+        order = [paper.TABLE_ROBOT[t] for t in (2, 3, 4)]
+        result["descent"] = {r: result["descent"][r] for r in order if r in result["descent"]}
     result["seconds"] = time.perf_counter() - t_start
     result["readings"] = paper.default_readings()
     if args.json_path:
@@ -236,3 +254,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {args.json_path}")
     print(f"\nreproduce took {result['seconds']:.1f} s")
     return 0
+
+
+#: The JSON record's keys in the order they were written before tables printed as they came.
+_RECORD_ORDER = ("table1", "table1_counted", "table2", "descent", "table3", "table4", "table5",
+                 "table6")  # fmt: skip
