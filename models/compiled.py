@@ -55,9 +55,8 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
 COMPILED_BACKENDS = ("analytic", "chain")
 
 
-#: Said on stderr while a kernel compiles for longer than ``NOTICE_AFTER`` seconds.
+#: Said once on stderr when a kernel is not in numba's on-disk cache and must be compiled.
 NOTICE = "jacobian-ik: compiling the numba kernels (first run only; cached for later runs) ..."
-NOTICE_AFTER = 0.5
 
 _NOTICE_LOCK = threading.Lock()
 _NOTICED = [False]
@@ -66,10 +65,9 @@ _NOTICED = [False]
 class LazyKernel:
     """A numba function with an explicit signature, compiled (or loaded from numba's on-disk
     cache) on its first use instead of at import, so that a command compiles only the kernels
-    it runs. While a compilation takes longer than :data:`NOTICE_AFTER` seconds, :data:`NOTICE`
-    is printed once per process on stderr (a cold cache after an install; later runs load the
-    cache in milliseconds). Calls and attributes go to the compiled dispatcher
-    (:attr:`dispatcher`).
+    it runs. When numba's cache has nothing for it, :data:`NOTICE` is printed once per process
+    on stderr (after an install, or a change of the source; later runs load the cache). Calls
+    and attributes go to the compiled dispatcher (:attr:`dispatcher`).
     """
 
     def __init__(self, py_func: Any, signature: Any, options: dict[str, Any]) -> None:
@@ -100,21 +98,28 @@ class LazyKernel:
 
 
 def _compile(py_func: Any, signature: Any, options: dict[str, Any]) -> Any:
-    """``nb.njit(signature, **options)(py_func)``, saying so on stderr if it takes a while."""
-
-    def notice() -> None:
+    """``nb.njit(signature, **options)(py_func)``, saying so on stderr (:data:`NOTICE`) when
+    numba's on-disk cache has nothing for the function (a first run, or its source changed):
+    a cache hit only loads it."""
+    compiled = nb.njit(**options)(py_func)  # lazy: nothing compiles yet
+    if options.get("cache") and not _cached(compiled):
         with _NOTICE_LOCK:
             if not _NOTICED[0]:
                 _NOTICED[0] = True
                 print(NOTICE, file=sys.stderr, flush=True)
+    compiled.compile(signature)
+    compiled.disable_compile()  # the one signature, as an eager njit(signature)
+    return compiled
 
-    timer = threading.Timer(NOTICE_AFTER, notice)
-    timer.daemon = True
-    timer.start()
+
+def _cached(compiled: Any) -> bool:
+    """True if numba's cache index for ``compiled`` exists and matches its source (numba's own
+    check: an index whose source stamp differs loads as empty). Reads numba internals; where they
+    differ, True (no notice)."""
     try:
-        return nb.njit(signature, **options)(py_func)
-    finally:
-        timer.cancel()
+        return bool(compiled._cache._cache_file._load_index())
+    except Exception:  # pragma: no cover - another numba version's internals
+        return True
 
 
 def lazy_njit(signature: Any, **options: Any) -> Any:

@@ -1,0 +1,58 @@
+"""Kernels compile on first use and say so when numba's cache has nothing for them."""
+
+from __future__ import annotations
+
+import importlib
+import subprocess
+import sys
+
+import numba
+import pytest
+
+from jacobian_ik.models import compiled
+
+SOURCE = """
+from jacobian_ik.models.compiled import lazy_njit
+import numba
+
+@lazy_njit((numba.float64,), cache=True)
+def twice(x):
+    return 2.0 * x
+"""
+
+
+def _module(tmp_path, monkeypatch, name: str):
+    (tmp_path / f"{name}.py").write_text(SOURCE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    return importlib.import_module(name)
+
+
+def test_a_lazy_kernel_compiles_on_first_use_and_announces_a_cold_cache(
+    tmp_path, capsys, monkeypatch
+):
+    """Importing compiles nothing; the first call compiles the one signature, prints the notice
+    once on stderr (nothing cached yet) and caches it; a later process loads it silently."""
+    monkeypatch.setattr(compiled, "_NOTICED", [False])
+    module = _module(tmp_path, monkeypatch, "lazy_probe")
+    assert module.twice._dispatcher is None  # nothing compiled at import
+    assert module.twice(3.0) == 6.0
+    assert module.twice(4.0) == 8.0
+    assert capsys.readouterr().err.count(compiled.NOTICE) == 1
+    assert list(module.twice.signatures) == [(numba.float64,)]
+    with pytest.raises(TypeError):  # the explicit signature only, as an eager njit
+        module.twice("x")
+    script = (
+        f"import sys; sys.path.insert(0, {str(tmp_path)!r}); import lazy_probe;"
+        "print(lazy_probe.twice(5.0))"
+    )
+    again = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert again.returncode == 0 and again.stdout.strip() == "10.0"
+    assert compiled.NOTICE not in again.stderr  # a cache hit says nothing
+
+
+def test_importing_the_solvers_and_envs_compiles_no_driver():
+    """The solver's drivers are lazy: importing jacobian_ik.solvers compiles none of them."""
+    from jacobian_ik.solvers import fast
+
+    for name in ("_solve_serial", "_solve_parallel", "_restarts_serial", "_restarts_parallel"):
+        assert isinstance(getattr(fast, name), compiled.LazyKernel), name
