@@ -93,27 +93,30 @@ def any_robot(
 ) -> tuple[str | RobotSpec, str | None]:
     """What ``Reach-v0`` and ``MethodSelect-v0`` build their env on, and the backend they
     default to: a registered name as it is (None: the env's default backend), its task variant
-    as a spec, or the spec of an arm of an MJCF file (``jacobian_ik.models.load``; MuJoCo)."""
+    as a spec, or the spec of an arm of an MJCF file (``jacobian_ik.models.load``; the compiled
+    chain, ``"chain"``, whose kinematics the env kernels run)."""
     if isinstance(robot, str) and robot in ROBOTS and site is None and joints is None:
         return (robot, None) if task is None else (ROBOTS[robot].with_task(task), None)
-    return load(robot, site=site, task=task, joints=joints).spec, "mujoco"
+    return load(robot, site=site, task=task, joints=joints).spec, "chain"
 
 
-def robot_of(robot: str | RobotSpec, backend: str, pose: bool = False) -> Robot:
-    """The kinematics of an env: ``load(name, backend)``, or MuJoCo's for the spec of an arm
-    loaded from a file; a full-pose task only where the env takes one (``pose``: the reach
-    env)."""
+def robot_of(robot: str | RobotSpec, backend: str) -> Robot:
+    """The kinematics of an env: ``load(name, backend)``, or for the spec of an arm loaded from
+    a file (position or full-pose task) its compiled chain (``backend="chain"``) or MuJoCo's
+    (``"mujoco"``, the cross-check)."""
     if not isinstance(robot, RobotSpec):
         return load(robot, backend=backend)
     if robot.package:  # a registered robot's spec (a task variant): its own backends
         return load(robot.name, backend=backend, task=robot.task_name or None)
-    if not pose and any(row.kind == "rotvec" for row in robot.task):
-        raise InvalidInputError(
-            "the method-selector env takes position tasks; full-pose goals (task='pose') are "
-            "solved by jacobian_ik.solvers.solve and the reach env (Reach-v0)"
-        )
+    if backend == "chain":
+        from ..models.chain import ChainRobot
+
+        return ChainRobot(robot)
     if backend != "mujoco":
-        raise InvalidInputError("a robot loaded from an MJCF file needs backend='mujoco'")
+        raise InvalidInputError(
+            f"a robot loaded from a model file needs backend='chain' (its default) or "
+            f"'mujoco', got {backend!r}"
+        )
     from ..models.mujoco_backend import MujocoRobot
 
     return MujocoRobot(robot)

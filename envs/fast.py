@@ -6,9 +6,9 @@ observation of :class:`jacobian_ik.envs.core.ObsLayout` and the wrapped task dis
 single env step costs one compiled call instead of ~40 numpy calls on arrays of 3-5 numbers.
 The numpy code stays the reference (``engine="numpy"``); the tests compare both step by step.
 
-It applies to compiled kinematics (the analytic robots and a file arm's chain) on position
-tasks with flat observations; the MuJoCo backend, pose tasks and ``goal_conditioned=True`` run
-the numpy path.
+It applies to compiled kinematics (the analytic robots and a file arm's chain), position and
+pose tasks (a pose's error, the rotation vector, is the solver kernel's arithmetic), with flat
+observations; the MuJoCo backend and ``goal_conditioned=True`` run the numpy path.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ if nb is not None:
     from numba import types
 
     from ..models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows
+    from ..solvers.fast import _rotation_error
 
     def _ro(dtype: types.Type) -> types.Array:  # read-only accepts writable arrays too
         return types.Array(dtype, 1, "C", readonly=True)
@@ -33,16 +34,17 @@ if nb is not None:
     #: Numba type of :attr:`StepKernel.consts` (explicit signatures keep the cache valid; flat,
     #: as a parallel loop cannot take a nested tuple).
     _CONSTS = types.Tuple(
-        (*FKJ_ADDRESS, _F[::1], _ro(_F), _ro(_F), _ro(_B), _ro(_B), _ro(_I), _ro(_I))
+        (*FKJ_ADDRESS, _F[::1], _ro(_F), _ro(_F), _ro(_B), _ro(_B), _ro(_I), _ro(_I), _I)
     )
 
     @nb.njit(cache=True)
-    def _step_one(consts, q, a, step, goal, obs, x, jac):
+    def _step_one(consts, q, a, step, goal, obs, x, jac, e):
         """Update q in place, write the observation row, return the distance (-1: bad action).
 
-        ``consts`` is :attr:`StepKernel.consts`.
+        ``consts`` is :attr:`StepKernel.consts`; ``x`` and ``goal`` have ``goal_dim`` entries,
+        ``jac`` and ``e`` the task's m rows.
         """
-        fk_c, fk_jit, par, lower, upper, limited, angular, rev, lim = consts
+        fk_c, fk_jit, par, lower, upper, limited, angular, rev, lim, _ = consts
         n = q.shape[0]
         for j in range(n):
             if not np.isfinite(a[j]):
@@ -53,11 +55,16 @@ if nb is not None:
                 v = min(max(v, lower[j]), upper[j])
             q[j] = v
         as_fkj((fk_c, fk_jit))(par, q, x, jac)
-        return _observe(q, x, goal, angular, rev, lim, obs)
+        return _observe(q, x, goal, angular, rev, lim, obs, e)
 
     @nb.njit(cache=True)
-    def _observe(q, x, goal, angular, rev, lim, obs):
-        m = goal.shape[0]
+    def _observe(q, x, goal, angular, rev, lim, obs, e):
+        """The flat observation (:class:`ObsLayout`: joints, x, goal, error) into ``obs``;
+        returns ``|e|``. A pose (``x`` and ``goal`` of 7 entries, ``e`` of 6) is observed as it
+        is, its error the position difference and the rotation vector
+        (:func:`jacobian_ik.models.robot.rotation_error`'s arithmetic); a position task's angular
+        rows are wrapped into [-pi, pi)."""
+        g, m = goal.shape[0], e.shape[0]
         nr = rev.shape[0]
         k = 0
         for i in range(nr):
@@ -69,37 +76,47 @@ if nb is not None:
         for i in range(lim.shape[0]):
             obs[k] = q[lim[i]]
             k += 1
-        two_pi = 2.0 * np.pi
-        for i in range(m):
-            v = x[i]
-            if angular[i]:
-                v = ((v + np.pi) % two_pi) - np.pi
-            obs[k + i] = v
-            obs[k + m + i] = goal[i]
+        if g != m:  # a pose: position and quaternion
+            for i in range(g):
+                obs[k + i] = x[i]
+                obs[k + g + i] = goal[i]
+            for i in range(3):
+                e[i] = goal[i] - x[i]
+            _rotation_error(goal, x, e)
+        else:
+            two_pi = 2.0 * np.pi
+            for i in range(m):
+                v = x[i]
+                if angular[i]:
+                    v = ((v + np.pi) % two_pi) - np.pi
+                obs[k + i] = v
+                obs[k + m + i] = goal[i]
+                d = goal[i] - x[i]
+                if angular[i]:
+                    d = ((d + np.pi) % two_pi) - np.pi
+                e[i] = d
         s = 0.0
         for i in range(m):
-            e = goal[i] - x[i]
-            if angular[i]:
-                e = ((e + np.pi) % two_pi) - np.pi
-            obs[k + 2 * m + i] = e
-            s += e * e
+            obs[k + 2 * g + i] = e[i]
+            s += e[i] * e[i]
         return np.sqrt(s)
 
     @nb.njit((_CONSTS, _F[::1], _F[:], _F, _F[:], _I), cache=True)
     def _step_single(consts, q, a, step, goal, size):
-        m, n = goal.shape[0], q.shape[0]
+        g, n, m = goal.shape[0], q.shape[0], consts[-1]
         obs = np.empty(size)
-        x = np.empty(m)
+        x = np.empty(g)
         jac = np.empty((m, n))
-        dist = _step_one(consts, q, a, step, goal, obs, x, jac)
+        e = np.empty(m)
+        dist = _step_one(consts, q, a, step, goal, obs, x, jac, e)
         return obs.astype(np.float32), x, dist
 
     @nb.njit((_CONSTS, _F[:, ::1], _F[:, :], _B[:], _F, _F[:, :], _I), cache=True, parallel=True)
     def _step_batch(consts, q, a, moving, step, goal, size):
         k, n = q.shape
-        m = goal.shape[1]
+        g, m = goal.shape[1], consts[-1]
         obs = np.empty((k, size), dtype=np.float32)
-        xs = np.empty((k, m))
+        xs = np.empty((k, g))
         dist = np.empty(k)
         for i in range(k):  # validate every row first: nothing moves on a bad action
             for j in range(n):
@@ -108,8 +125,9 @@ if nb is not None:
         for i in nb.prange(k):
             row = np.empty(size)
             jac = np.empty((m, n))
+            e = np.empty(m)
             act = a[i] if moving[i] else np.zeros(n)
-            dist[i] = _step_one(consts, q[i], act, step, goal[i], row, xs[i], jac)
+            dist[i] = _step_one(consts, q[i], act, step, goal[i], row, xs[i], jac, e)
             for j in range(size):
                 obs[i, j] = row[j]
         return obs, xs, dist, -1
@@ -124,8 +142,8 @@ class StepKernel:
     """
 
     def __init__(self, robot: Any, layout: Any) -> None:
-        # a pose task's error is the rotation vector, not the raw difference this step forms
-        spec = kernel_spec(robot) if AVAILABLE and not robot.pose else None
+        self._args = (robot, layout)
+        spec = kernel_spec(robot) if AVAILABLE else None
         self.ok = spec is not None
         if spec is None:
             return
@@ -142,15 +160,23 @@ class StepKernel:
             np.ascontiguousarray(robot.angular_task),
             np.ascontiguousarray(layout.rev, dtype=np.int64),
             np.ascontiguousarray(layout.lim, dtype=np.int64),
+            int(robot.m),
         )
         self.size = int(layout.size)
-        self.m = int(robot.m)
+        #: Entries of k(q) and of a goal (m, or 7 for a pose).
+        self.goal_dim = int(robot.goal_dim)
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        """Pickled as its arguments: the machine addresses in :attr:`consts` belong to this
+        process, and the compiled ``fkj`` is rebuilt where it is unpickled."""
+        return StepKernel, self._args
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """Compiled ``k(q)`` for ``q (..., n)`` (the reset path's kinematics)."""
         q = np.asarray(q, dtype=float)
         flat = np.ascontiguousarray(q.reshape(-1, q.shape[-1]))
-        return fk_rows(address(self.fkj), self.par, flat, self.m).reshape(*q.shape[:-1], self.m)
+        x = fk_rows(address(self.fkj), self.par, flat, self.goal_dim)
+        return x.reshape(*q.shape[:-1], self.goal_dim)
 
     def single(
         self, q: np.ndarray, a: np.ndarray, step: float, goal: np.ndarray

@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
 
-from ..models import BACKENDS, InvalidInputError, RobotSpec
+from ..models import BACKENDS, FILE_BACKENDS, InvalidInputError, RobotSpec
 from ..solvers import METHODS
 from . import rewards
 from .defaults import DEFAULT_ROBOT, any_robot, reach_defaults, robot_of
@@ -175,7 +175,8 @@ class ReachEnv(TrailRendering, gym.Env):
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`, or a
             :class:`~jacobian_ik.models.RobotSpec` (an arm loaded from a file, or a task
             variant; what ``Reach-v0`` / ``MethodSelect-v0`` pass).
-        backend: Kinematics backend, ``"analytic"`` or ``"mujoco"``.
+        backend: Kinematics backend, ``"analytic"`` or ``"mujoco"`` (an arm from a file:
+            ``"chain"``, what ``Reach-v0`` passes, or ``"mujoco"``).
         step_size: Joint step bound per env step [rad or m] (default per robot).
         tolerance: Success threshold on ``|e|`` [task units], or ``"ik"`` (the default per
             robot) or ``"rl"`` (the RL preset per robot).
@@ -220,12 +221,12 @@ class ReachEnv(TrailRendering, gym.Env):
         defaults = reach_defaults(robot)
         self.control = check_choice("control", control, CONTROLS)
         self.controller = check_controller(controller)
-        check_choice("backend", backend, BACKENDS)
+        check_choice("backend", backend, (*BACKENDS, *FILE_BACKENDS))
         self.goal_conditioned = check_bool("goal_conditioned", goal_conditioned)
         self.width, self.height = self._check_render(render_mode, width, height)
         self.robot_name = robot.name if isinstance(robot, RobotSpec) else robot
         self.backend = backend
-        self.robot = robot_of(robot, backend, pose=True)
+        self.robot = robot_of(robot, backend)
         self.step_size = check_positive(
             "step_size", defaults.step_size if step_size is None else step_size
         )
@@ -429,7 +430,8 @@ def make_reach(
 ) -> ReachEnv:
     """``jacobian_ik/Reach-v0``: the reach env of a registered robot (by name) or of any serial
     arm of an MJCF file (a path; ``site``, ``task`` and ``joints`` as
-    :func:`jacobian_ik.models.load`; the MuJoCo backend; defaults scaled by its reach,
+    :func:`jacobian_ik.models.load`; its compiled chain, backend ``"chain"``; defaults scaled by
+    its reach,
     :func:`jacobian_ik.models.mjcf.reach_defaults_for`). The other options are
     :class:`ReachEnv`'s."""
     target, backend = any_robot(robot, site, task, joints)

@@ -17,8 +17,8 @@ magnitude across the workspace, a fixed joint step is either far too short or ov
 ``step_space="joint"`` and ``step=None`` (the full step of ``solve()``) are kept as options.
 
 Engines: the numpy code here is the reference; :mod:`.select_fast` runs the same arithmetic
-compiled (the transpose and mLM; the analytic kinematics) and the tests require both to agree bit
-for bit. Every product is summed in index order for that reason
+compiled (the transpose and mLM; compiled kinematics, position and pose tasks) and the tests
+require both to agree bit for bit. Every product is summed in index order for that reason
 (:func:`jacobian_ik.solvers.direction.gram`, ``dot``); the logarithms are numpy's in both.
 """
 
@@ -121,12 +121,13 @@ class SelectCore:
         return self.robot.fk(q) if self.kernel is None else self.kernel.fk(q)
 
     def set_tasks(self, q0: np.ndarray, goal: np.ndarray) -> None:
-        """Start ``N`` tasks: ``q0 (N, n)`` and ``goal (N, m)``."""
+        """Start ``N`` tasks: ``q0 (N, n)`` and ``goal (N, goal_dim)`` (a pose: position and
+        unit quaternion)."""
         robot = self.robot
         self.q = np.array(q0, dtype=float).reshape(-1, robot.n)
-        self.goal = np.array(goal, dtype=float).reshape(-1, robot.m)
+        self.goal = np.array(goal, dtype=float).reshape(-1, robot.goal_dim)
         n_tasks = self.q.shape[0]
-        self.x = np.zeros((n_tasks, robot.m))
+        self.x = np.zeros((n_tasks, robot.goal_dim))
         self.e = np.zeros((n_tasks, robot.m))
         self.dist = np.zeros(n_tasks)
         self.M = np.zeros((n_tasks, robot.m, robot.m))
@@ -140,7 +141,8 @@ class SelectCore:
         self._evaluate()
 
     def reset_rows(self, rows: np.ndarray, q0: np.ndarray, goal: np.ndarray) -> None:
-        """Start new tasks in ``rows`` (``q0 (r, n)``, ``goal (r, m)``); the others keep theirs."""
+        """Start new tasks in ``rows`` (``q0 (r, n)``, ``goal (r, goal_dim)``); the others keep
+        theirs."""
         rows = np.asarray(rows, dtype=np.int64)
         self.q[rows], self.goal[rows] = q0, goal
         self.last_action[rows] = -1

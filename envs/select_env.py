@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..models import BACKENDS, RobotSpec
+from ..models import BACKENDS, FILE_BACKENDS, RobotSpec
 from ..solvers.step import STEP_SPACES
 from .defaults import (
     DEFAULT_METHODS,
@@ -123,7 +123,8 @@ class MethodSelectEnv(TrailRendering, gym.Env):
             :class:`~jacobian_ik.models.RobotSpec` (an arm loaded from a file, or a task
             variant; what ``Reach-v0`` / ``MethodSelect-v0`` pass).
         methods: The action set, 1 to 8 distinct method names.
-        backend: ``"analytic"`` or ``"mujoco"``.
+        backend: ``"analytic"`` or ``"mujoco"`` (an arm from a file: ``"chain"``, what
+            ``MethodSelect-v0`` passes, or ``"mujoco"``).
         step: Bound ``h`` (default per robot, :data:`jacobian_ik.envs.SELECT_DEFAULTS`);
             ``"full"``: the full step of ``solve()``.
         step_space: ``"task"`` (default) or ``"joint"``.
@@ -161,7 +162,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         engine: str = "auto",
     ) -> None:
         reach, defaults = reach_defaults(robot), select_defaults(robot)
-        check_choice("backend", backend, BACKENDS)
+        check_choice("backend", backend, (*BACKENDS, *FILE_BACKENDS))
         methods = check_methods(methods)
         alpha = check_alpha(alpha)
         step_value = self._check_step(step, defaults.step)
@@ -282,7 +283,8 @@ def make_select(
 ) -> MethodSelectEnv:
     """``jacobian_ik/MethodSelect-v0``: the method-selector env of a registered robot (by name)
     or of any serial arm of an MJCF file (a path, with ``site``, ``task`` and ``joints`` as
-    :func:`jacobian_ik.models.load`; the MuJoCo backend; defaults scaled by its reach,
+    :func:`jacobian_ik.models.load`; its compiled chain, backend ``"chain"``; defaults scaled by
+    its reach,
     :func:`jacobian_ik.models.mjcf.select_defaults_for`). The any-robot id is a new env name,
     so v0; its dynamics are those of the per-robot ``MethodSelect-<Robot>-v1`` ids."""
     target, backend = any_robot(robot, site, task, joints)

@@ -4,15 +4,24 @@ One call does, for ``N`` tasks, what :class:`jacobian_ik.envs.SelectCore` does i
 the chosen method's step (``q += xi_a d_a``, limits clipped, a joint motion beyond ``MAX_ABS``
 not taken), evaluate ``k(q)``, ``J``, ``e``, ``M = J J^T`` and every method's limited direction
 ``d``, predicted motion ``u`` and coefficient ``xi``, and write the observation blocks that need
-no logarithm. The numpy core stays the reference (``engine="numpy"``); the tests require both to
-agree bit for bit over long rollouts. That is possible because the reference sums every product
-in index order (:func:`jacobian_ik.solvers.direction.gram`, ``matvec``, ``dot``), exactly as the
-loops here, and because the logarithms (``log_error``, ``log_trace``, the progress) are taken by
-numpy for both engines (numba's ``log`` differs from numpy's in the last bit).
+no logarithm. The method arithmetic (B from M, the direction over the free joints with the fill
+of the rows a lock leaves without joints, the active set's lock, the step coefficient) is the
+solver kernel's, :mod:`jacobian_ik.solvers.kernel_methods`; the task error of a pose (position
+and rotation vector) is :func:`jacobian_ik.solvers.fast._rotation_error`. What is the
+selector's own is the observation.
+
+The numpy core stays the reference (``engine="numpy"``); the tests require both to agree bit for
+bit over long rollouts. That is possible because the reference sums every product in index order
+(:func:`jacobian_ik.solvers.direction.gram`, ``matvec``, ``dot``), exactly as the loops here
+(a sum that starts at 0.0 or at its first term, or that skips a locked column's zero products,
+gives the same bits but for the sign of a zero, which no comparison and no later step sees),
+because the transpose's and mLM's B need no inverse, and because the logarithms (``log_error``,
+``log_trace``, the progress) are taken by numpy for both engines (numba's ``log`` differs from
+numpy's in the last bit).
 
 Methods: the transpose and mLM (the paper's pair and the default action set), with any step rule
-(task or joint bound, or the full step). Other action sets, the MuJoCo backend and robots without
-compiled kinematics run the numpy core.
+(task or joint bound, or the full step), on position and pose tasks. Other action sets, the
+MuJoCo backend and robots without compiled kinematics run the numpy core.
 
 The two drivers are compiled without numba's reference counting (``_nrt=False``, a flag of the
 pinned numba): with it, every array value bound inside the task loop (row views, the constant
@@ -30,55 +39,55 @@ import numpy as np
 
 from ..models import MAX_ABS, Robot
 from ..models.compiled import AVAILABLE, kernel_spec, nb
+from ..solvers.kernel_methods import METHOD_CODES
+from ..solvers.limits import blocking
 from ..solvers.methods import SINGULAR_RTOL, TINY_TRACE
 from ..solvers.rules import LOCK_PUSH_RTOL, TINY
 
 __all__ = ["AVAILABLE", "KERNEL_METHODS", "SelectKernel"]
 
-#: The methods the kernel runs, by code (their index here).
+#: The methods the kernel runs (passed by their code in
+#: :data:`jacobian_ik.solvers.kernel_methods.METHOD_CODES`).
 KERNEL_METHODS = ("transpose", "mlm")
 
 if nb is not None:
     from numba import types
 
     from ..models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows
+    from ..solvers.fast import _rotation_error
+    from ..solvers.kernel_methods import (
+        direction,
+        full_scale,
+        gram,
+        lock_columns,
+        step_xi,
+        trace,
+    )
 
     def _ro(dtype: types.Type) -> types.Array:
         return types.Array(dtype, 1, "C", readonly=True)
 
     _F, _B, _I = types.float64, types.boolean, types.int64
-    #: Numba type of :attr:`SelectKernel.consts`: kinematics, limits, angular rows, the joints
-    #: the observation encodes, the method codes, the offdiagonal index pairs, the observation
-    #: slots and the rules (flat: a parallel loop cannot take a nested tuple).
+    #: Numba type of :attr:`SelectKernel.consts`: kinematics (0-2), limits (3-4), the joints a
+    #: step clips (5) and the active set locks (6), angular rows (7), the joints the observation
+    #: encodes (8-9), the method codes (10), the offdiagonal index pairs (11-12), the
+    #: observation slots (13) and the rules (14-20: h, joint, lock_atol, lock push rtol, the
+    #: methods' SINGULAR_RTOL and TINY_TRACE, TINY); flat: a parallel loop cannot take a nested
+    #: tuple.
     _CONSTS = types.Tuple(
         (
             *FKJ_ADDRESS,
             _F[::1],
-            *(_ro(_F), _ro(_F), _ro(_B), _ro(_B)),
+            *(_ro(_F), _ro(_F), _ro(_B), _ro(_B), _ro(_B)),
             *(_ro(_I),) * 6,
             *(_F, _B, _F, _F, _F, _F, _F),
         )
     )
     _STATE = (_F[:, ::1], _F[:, ::1], _F[:, ::1], _F[:, ::1], _F[::1], _F[:, :, ::1])
     _CANDIDATES = (_F[:, :, ::1], _F[:, :, ::1], _F[:, ::1], _F[:, ::1])
-    _WORK = types.Tuple((_F[:, ::1], _F[:, ::1], _F[:, ::1], _F[::1], _F[::1]))
-
-    @nb.njit(cache=True, inline="always")
-    def _gram(J, M):
-        m, n = J.shape
-        for i in range(m):
-            for k in range(m):
-                s = J[i, 0] * J[k, 0]
-                for j in range(1, n):
-                    s += J[i, j] * J[k, j]
-                M[i, k] = s
-
-    @nb.njit(cache=True, inline="always")
-    def _row_sum(v):
-        s = v[0]
-        for i in range(1, v.shape[0]):
-            s += v[i]
-        return s
+    #: Numba type of :attr:`SelectKernel._work`: J, then the shared direction's M, F, A, B, T
+    #: (m x m) and B e, the observation's remainder, the free columns.
+    _WORK = types.Tuple((_F[:, ::1], *(_F[:, ::1],) * 5, _F[::1], _F[::1], _B[::1]))
 
     @nb.njit(cache=True, inline="always")
     def _dot(a, b):
@@ -88,150 +97,87 @@ if nb is not None:
         return s
 
     @nb.njit(cache=True, inline="always")
-    def _method(code, J, e, M, tr, d, u, be, rtol, tiny_trace):
-        """``d = J^T B e`` and ``u = M B e`` of the transpose (0) or mLM (1); ok flag.
-
-        ``tr`` is ``tr M``. As the numpy methods: where B is undefined it is zero (d = u = 0).
-        """
-        m, n = J.shape
-        ok = True
-        for i in range(m):
-            be[i] = e[i]
-        if code == 1:
+    def _task_error(angular, goal, x, e):
+        """e = the env's task error (:func:`jacobian_ik.envs.sampling.task_error`): ``goal - x``
+        with the angular rows wrapped into [-pi, pi), or for a pose (``x`` and ``goal`` of 7
+        entries, ``e`` of 6) the position difference and the rotation vector, with
+        :func:`jacobian_ik.models.robot.rotation_error`'s arithmetic; returns ``|e|``."""
+        m = e.shape[0]
+        if goal.shape[0] != m:  # a pose: position and quaternion
+            for i in range(3):
+                e[i] = goal[i] - x[i]
+            _rotation_error(goal, x, e)
+        else:
+            two_pi = 2.0 * np.pi
             for i in range(m):
-                ok = ok and M[i, i] > rtol * tr and tr > tiny_trace
-            for i in range(m):
-                be[i] = (1.0 / M[i, i]) * e[i] if ok else 0.0
-        for j in range(n):
-            s = J[0, j] * be[0]
-            for i in range(1, m):
-                s += J[i, j] * be[i]
-            d[j] = s
-        for i in range(m):
-            s = M[i, 0] * be[0]
-            for k in range(1, m):
-                s += M[i, k] * be[k]
-            u[i] = s
-        return ok
+                v = goal[i] - x[i]
+                e[i] = ((v + np.pi) % two_pi) - np.pi if angular[i] else v
+        return np.sqrt(_dot(e, e))
 
     @nb.njit(cache=True, inline="always")
-    def _trace(M):
-        s = M[0, 0]
-        for i in range(1, M.shape[0]):
-            s += M[i, i]
-        return s
+    def _candidate(consts, code, q, J, e, d, u, work):
+        """The method's limited direction ``d``, motion ``u`` (both 0 where B is undefined) and
+        coefficient xi at q (0 where undefined): :func:`jacobian_ik.solvers.limited_direction`
+        and :func:`jacobian_ik.solvers.step_coefficient` through the solver kernel's shared
+        functions (:func:`direction` with its fill of the rows a lock leaves without joints,
+        :func:`lock_columns`, :func:`step_xi`), as the solver kernel's ``_step_direction``."""
+        lower, upper, blocking = consts[3], consts[4], consts[6]
+        h, joint, lock_atol, push_rtol, rtol, tiny_trace, tiny = consts[14:21]
+        _, Mw, F, A, B, T, be, _, cols = work
+        buffers = (Mw, F, A, B, T, be, d, u)
+        for j in range(cols.shape[0]):
+            cols[j] = True
+        ok = False
+        for attempt in range(2):  # one call site of direction (each inlined copy compiles)
+            locked = attempt == 1
+            # lock only from a direction that was formed (where B is undefined, d is 0)
+            if locked and not (
+                ok and lock_columns(q, d, lower, upper, blocking, lock_atol, push_rtol, cols)
+            ):
+                break
+            ok = direction(J, e, 0.0, (code, 0.0, False), cols, locked, buffers, (rtol, tiny_trace))
+        if not ok:  # as the numpy methods: B = 0 where it is undefined, so d = u = 0
+            for j in range(d.shape[0]):
+                d[j] = 0.0
+            for i in range(u.shape[0]):
+                u[i] = 0.0
+            return 0.0
+        scale = full_scale(code, Mw, 0.0, False, tiny_trace)  # (the full step's; M as used)
+        return step_xi(e, d, u, scale, h, joint, tiny)
 
-    @nb.njit(cache=True, inline="always")
-    def _lock(consts, q, J, d, Jb):
-        """Jb = J with the columns of the joints at a limit that d pushes out zeroed (numpy's
-        active set, :func:`jacobian_ik.solvers.limited_direction`); True if any was."""
-        lower, upper, limited = consts[3:6]
-        lock_atol, push_rtol = consts[15:17]
-        m, n = J.shape
-        push = 0.0
-        for j in range(n):
-            push = max(push, abs(d[j]))
-        push *= push_rtol
-        blocked = False
-        for j in range(n):
-            lock = limited[j] and (
-                (q[j] <= lower[j] + lock_atol and d[j] < -push)
-                or (q[j] >= upper[j] - lock_atol and d[j] > push)
-            )
-            if lock and not blocked:  # the first lock: start Jb as a copy of J
-                for jj in range(n):
-                    for i in range(m):
-                        Jb[i, jj] = J[i, jj]
-            if lock:
-                for i in range(m):
-                    Jb[i, j] = 0.0
-            blocked = blocked or lock
-        return blocked
-
-    @nb.njit(cache=True, inline="always")
-    def _limited(consts, code, q, J, e, M, d, u, Jb, Mb, be):
-        """The method's direction with the joints at a limit locked (numpy's
-        :func:`jacobian_ik.solvers.limited_direction`); returns (ok, tr of the M used)."""
-        rtol, tiny_trace = consts[17:19]
-        m = J.shape[0]
-        tr = _trace(M)
-        ok = _method(code, J, e, M, tr, d, u, be, rtol, tiny_trace)
-        if not _lock(consts, q, J, d, Jb):
-            return ok, tr
-        _gram(Jb, Mb)
-        tr = _trace(Mb)
-        ok = _method(code, Jb, e, Mb, tr, d, u, be, rtol, tiny_trace)
-        free, zero = 0, False
-        for i in range(m):
-            free += Mb[i, i] != 0.0
-            zero = zero or Mb[i, i] == 0.0
-        if ok or not zero:
-            return ok, tr
-        fill = tr / max(free, 1)  # drop the rows the locks leave without joints (as numpy)
-        for i in range(m):
-            if Mb[i, i] == 0.0:
-                Mb[i, i] = fill
-        ok = _method(code, Jb, e, Mb, _trace(Mb), d, u, be, rtol, tiny_trace)
-        _gram(Jb, Mb)  # u = M B e with the true (unfilled) M: zero on the dropped rows
-        for i in range(m):
-            s = Mb[i, 0] * be[0]
-            for k in range(1, m):
-                s += Mb[i, k] * be[k]
-            u[i] = s
-        return ok, _trace(Mb)
-
-    @nb.njit(cache=True, inline="always")
-    def _coefficient(e, d, u, code, tr, h, joint, tiny, tiny_trace):
-        """xi of :func:`jacobian_ik.solvers.step_coefficient` (``h < 0``: the full step)."""
-        eu, uu = _dot(e, u), _dot(u, u)
-        xs = eu / max(uu, tiny) if (eu > 0.0 and uu > tiny) else 0.0
-        if h < 0.0:
-            scale = 1.0
-            if code == 0:
-                scale = 1.0 / tr if tr > tiny_trace else 0.0
-            return min(scale, xs)
-        length = np.sqrt(_dot(d, d)) if joint else np.sqrt(_dot(u, u))
-        bound = h / max(length, tiny) if length > tiny else 0.0
-        return min(bound, xs)
-
-    @nb.njit(cache=True, inline="always")
+    # Not inlined: both drivers call one compiled copy (each inlined copy of direction costs
+    # seconds of compilation); without reference counting, as the drivers.
+    @nb.njit(cache=True, _nrt=False)
     def _evaluate(consts, t, q, goal, x, e, dist, M, D, U, XI, obs, work):
         """Kinematics, candidates and observation blocks of task t (the numpy ``_evaluate``)."""
         fk_c, fk_jit, par = consts[:3]
-        angular, codes = consts[6], consts[9]
-        h, joint = consts[13:15]
-        tiny_trace, tiny = consts[18:20]
+        angular, codes = consts[7], consts[10]
         fkj = as_fkj((fk_c, fk_jit))
-        m, k = goal.shape[1], codes.shape[0]
-        J, Jb, Mb, be, rem = work
-        qt, xt, et, Mt, gt = q[t], x[t], e[t], M[t], goal[t]
+        J, rem, cols = work[0], work[7], work[8]
+        qt, xt, et, Mt = q[t], x[t], e[t], M[t]
         fkj(par, qt, xt, J)
-        two_pi = 2.0 * np.pi
-        for i in range(m):
-            v = gt[i] - xt[i]
-            et[i] = ((v + np.pi) % two_pi) - np.pi if angular[i] else v
-        dt = np.sqrt(_dot(et, et))
+        dt = _task_error(angular, goal[t], xt, et)
         dist[t] = dt
-        _gram(J, Mt)
+        for j in range(cols.shape[0]):
+            cols[j] = True
+        gram(J, cols, Mt)
         Dt, Ut, XIt = D[t], U[t], XI[t]
-        for c in range(k):
-            dc, uc = Dt[c], Ut[c]
-            ok, tr = _limited(consts, codes[c], qt, J, et, Mt, dc, uc, Jb, Mb, be)
-            xi = _coefficient(et, dc, uc, codes[c], tr, h, joint, tiny, tiny_trace)
-            XIt[c] = xi if ok else 0.0
+        for c in range(codes.shape[0]):
+            XIt[c] = _candidate(consts, codes[c], qt, J, et, Dt[c], Ut[c], work)
         _blocks(consts, qt, et, dt, Mt, Ut, XIt, obs[t], rem)
 
     @nb.njit(cache=True, inline="always")
     def _blocks(consts, q, e, dist, M, U, XI, obs, rem):
         """The observation blocks of one task without a logarithm, as float64 (see
         :class:`SelectLayout`); every argument is that task's row."""
-        _, _, _, lower, upper, _, _, rev, lim, _, iu0, iu1, slots = consts[:13]
+        lower, upper = consts[3], consts[4]
+        rev, lim, iu0, iu1, slots = consts[8], consts[9], consts[11], consts[12], consts[13]
         m, k = e.shape[0], U.shape[0]
         d0 = max(dist, 1e-300)
         s_dir, s_diag, s_off, s_cos, s_rem, s_up, s_c, s_s, s_l = slots[:9]
         for i in range(m):
             obs[s_dir + i] = e[i] / d0
-        trs = max(_trace(M), 1e-300)
+        trs = max(trace(M), 1e-300)
         for i in range(m):
             obs[s_diag + i] = M[i, i] / trs
         for p in range(iu0.shape[0]):
@@ -264,7 +210,7 @@ if nb is not None:
     )
     def _step(consts, actions, active, q, goal, x, e, dist, M, D, U, XI, obs, uphill, work, qn):
         """Apply ``actions`` where ``active``, then evaluate every task (numpy's ``step``)."""
-        lower, upper, limited = consts[3:6]
+        lower, upper, limited = consts[3], consts[4], consts[5]
         n = q.shape[1]
         for t in range(q.shape[0]):
             a = actions[t]
@@ -291,8 +237,6 @@ def supported(robot: Robot, methods: tuple[str, ...]) -> list[str]:
         found.append("numba is not installed")
     elif kernel_spec(robot) is None:
         found.append(f"backend {robot.backend!r} (no compiled kinematics)")
-    elif robot.pose:
-        found.append("a pose task (the kernel's task error is the raw difference)")
     unknown = [name for name in methods if name not in KERNEL_METHODS]
     if unknown:
         found.append(f"methods {unknown} (the kernel runs {', '.join(KERNEL_METHODS)})")
@@ -320,19 +264,23 @@ class SelectKernel:
         layout: Any,
         lock_atol: float,
     ) -> None:
+        self._args = (robot, methods, step, step_space, layout, lock_atol)
         spec = kernel_spec(robot)
         assert spec is not None and not supported(robot, methods)
         fkj, par = spec
         self.m = m = int(robot.m)
+        #: Entries of k(q) and of a goal (m, or 7 for a pose: position and quaternion).
+        self.goal_dim = int(robot.goal_dim)
         n = int(robot.n)
-        #: Work buffers of one task's evaluation (J, J locked, M locked, B e, the remainder)
-        #: and of a step (the new q): allocated once, so that the kernels run without NRT.
+        #: Work buffers of one task's evaluation (J; the shared direction's M, F, A, B, T and
+        #: B e; the remainder; the free columns) and of a step (the new q): allocated once, so
+        #: that the kernels run without NRT.
         self._work = (
             np.empty((m, n)),
-            np.empty((m, n)),
-            np.empty((m, m)),
+            *(np.empty((m, m)) for _ in range(5)),
             np.empty(m),
             np.empty(m),
+            np.ones(n, dtype=bool),
         )
         self._buffers = (self._work, np.empty(n))
         slots = [
@@ -346,16 +294,19 @@ class SelectKernel:
         def ints(values: Any) -> np.ndarray:
             return np.ascontiguousarray(values, dtype=np.int64)
 
-        #: The kernels' constant arguments (see ``_CONSTS``).
+        #: The kernels' constant arguments (see ``_CONSTS``): a step clips every limited joint
+        #: (``robot.clip``), the active set locks the blocking ones
+        #: (:func:`jacobian_ik.solvers.limits.blocking`, as ``limited_direction``).
         self.consts = (
             *address(fkj),
             par,
             *(np.ascontiguousarray(a) for a in (robot.lower, robot.upper)),
             np.ascontiguousarray(robot.limited),
+            np.ascontiguousarray(blocking(robot)),
             np.ascontiguousarray(robot.angular_task),
             ints(layout.rev),
             ints(layout.lim),
-            ints([KERNEL_METHODS.index(name) for name in methods]),
+            ints([METHOD_CODES.index(name) for name in methods]),
             ints(layout.iu[0]),
             ints(layout.iu[1]),
             ints(slots),
@@ -368,12 +319,18 @@ class SelectKernel:
             float(TINY),
         )
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        """Pickled as its arguments: the machine addresses in :attr:`consts` belong to this
+        process (fresh work buffers where it is unpickled)."""
+        return SelectKernel, self._args
+
     def fk(self, q: np.ndarray) -> np.ndarray:
         """Compiled ``k(q)`` for ``q (..., n)`` (the resets' goal sampling; equal to the numpy
         kinematics bit for bit, as the tests check)."""
         q = np.asarray(q, dtype=float)
         flat = np.ascontiguousarray(q.reshape(-1, q.shape[-1]))
-        return fk_rows(self.consts[:2], self.consts[2], flat, self.m).reshape(*q.shape[:-1], self.m)
+        x = fk_rows(self.consts[:2], self.consts[2], flat, self.goal_dim)
+        return x.reshape(*q.shape[:-1], self.goal_dim)
 
     def evaluate(self, rows: np.ndarray, state: tuple, candidates: tuple) -> None:
         """Evaluate tasks ``rows`` in place (``state`` = q, goal, x, e, dist, M;

@@ -274,10 +274,11 @@ def test_pose_goals_are_checked():
         solve(robot, robot.home, [0.3, 0.1, 0.2])
     with pytest.raises(InvalidInputError, match="unit"):
         solve(robot, robot.home, [0.3, 0.1, 0.2, 1.0, 0.5, 0.0, 0.0])
-    with pytest.raises(InvalidInputError, match="position tasks"):
-        import gymnasium as gym
+    import gymnasium as gym
 
-        gym.make("jacobian_ik/MethodSelect-v0", robot=ARM6, site="tool", task="pose")
+    env = gym.make("jacobian_ik/MethodSelect-v0", robot=ARM6, site="tool", task="pose")
+    with pytest.raises(InvalidInputError, match="goal"):
+        env.reset(options={"goal": [0.3, 0.1, 0.2]})
 
 
 def test_the_measures_run_on_a_pose_task(rng):
