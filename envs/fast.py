@@ -24,8 +24,8 @@ __all__ = ["AVAILABLE", "StepKernel"]
 if nb is not None:
     from numba import types
 
-    from ..models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows
-    from ..solvers.fast import _rotation_error
+    from ..models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows, lazy_njit
+    from ..solvers.kernel_methods import rotation_residual
 
     def _ro(dtype: types.Type) -> types.Array:  # read-only accepts writable arrays too
         return types.Array(dtype, 1, "C", readonly=True)
@@ -82,7 +82,7 @@ if nb is not None:
                 obs[k + g + i] = goal[i]
             for i in range(3):
                 e[i] = goal[i] - x[i]
-            _rotation_error(goal, x, e)
+            rotation_residual(goal, x, e)
         else:
             two_pi = 2.0 * np.pi
             for i in range(m):
@@ -101,7 +101,7 @@ if nb is not None:
             s += e[i] * e[i]
         return np.sqrt(s)
 
-    @nb.njit((_CONSTS, _F[::1], _F[:], _F, _F[:], _I), cache=True)
+    @lazy_njit((_CONSTS, _F[::1], _F[:], _F, _F[:], _I), cache=True)
     def _step_single(consts, q, a, step, goal, size):
         g, n, m = goal.shape[0], q.shape[0], consts[-1]
         obs = np.empty(size)
@@ -111,7 +111,7 @@ if nb is not None:
         dist = _step_one(consts, q, a, step, goal, obs, x, jac, e)
         return obs.astype(np.float32), x, dist
 
-    @nb.njit((_CONSTS, _F[:, ::1], _F[:, :], _B[:], _F, _F[:, :], _I), cache=True, parallel=True)
+    @lazy_njit((_CONSTS, _F[:, ::1], _F[:, :], _B[:], _F, _F[:, :], _I), cache=True, parallel=True)
     def _step_batch(consts, q, a, moving, step, goal, size):
         k, n = q.shape
         g, m = goal.shape[1], consts[-1]

@@ -7,7 +7,7 @@ not taken), evaluate ``k(q)``, ``J``, ``e``, ``M = J J^T`` and every method's li
 no logarithm. The method arithmetic (B from M, the direction over the free joints with the fill
 of the rows a lock leaves without joints, the active set's lock, the step coefficient) is the
 solver kernel's, :mod:`jacobian_ik.solvers.kernel_methods`; the task error of a pose (position
-and rotation vector) is :func:`jacobian_ik.solvers.fast._rotation_error`. What is the
+and rotation vector) is :func:`jacobian_ik.solvers.kernel_methods.rotation_residual`. What is the
 selector's own is the observation.
 
 The numpy core stays the reference (``engine="numpy"``); the tests require both to agree bit for
@@ -53,13 +53,13 @@ KERNEL_METHODS = ("transpose", "mlm")
 if nb is not None:
     from numba import types
 
-    from ..models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows
-    from ..solvers.fast import _rotation_error
+    from ..models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows, lazy_njit
     from ..solvers.kernel_methods import (
         direction,
         full_scale,
         gram,
         lock_columns,
+        rotation_residual,
         step_xi,
         trace,
     )
@@ -106,7 +106,7 @@ if nb is not None:
         if goal.shape[0] != m:  # a pose: position and quaternion
             for i in range(3):
                 e[i] = goal[i] - x[i]
-            _rotation_error(goal, x, e)
+            rotation_residual(goal, x, e)
         else:
             two_pi = 2.0 * np.pi
             for i in range(m):
@@ -198,12 +198,12 @@ if nb is not None:
             j = lim[p]
             obs[s_l + p] = 2.0 * (q[j] - lower[j]) / (upper[j] - lower[j]) - 1.0
 
-    @nb.njit((_CONSTS, types.int64[::1], *_STATE, *_CANDIDATES, _WORK), cache=True, _nrt=False)
+    @lazy_njit((_CONSTS, types.int64[::1], *_STATE, *_CANDIDATES, _WORK), cache=True, _nrt=False)
     def _evaluate_rows(consts, rows, q, goal, x, e, dist, M, D, U, XI, obs, work):
         for r in range(rows.shape[0]):
             _evaluate(consts, rows[r], q, goal, x, e, dist, M, D, U, XI, obs, work)
 
-    @nb.njit(
+    @lazy_njit(
         (_CONSTS, types.int64[::1], _B[::1], *_STATE, *_CANDIDATES, _B[::1], _WORK, _F[::1]),
         cache=True,
         _nrt=False,

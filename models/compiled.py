@@ -93,8 +93,17 @@ class LazyKernel:
     def __call__(self, *args: Any) -> Any:
         return self.dispatcher(*args)
 
+    def __reduce__(self) -> tuple[Any, tuple[str, str]]:
+        """Pickled by name (a compiled function holds machine addresses of one process)."""
+        return _by_name, (self.py_func.__module__, self.py_func.__qualname__)
+
     def __getattr__(self, name: str) -> Any:
         return getattr(self.dispatcher, name)
+
+
+def _by_name(module: str, name: str) -> Any:
+    """The :class:`LazyKernel` ``module.name`` (unpickling)."""
+    return getattr(importlib.import_module(module), name)
 
 
 def _compile(py_func: Any, signature: Any, options: dict[str, Any]) -> Any:

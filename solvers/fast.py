@@ -94,6 +94,7 @@ if nb is not None:
         dls_direction,
         full_scale,
         lock_columns,
+        rotation_residual,
         step_xi,
     )
 
@@ -138,25 +139,6 @@ if nb is not None:
     )
 
     @nb.njit(cache=True, inline="always")
-    def _rotation_error(goal, x, e):
-        """e[3:6] = the rotation vector of R(goal[3:7]) R(x[3:7])^T:
-        :func:`jacobian_ik.models.robot.rotation_error`'s arithmetic and sign rule."""
-        w1, a1, b1, c1 = goal[3], goal[4], goal[5], goal[6]
-        w2, a2, b2, c2 = x[3], -x[4], -x[5], -x[6]
-        w = w1 * w2 - (a1 * a2 + b1 * b2 + c1 * c2)
-        v0 = w1 * a2 + w2 * a1 + (b1 * c2 - c1 * b2)
-        v1 = w1 * b2 + w2 * b1 + (c1 * a2 - a1 * c2)
-        v2 = w1 * c2 + w2 * c1 + (a1 * b2 - b1 * a2)
-        first = v0 if v0 != 0.0 else (v1 if v1 != 0.0 else v2)
-        if w < 0.0 or (w == 0.0 and first < 0.0):
-            v0, v1, v2 = -v0, -v1, -v2
-        w = abs(w)
-        s = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-        angle = 2.0 * np.arctan2(s, w)
-        scale = angle / max(s, 1e-300) if s > 1e-12 else 2.0 / max(w, 1e-300)
-        e[3], e[4], e[5] = scale * v0, scale * v1, scale * v2
-
-    @nb.njit(cache=True, inline="always")
     def _norm_err(goal, x, e):
         """e = the task error from ``x`` to ``goal`` (:meth:`Robot.task_error`: raw differences,
         or for a pose, ``x`` and ``goal`` of 7 entries, the position difference and the rotation
@@ -164,7 +146,7 @@ if nb is not None:
         if x.shape[0] != e.shape[0]:  # a pose: position and quaternion
             for i in range(3):
                 e[i] = goal[i] - x[i]
-            _rotation_error(goal, x, e)
+            rotation_residual(goal, x, e)
         else:
             for i in range(x.shape[0]):
                 e[i] = goal[i] - x[i]
