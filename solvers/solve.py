@@ -11,7 +11,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError, Robot
-from ..models.chain import mat2quat
 from ..models.checks import real_array, real_values
 from . import fast, rules
 from .loop import Attempt, iterate, rotation_rows
@@ -264,6 +263,8 @@ def pose_goals(robot: Robot, goal: ArrayLike) -> ArrayLike:
             "`goal` of shape (..., 4, 4) must be homogeneous transforms: last row 0 0 0 1 and "
             "an orthonormal rotation with determinant 1 (within 1e-6)"
         )
+    from ..models.chain import mat2quat  # (here: importing solvers does not import mujoco)
+
     return np.concatenate([mat[..., :3, 3], mat2quat(rot)], axis=-1)
 
 

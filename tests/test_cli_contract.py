@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -19,6 +20,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from jacobian_ik.models.compiled import NOTICE
 from jacobian_ik.train.arguments import (
     MAX_EVAL_EPISODES,
     MAX_N_ENVS,
@@ -30,7 +32,8 @@ from jacobian_ik.train.cli import build_parser, main
 from jacobian_ik.train.selector import shipped_model
 
 #: Files every usage-error case finds in its working directory (and must leave alone).
-AFILE, NOTZIP, NODATA, BADDATA = "afile", "notzip.zip", "nodata.zip", "baddata.zip"
+#: (BADDATA lies in a run directory with a valid config.json, so its data entry is what is read.)
+AFILE, NOTZIP, NODATA, BADDATA = "afile", "notzip.zip", "nodata.zip", "run/baddata.zip"
 
 #: (command line, a word the message must contain): every one is refused before any work.
 USAGE_ERRORS: list[tuple[list[str], str]] = [
@@ -112,11 +115,16 @@ def _cli(argv: list[str], cwd: Path, env: dict[str, str] | None = None, code: st
 
 
 def _workdir(tmp_path: Path) -> Path:
-    """A working directory with a plain file and three zips that are not SB3 models."""
+    """A working directory with a plain file and three zips that are not SB3 models (one in a
+    run directory beside a valid config.json)."""
     (tmp_path / AFILE).write_text("not a directory")
     (tmp_path / NOTZIP).write_text("not a zip")
     with zipfile.ZipFile(tmp_path / NODATA, "w") as z:
         z.writestr("other", "1")
+    (tmp_path / BADDATA).parent.mkdir()
+    shutil.copyfile(
+        shipped_model("puma").parent / "config.json", (tmp_path / BADDATA).parent / "config.json"
+    )
     with zipfile.ZipFile(tmp_path / BADDATA, "w") as z:
         z.writestr("data", "{not json")
     return tmp_path
@@ -136,8 +144,9 @@ FAILURE = "jacobian-ik: error: "
 
 
 def _assert_one_line_error(result, prefix: str, code: int) -> str:
-    """Exit ``code``, exactly one line on stderr, starting with ``prefix``, no traceback."""
-    lines = result.stderr.splitlines()
+    """Exit ``code``, exactly one line on stderr, starting with ``prefix``, no traceback (besides
+    the compile notice a run on a cold numba cache prints first)."""
+    lines = [line for line in result.stderr.splitlines() if line != NOTICE]
     assert result.returncode == code, result.stderr
     assert len(lines) == 1, result.stderr
     assert lines[0].startswith(prefix) and "Traceback" not in result.stderr
