@@ -42,8 +42,8 @@ def alpha_spec(alpha: str | float, m: int) -> tuple[float, bool]:
 if nb is not None:
 
     @nb.njit(cache=True, inline="always")
-    def gram(J, cols, M):
-        """M = J J^T over the columns ``cols``."""
+    def _gram_loops(J, cols, M):
+        """M = J J^T over the columns ``cols``, for any m."""
         m, n = J.shape
         for i in range(m):
             for k in range(i, m):
@@ -53,6 +53,85 @@ if nb is not None:
                         s += J[i, j] * J[k, j]
                 M[i, k] = s
                 M[k, i] = s
+
+    @nb.njit(cache=True, inline="always")
+    def _gram3(J, cols, M):
+        """:func:`_gram_loops` at m = 3 with its six sums as independent accumulators (each sum
+        in the same order from 0.0, so the same bits; the loops' one dependent chain of adds
+        per entry cost ~3x the time)."""
+        s00 = s01 = s02 = s11 = s12 = s22 = 0.0
+        for j in range(J.shape[1]):
+            if cols[j]:
+                a0, a1, a2 = J[0, j], J[1, j], J[2, j]
+                s00 += a0 * a0
+                s01 += a0 * a1
+                s02 += a0 * a2
+                s11 += a1 * a1
+                s12 += a1 * a2
+                s22 += a2 * a2
+        M[0, 0], M[1, 1], M[2, 2] = s00, s11, s22
+        M[0, 1] = M[1, 0] = s01
+        M[0, 2] = M[2, 0] = s02
+        M[1, 2] = M[2, 1] = s12
+
+    @nb.njit(cache=True, inline="always")
+    def _gram6(J, cols, M):
+        """:func:`_gram_loops` at m = 6 (a pose), 21 independent accumulators, the same bits
+        (measured: 150 -> 50 ns for 7 joints)."""
+        s00 = s01 = s02 = s03 = s04 = s05 = s11 = s12 = s13 = s14 = s15 = 0.0
+        s22 = s23 = s24 = s25 = s33 = s34 = s35 = s44 = s45 = s55 = 0.0
+        for j in range(J.shape[1]):
+            if cols[j]:
+                a0, a1, a2, a3, a4, a5 = J[0, j], J[1, j], J[2, j], J[3, j], J[4, j], J[5, j]
+                s00 += a0 * a0
+                s01 += a0 * a1
+                s02 += a0 * a2
+                s03 += a0 * a3
+                s04 += a0 * a4
+                s05 += a0 * a5
+                s11 += a1 * a1
+                s12 += a1 * a2
+                s13 += a1 * a3
+                s14 += a1 * a4
+                s15 += a1 * a5
+                s22 += a2 * a2
+                s23 += a2 * a3
+                s24 += a2 * a4
+                s25 += a2 * a5
+                s33 += a3 * a3
+                s34 += a3 * a4
+                s35 += a3 * a5
+                s44 += a4 * a4
+                s45 += a4 * a5
+                s55 += a5 * a5
+        M[0, 0], M[1, 1], M[2, 2], M[3, 3], M[4, 4], M[5, 5] = s00, s11, s22, s33, s44, s55
+        M[0, 1] = M[1, 0] = s01
+        M[0, 2] = M[2, 0] = s02
+        M[0, 3] = M[3, 0] = s03
+        M[0, 4] = M[4, 0] = s04
+        M[0, 5] = M[5, 0] = s05
+        M[1, 2] = M[2, 1] = s12
+        M[1, 3] = M[3, 1] = s13
+        M[1, 4] = M[4, 1] = s14
+        M[1, 5] = M[5, 1] = s15
+        M[2, 3] = M[3, 2] = s23
+        M[2, 4] = M[4, 2] = s24
+        M[2, 5] = M[5, 2] = s25
+        M[3, 4] = M[4, 3] = s34
+        M[3, 5] = M[5, 3] = s35
+        M[4, 5] = M[5, 4] = s45
+
+    @nb.njit(cache=True, inline="always")
+    def gram(J, cols, M):
+        """M = J J^T over the columns ``cols`` (each entry summed over j in index order from
+        0.0: the numpy reference's order; m = 3 and 6 written out, the same bits)."""
+        m = J.shape[0]
+        if m == 3:
+            _gram3(J, cols, M)
+        elif m == 6:
+            _gram6(J, cols, M)
+        else:
+            _gram_loops(J, cols, M)
 
     @nb.njit(cache=True, inline="always")
     def trace(M):
@@ -302,9 +381,9 @@ if nb is not None:
         return True
 
     @nb.njit(cache=True, inline="always")
-    def _joint_motion(J, M, cols, be, d, u):
-        """d = J^T be over the columns ``cols`` and u = M be."""
-        m, n = J.shape
+    def _joint_motion_loops(J, M, cols, be, d, u, m):
+        """:func:`_joint_motion` for ``m`` rows (a literal 6 lets LLVM unroll the row loops)."""
+        n = J.shape[1]
         for j in range(n):
             s = 0.0
             if cols[j]:
@@ -318,24 +397,18 @@ if nb is not None:
             u[i] = s
 
     @nb.njit(cache=True, inline="always")
-    def chol_direction(J, e, lam, lm, tiny_trace, cols, work):
-        """:func:`direction` of levenberg (``lm`` False) or lm with every joint free, for any m
-        (a pose's 6 rows): ``B e`` as the solution of ``(M + lam D) y = e`` by a Cholesky
-        factorisation (m^3 / 6 multiplications, against Gauss-Jordan's m^3 for B itself; B is
-        never formed, only B e is used). Defined where ``M + lam D`` is positive definite with a
-        trace above ``tiny_trace`` (numpy's test, ``det > 0`` of that symmetric matrix, up to
-        rounding); True where B e is finite."""
-        M, _, A, _, _, be, d, u = work
-        m = J.shape[0]
-        gram(J, cols, M)
-        tr = 0.0
-        for i in range(m):
-            for k in range(i + 1):
-                A[i, k] = M[i, k]
-            A[i, i] = M[i, i] + lam * (M[i, i] if lm else 1.0)
-            tr += A[i, i]
-        if not tr > tiny_trace:
-            return False
+    def _joint_motion(J, M, cols, be, d, u):
+        """d = J^T be over the columns ``cols`` and u = M be."""
+        if J.shape[0] == 6:
+            _joint_motion_loops(J, M, cols, be, d, u, 6)
+        else:
+            _joint_motion_loops(J, M, cols, be, d, u, J.shape[0])
+
+    @nb.njit(cache=True, inline="always")
+    def _cholesky_solve(A, e, be, m):
+        """``be`` = (L L^T)^-1 e with A = L L^T factorised in place (L in the lower triangle);
+        False where A is not positive definite or the solution not finite. (Called with a
+        literal m = 6 for a pose, so LLVM unrolls the loops: the same operations.)"""
         for j in range(m):  # A = L L^T, L in the lower triangle
             s = A[j, j]
             for k in range(j):
@@ -361,6 +434,30 @@ if nb is not None:
             if not np.isfinite(s / A[i, i]):
                 return False
             be[i] = s / A[i, i]
+        return True
+
+    @nb.njit(cache=True, inline="always")
+    def chol_direction(J, e, lam, lm, tiny_trace, cols, work):
+        """:func:`direction` of levenberg (``lm`` False) or lm with every joint free, for any m
+        (a pose's 6 rows): ``B e`` as the solution of ``(M + lam D) y = e`` by a Cholesky
+        factorisation (m^3 / 6 multiplications, against Gauss-Jordan's m^3 for B itself; B is
+        never formed, only B e is used). Defined where ``M + lam D`` is positive definite with a
+        trace above ``tiny_trace`` (numpy's test, ``det > 0`` of that symmetric matrix, up to
+        rounding); True where B e is finite."""
+        M, _, A, _, _, be, d, u = work
+        m = J.shape[0]
+        gram(J, cols, M)
+        tr = 0.0
+        for i in range(m):
+            for k in range(i + 1):
+                A[i, k] = M[i, k]
+            A[i, i] = M[i, i] + lam * (M[i, i] if lm else 1.0)
+            tr += A[i, i]
+        if not tr > tiny_trace:
+            return False
+        solved = _cholesky_solve(A, e, be, 6) if m == 6 else _cholesky_solve(A, e, be, m)
+        if not solved:
+            return False
         _joint_motion(J, M, cols, be, d, u)
         return True
 
