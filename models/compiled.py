@@ -48,6 +48,90 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
     nb = None
     AVAILABLE = False
 
+#: The folders whose code the compiled kernels are built from (a kernel inlines functions of
+#: other modules: the solver's drivers in ``solvers/fast.py`` those of ``kernel_methods.py``,
+#: ``limits.py``, ``restarts.py``, the robots' ``fkj`` of ``models/``).
+KERNEL_FOLDERS = ("models", "solvers", "envs")
+
+
+def _kernel_roots() -> tuple[str, ...]:
+    base = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    return tuple(os.path.join(base, name) + os.sep for name in KERNEL_FOLDERS)
+
+
+_SOURCES_STAMP: list[bytes] = []
+
+
+def stamp_of(roots: tuple[str, ...]) -> bytes:
+    """SHA-256 over the relative path and content of every ``.py`` file under ``roots``."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for root in roots:
+        for folder, dirs, files in sorted(os.walk(root)):
+            dirs.sort()
+            for name in sorted(f for f in files if f.endswith(".py")):
+                path = os.path.join(folder, name)
+                digest.update(os.path.relpath(path, os.path.dirname(root.rstrip(os.sep))).encode())
+                with open(path, "rb") as handle:
+                    digest.update(hashlib.sha256(handle.read()).digest())
+    return digest.digest()
+
+
+def sources_stamp() -> bytes:
+    """:func:`stamp_of` the package's :data:`KERNEL_FOLDERS` (computed once per process)."""
+    if not _SOURCES_STAMP:
+        _SOURCES_STAMP.append(stamp_of(_kernel_roots()))
+    return _SOURCES_STAMP[0]
+
+
+def _install_cache_stamp() -> None:
+    """Make numba's on-disk cache of this package's kernels depend on all their sources.
+
+    Numba keys a cached function by the content of its own file only, so a kernel that inlines
+    a function of another module (most of ours do) was loaded stale from the cache after that
+    module changed: an upgrade or a ``git pull`` that changed only ``kernel_methods.py`` ran the
+    old arithmetic. Here numba's own locators (``NUMBA_CACHE_DIR``, ``__pycache__``, the
+    user-wide directory, in numba's order) are put first in a variant, for files of
+    :data:`KERNEL_FOLDERS` only, whose source stamp also holds :func:`sources_stamp`: any change
+    of those sources recompiles every kernel once. (Reads numba internals; where they differ,
+    nothing is changed.)
+    """
+    try:
+        from numba.core import caching
+
+        bases = (
+            caching.UserProvidedCacheLocator,
+            caching.InTreeCacheLocator,
+            caching.UserWideCacheLocator,
+        )
+        impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+        classes = impl._locator_classes
+    except (ImportError, AttributeError):  # pragma: no cover - another numba's internals
+        return
+    roots = _kernel_roots()
+
+    def variant(base: Any) -> Any:
+        class PackageLocator(base):
+            @classmethod
+            def from_function(cls, py_func: Any, py_file: str) -> Any:
+                if not os.path.abspath(py_file).startswith(roots):
+                    return None
+                return super().from_function(py_func, py_file)
+
+            def get_source_stamp(self) -> Any:
+                return (super().get_source_stamp(), sources_stamp())
+
+        PackageLocator.__name__ = PackageLocator.__qualname__ = f"Package{base.__name__}"
+        return PackageLocator
+
+    if not any(getattr(c, "__name__", "").startswith("Package") for c in classes):
+        classes[:0] = [variant(base) for base in bases]
+
+
+if nb is not None:
+    _install_cache_stamp()
+
 
 #: Backends whose kinematics the compiled kernels may replace: the closed forms of the built-in
 #: robots and the serial chain read from a file's model (:mod:`.chain`); never ``"mujoco"``,

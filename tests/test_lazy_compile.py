@@ -56,3 +56,30 @@ def test_importing_the_solvers_and_envs_compiles_no_driver():
 
     for name in ("_solve_serial", "_solve_parallel", "_restarts_serial", "_restarts_parallel"):
         assert isinstance(getattr(fast, name), compiled.LazyKernel), name
+
+
+def test_a_change_to_any_kernel_source_invalidates_every_cached_kernel(tmp_path, monkeypatch):
+    """numba keys a cached function by its own file alone, and the kernels inline functions of
+    other modules (the solver's drivers those of kernel_methods.py): a change there loaded the
+    old kernels from the cache. The package's kernels carry the stamp of all their sources."""
+    import shutil
+
+    from jacobian_ik.models import chain
+
+    # the stamp follows any source of the three folders (a copy of the tree, one file changed)
+    root = compiled._kernel_roots()[0].rstrip("/").rsplit("/", 1)[0]
+    for name in compiled.KERNEL_FOLDERS:
+        shutil.copytree(f"{root}/{name}", tmp_path / name, ignore=shutil.ignore_patterns("*.nb*"))
+    roots = tuple(f"{tmp_path / name}/" for name in compiled.KERNEL_FOLDERS)
+    before = compiled.stamp_of(roots)
+    assert compiled.stamp_of(roots) == before
+    path = tmp_path / "solvers" / "kernel_methods.py"
+    path.write_text(path.read_text() + "\n# changed\n")
+    assert compiled.stamp_of(roots) != before
+    # ... and a package kernel's cache entry carries it: another stamp is a cache miss
+    kernel = compiled.dispatcher(chain.fkj)
+    locator = kernel._cache._impl._locator
+    assert locator.get_source_stamp()[1] == compiled.sources_stamp()
+    assert compiled._cached(kernel)
+    monkeypatch.setattr(compiled, "_SOURCES_STAMP", [b"another tree"])
+    assert not compiled._cached(numba.njit(cache=True)(chain.fkj.py_func))  # (a new process)
