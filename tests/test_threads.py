@@ -15,11 +15,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from jacobian_ik.models import ROBOTS, load
+from jacobian_ik.models import ROBOTS, example_arms, load
 from jacobian_ik.solvers import fast, solve
 
-ROBOT_NAMES = tuple(ROBOTS)
-_ROBOTS = {name: load(name) for name in ROBOT_NAMES}
+#: The paper's robots and two file arms on the compiled chain (a full pose at m = 6, and a
+#: position task of a 7-joint arm: other buffer shapes, the chain's kinematics).
+_ROBOTS = {name: load(name) for name in ROBOTS}
+_ROBOTS["ur5e-pose"] = load(example_arms()["ur5e"], task="pose")
+_ROBOTS["panda-position"] = load(example_arms()["panda"], task="position")
+ROBOT_NAMES = tuple(_ROBOTS)
 THREADS = 4
 JOBS = 6
 
