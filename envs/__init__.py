@@ -122,17 +122,19 @@ def _register_ids(robot: RobotSpec) -> None:
 on_register(_register_ids)
 
 #: The reach env of any robot: ``gym.make(ANY_REACH_ID, robot=<name or MJCF path>, site=...,
-#: task=..., joints=...)`` (:func:`jacobian_ik.envs.reach.make_reach`; 200 steps per episode).
-ANY_REACH_ID = "jacobian_ik/Reach-v0"
+#: task=..., joints=...)`` (:func:`jacobian_ik.envs.reach.make_reach`; 200 steps per episode;
+#: v1 since 0.4.0: file arms on the compiled chain, wrapping hinges, pose defaults by position
+#: reach, :class:`~jacobian_ik.envs.reach.ReachEnv`'s Version History).
+ANY_REACH_ID = "jacobian_ik/Reach-v1"
 if ANY_REACH_ID not in gym.registry:
     gym.register(
         id=ANY_REACH_ID, entry_point="jacobian_ik.envs.reach:make_reach", max_episode_steps=200
     )
 
 #: The method-selector env of any robot (:func:`jacobian_ik.envs.select_env.make_select`; 300
-#: iterations per episode). A new env name, so its first version: v0, with the dynamics of the
-#: per-robot ``MethodSelect-<Robot>-v1`` ids.
-ANY_SELECT_ID = "jacobian_ik/MethodSelect-v0"
+#: iterations per episode), with the dynamics of the per-robot ``MethodSelect-<Robot>-v1`` ids;
+#: v1 since 0.4.0 (file arms: compiled chain, wrapping hinges, pose defaults by position reach).
+ANY_SELECT_ID = "jacobian_ik/MethodSelect-v1"
 if ANY_SELECT_ID not in gym.registry:
     gym.register(
         id=ANY_SELECT_ID,

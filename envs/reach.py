@@ -171,12 +171,21 @@ class ReachEnv(TrailRendering, gym.Env):
       refused when the env is made and the instance's ``metadata`` lists only the modes this
       machine has.
 
+    ``jacobian_ik/Reach-v1`` (any robot, ``robot=<name or MJCF path>``; v0 in 0.3.0): since
+    0.4.0 a file's arm runs its compiled chain (the same kinematics as MuJoCo's to ~1e-15, and
+    the compiled step), a limited hinge whose range is wider than 2π wraps (stepped modulo 2π,
+    never stopped at a bound: the solver's wrap rule) where v0 stopped it at the bound, and a
+    pose task's defaults (tolerance, goal distances, workspace bound) are scaled by the arm's
+    position reach (v0: by the largest entry of ``fk()``, quaternion included, which inflated
+    them on arms shorter than 1 m). The per-robot ``Reach-<Robot>-v0`` ids are unchanged (the
+    paper's robots do not wrap).
+
     Args:
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`, or a
             :class:`~jacobian_ik.models.RobotSpec` (an arm loaded from a file, or a task
-            variant; what ``Reach-v0`` / ``MethodSelect-v0`` pass).
+            variant; what ``Reach-v1`` / ``MethodSelect-v1`` pass).
         backend: Kinematics backend, ``"analytic"`` or ``"mujoco"`` (an arm from a file:
-            ``"chain"``, what ``Reach-v0`` passes, or ``"mujoco"``).
+            ``"chain"``, what ``Reach-v1`` passes, or ``"mujoco"``).
         step_size: Joint step bound per env step [rad or m] (default per robot).
         tolerance: Success threshold on ``|e|`` [task units], or ``"ik"`` (the default per
             robot) or ``"rl"`` (the RL preset per robot).
@@ -428,7 +437,7 @@ def make_reach(
     joints: Any = None,
     **kwargs: Any,
 ) -> ReachEnv:
-    """``jacobian_ik/Reach-v0``: the reach env of a registered robot (by name) or of any serial
+    """``jacobian_ik/Reach-v1``: the reach env of a registered robot (by name) or of any serial
     arm of an MJCF file (a path; ``site``, ``task`` and ``joints`` as
     :func:`jacobian_ik.models.load`; its compiled chain, backend ``"chain"``; defaults scaled by
     its reach,

@@ -93,8 +93,13 @@ class MethodSelectEnv(TrailRendering, gym.Env):
 
     ## Version History
 
-    ``jacobian_ik/MethodSelect-v0`` (any robot, ``robot=<name or MJCF path>``; 0.3.0 onwards)
-    is this class at the per-robot v1 below: its own first version.
+    ``jacobian_ik/MethodSelect-v1`` (any robot, ``robot=<name or MJCF path>``): v0 (0.3.0) was
+    this class at the per-robot v1 below, an arm from a file on MuJoCo's kinematics. v1 (0.4.0):
+    a file's arm runs its compiled chain (the same kinematics to ~1e-15); a limited hinge whose
+    range is wider than 2π wraps (stepped modulo 2π, never locked at a bound: the solver's wrap
+    rule) where v0 locked it there; a pose task's defaults are scaled by the arm's position reach
+    (v0 by the largest entry of ``fk()``, quaternion included, which inflated them on arms shorter
+    than 1 m); ``task="pose"`` is accepted. The per-robot ids are unchanged.
 
     * v1 (0.3.0): a compiled engine (``engine="auto"``: :mod:`jacobian_ik.envs.select_fast`
       for the transpose and mLM on the analytic kinematics, the numpy core otherwise) and a
@@ -103,7 +108,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
       and rewards differ from v0 in the last bits (and so may an episode's length where a step
       sits on a threshold). A lock that leaves a task row without free joints drops that row
       (it made B undefined before: no move). Same spaces, step rule and reward.
-      After 0.3.0 (error paths only, so still v1; ``MethodSelect-v0`` alike): a ``reset()``
+      After 0.3.0 (error paths only, so still v1; the any-robot id alike): a ``reset()``
       that raises ends the episode (``step()`` raises ``ResetNeeded`` until a reset succeeds;
       under ``gym.make`` the TimeLimit had zeroed its counter, and the old episode ran past
       its limit); a ``goal_distance`` beyond the robot's largest task distance is refused when
@@ -121,10 +126,10 @@ class MethodSelectEnv(TrailRendering, gym.Env):
     Args:
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`, or a
             :class:`~jacobian_ik.models.RobotSpec` (an arm loaded from a file, or a task
-            variant; what ``Reach-v0`` / ``MethodSelect-v0`` pass).
+            variant; what ``Reach-v1`` / ``MethodSelect-v1`` pass).
         methods: The action set, 1 to 8 distinct method names.
         backend: ``"analytic"`` or ``"mujoco"`` (an arm from a file: ``"chain"``, what
-            ``MethodSelect-v0`` passes, or ``"mujoco"``).
+            ``MethodSelect-v1`` passes, or ``"mujoco"``).
         step: Bound ``h`` (default per robot, :data:`jacobian_ik.envs.SELECT_DEFAULTS`);
             ``"full"``: the full step of ``solve()``.
         step_space: ``"task"`` (default) or ``"joint"``.
@@ -281,12 +286,13 @@ def make_select(
     joints: Any = None,
     **kwargs: Any,
 ) -> MethodSelectEnv:
-    """``jacobian_ik/MethodSelect-v0``: the method-selector env of a registered robot (by name)
+    """``jacobian_ik/MethodSelect-v1``: the method-selector env of a registered robot (by name)
     or of any serial arm of an MJCF file (a path, with ``site``, ``task`` and ``joints`` as
     :func:`jacobian_ik.models.load`; its compiled chain, backend ``"chain"``; defaults scaled by
     its reach,
-    :func:`jacobian_ik.models.mjcf.select_defaults_for`). The any-robot id is a new env name,
-    so v0; its dynamics are those of the per-robot ``MethodSelect-<Robot>-v1`` ids."""
+    :func:`jacobian_ik.models.mjcf.select_defaults_for`). Its dynamics are those of the
+    per-robot ``MethodSelect-<Robot>-v1`` ids; v1 since 0.4.0 (file arms: the compiled chain,
+    wrapping hinges, defaults scaled by the position reach; see the class's Version History)."""
     target, backend = any_robot(robot, site, task, joints)
     if backend is not None:
         kwargs.setdefault("backend", backend)

@@ -3,7 +3,8 @@
 Hypothesis profiles (``python -m pytest --hypothesis-profile=long``): ``fast`` (the default, for
 CI: 30 cases per property, derandomized so that every CI run tests the same cases), ``medium``
 (1 000) and ``long`` (10 000 cases per property and robot, the fuzz campaign whose numbers the
-README reports).
+docs report); ``custom`` takes its count from ``JACOBIAN_IK_EXAMPLES`` (e.g. 10 000 cases of a
+property parametrized over six robots as 1 700 per robot).
 """
 
 from __future__ import annotations
@@ -25,6 +26,9 @@ _COMMON = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow]}
 settings.register_profile("fast", max_examples=30, derandomize=True, **_COMMON)
 settings.register_profile("medium", max_examples=1_000, **_COMMON)
 settings.register_profile("long", max_examples=10_000, **_COMMON)
+settings.register_profile(
+    "custom", max_examples=int(os.environ.get("JACOBIAN_IK_EXAMPLES", "1000")), **_COMMON
+)
 settings.load_profile("fast")
 
 

@@ -176,15 +176,28 @@ def test_docs_say_what_load_reach_agent_returns():
 
 
 def test_a_robot_loaded_from_a_file_gets_the_same_edges():
-    """Reach-v0 on an MJCF arm: an unreachable goal_distance is refused at make, and a failed
+    """Reach-v1 on an MJCF arm: an unreachable goal_distance is refused at make, and a failed
     reset ends the episode."""
     path = ROOT / "models" / "examples" / "arm6.xml"
     with pytest.raises(InvalidInputError, match="`goal_distance`"):
-        gym.make("jacobian_ik/Reach-v0", robot=str(path), goal_distance=(1e6, 2e6))
-    env = gym.make("jacobian_ik/Reach-v0", robot=str(path))
+        gym.make("jacobian_ik/Reach-v1", robot=str(path), goal_distance=(1e6, 2e6))
+    env = gym.make("jacobian_ik/Reach-v1", robot=str(path))
     env.reset(seed=0)
     with pytest.raises(InvalidInputError):
         env.reset(seed=-1)
     with pytest.raises(gym.error.ResetNeeded):
         env.step(_still(env))
     assert load(str(path)).n == env.unwrapped.robot.n
+
+
+def test_the_any_arm_ids_are_v1_and_v0_names_its_successor():
+    """Reach-v1 and MethodSelect-v1 (file arms: compiled chain, wrapping hinges, pose defaults
+    by position reach) replaced the v0 ids of 0.3.0: asking for v0 names v1."""
+    import gymnasium as gym
+
+    import jacobian_ik.envs  # noqa: F401
+
+    for name in ("jacobian_ik/Reach", "jacobian_ik/MethodSelect"):
+        assert f"{name}-v1" in gym.registry and f"{name}-v0" not in gym.registry
+        with pytest.raises(gym.error.DeprecatedEnv, match=f"{name}-v1"):
+            gym.make(f"{name}-v0", robot="puma")

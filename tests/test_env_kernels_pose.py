@@ -36,18 +36,18 @@ def _make(env_id: str, name: str, task: str, engine: str) -> gym.Env:
 
 
 def test_file_arm_envs_run_the_compiled_chain_by_default():
-    """Reach-v0 and MethodSelect-v0 with robot=path use the chain backend and their kernels
+    """Reach-v1 and MethodSelect-v1 with robot=path use the chain backend and their kernels
     (engine="auto"), for position and pose tasks; backend="mujoco" keeps the numpy path."""
     for task in TASKS:
-        reach = gym.make("jacobian_ik/Reach-v0", robot=ARMS["panda"], site="tool", task=task)
+        reach = gym.make("jacobian_ik/Reach-v1", robot=ARMS["panda"], site="tool", task=task)
         select = gym.make(
-            "jacobian_ik/MethodSelect-v0", robot=ARMS["panda"], site="tool", task=task
+            "jacobian_ik/MethodSelect-v1", robot=ARMS["panda"], site="tool", task=task
         )
         assert reach.unwrapped.robot.backend == select.unwrapped.robot.backend == "chain"
         assert reach.unwrapped.kernel is not None and select.unwrapped.core.kernel is not None
         assert reach.unwrapped.robot.pose == select.unwrapped.robot.pose == (task == "pose")
     ref = gym.make(
-        "jacobian_ik/Reach-v0", robot=ARMS["panda"], site="tool", task="pose", backend="mujoco"
+        "jacobian_ik/Reach-v1", robot=ARMS["panda"], site="tool", task="pose", backend="mujoco"
     )
     assert ref.unwrapped.robot.backend == "mujoco" and ref.unwrapped.kernel is None
 
@@ -55,10 +55,10 @@ def test_file_arm_envs_run_the_compiled_chain_by_default():
 @pytest.mark.parametrize("task", TASKS)
 @pytest.mark.parametrize("name", list(ARMS))
 def test_reach_kernel_equals_the_numpy_step(name: str, task: str):
-    """Reach-v0 on a file arm: the compiled step gives the numpy step's observations, rewards,
+    """Reach-v1 on a file arm: the compiled step gives the numpy step's observations, rewards,
     terminations and q bit for bit over seeded rollouts (actions also outside the box), and a
     pose goal given with its quaternion negated (the same rotation) observes the same error."""
-    fast, ref = (_make("jacobian_ik/Reach-v0", name, task, e) for e in ("numba", "numpy"))
+    fast, ref = (_make("jacobian_ik/Reach-v1", name, task, e) for e in ("numba", "numpy"))
     assert fast.unwrapped.kernel is not None and ref.unwrapped.kernel is None
     n = fast.unwrapped.robot.n
     rng = np.random.default_rng(3)
@@ -157,11 +157,11 @@ def test_select_kernel_equals_the_numpy_core(name: str, task: str, rule: str):
 
 @pytest.mark.parametrize("task", TASKS)
 def test_select_env_kernel_equals_the_numpy_env(task: str):
-    """MethodSelect-v0 on file arms (position and pose): the compiled env's observations,
+    """MethodSelect-v1 on file arms (position and pose): the compiled env's observations,
     rewards, terminations and infos equal the numpy env's step by step, single and vector."""
     for name in ("panda", "ur5e"):
         fast, ref = (
-            _make("jacobian_ik/MethodSelect-v0", name, task, e) for e in ("numba", "numpy")
+            _make("jacobian_ik/MethodSelect-v1", name, task, e) for e in ("numba", "numpy")
         )
         rng = np.random.default_rng(1)
         a, b = fast.reset(seed=4), ref.reset(seed=4)

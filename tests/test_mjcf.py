@@ -152,7 +152,7 @@ def test_missing_and_broken_files(tmp_path):
 
 @pytest.mark.parametrize(("path", "site"), [(ARM6, "tool"), (ARM7, "flange")])
 def test_reach_v0_on_a_file_arm_passes_both_checkers_and_pinv_reaches_its_goals(path, site):
-    """``gym.make("jacobian_ik/Reach-v0", robot=path, site=...)``: Gymnasium's and SB3's
+    """``gym.make("jacobian_ik/Reach-v1", robot=path, site=...)``: Gymnasium's and SB3's
     checkers pass with every warning an error, in joint and task control; the pinv policy
     reaches >= 90 % of 60 seeded goals within the 200-step limit."""
     import gymnasium as gym
@@ -276,7 +276,7 @@ def test_pose_goals_are_checked():
         solve(robot, robot.home, [0.3, 0.1, 0.2, 1.0, 0.5, 0.0, 0.0])
     import gymnasium as gym
 
-    env = gym.make("jacobian_ik/MethodSelect-v0", robot=ARM6, site="tool", task="pose")
+    env = gym.make("jacobian_ik/MethodSelect-v1", robot=ARM6, site="tool", task="pose")
     with pytest.raises(InvalidInputError, match="goal"):
         env.reset(options={"goal": [0.3, 0.1, 0.2]})
 
@@ -304,7 +304,7 @@ def test_the_measures_run_on_a_pose_task(rng):
 
 
 def test_the_selector_env_on_a_file_arm():
-    """``gym.make("jacobian_ik/MethodSelect-v0", robot=path, site=...)``: both checkers pass;
+    """``gym.make("jacobian_ik/MethodSelect-v1", robot=path, site=...)``: both checkers pass;
     the transpose gate solves most of 30 seeded tasks within the budget (each step a real
     MuJoCo iteration of the chosen method); a registered name still works."""
     import gymnasium as gym
@@ -377,7 +377,8 @@ def test_reach_v0_on_a_pose_task(path, site):
 
 def test_evaluate_runs_the_scripted_policies_on_a_file_arm(tmp_path, capsys):
     """``jacobian-ik evaluate --mjcf PATH --site S [--task pose]`` runs every scripted policy on
-    the file's arm (MuJoCo); --site without --mjcf and --mjcf with --agent are refused."""
+    the file's arm (its compiled chain; ``--backend mujoco`` MuJoCo's kinematics, the same
+    results); --site without --mjcf and --mjcf with --agent are refused."""
     import json
 
     from jacobian_ik.envs.evaluate import POLICIES
@@ -387,8 +388,13 @@ def test_evaluate_runs_the_scripted_policies_on_a_file_arm(tmp_path, capsys):
     argv = ["evaluate", "--mjcf", str(ARM6), "--site", "tool", "--task", "pose", "--episodes", "8"]
     assert main([*argv, "--json", str(out)]) == 0
     doc = json.loads(out.read_text())
-    assert doc["backend"] == "mujoco" and doc["robot"].startswith("arm6")
+    assert doc["backend"] == "chain" and doc["robot"].startswith("arm6")
     assert len(doc["rows"]) == len(POLICIES)
+    assert main([*argv, "--backend", "mujoco", "--json", str(out)]) == 0
+    cross = json.loads(out.read_text())
+    assert cross["backend"] == "mujoco"
+    for ours, theirs in zip(doc["rows"], cross["rows"]):
+        assert ours["policy"] == theirs["policy"] and ours["success"] == theirs["success"]
     lev = next(r for r in doc["rows"] if r["policy"] == "levenberg")
     assert lev["success"] >= 0.75
     assert main(["evaluate", "--site", "tool"]) == 2
@@ -418,7 +424,7 @@ def _users_arm(path: Path) -> None:
 
 def test_issue_16_acceptance_on_a_users_own_arm(tmp_path):
     """A user's own MJCF (written here, shipped nowhere): loads for position and pose, solve
-    with restarts=20 reaches >= 99 % of random reachable position and pose goals, Reach-v0
+    with restarts=20 reaches >= 99 % of random reachable position and pose goals, Reach-v1
     passes both checkers and its pinv policy reaches >= 90 % of its goals."""
     import gymnasium as gym
 

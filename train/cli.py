@@ -44,7 +44,10 @@ __all__ = ["DEFAULT_ROBOT", "REPRODUCE_OUT", "build_parser", "main"]
 REPRODUCE_OUT = "reproduce_out"
 
 _ROBOT_HELP = f"{', '.join(list(ROBOTS)[:-1])} or {list(ROBOTS)[-1]}"
-_BACKEND_HELP = f"kinematics backend: {' or '.join(BACKENDS)} (default {BACKENDS[0]})"
+_BACKEND_HELP = (
+    f"kinematics backend: {' or '.join(BACKENDS)} (default {BACKENDS[0]}; an arm from --mjcf runs "
+    "its compiled chain, or MuJoCo with 'mujoco')"
+)
 _DEBUG_HELP = "on an error, print the traceback instead of the one-line message"
 _EPILOG = (
     "Exit codes: 0 success, 2 usage error (a bad argument, refused before any work), "

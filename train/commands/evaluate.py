@@ -141,7 +141,8 @@ def _robot(args: argparse.Namespace) -> tuple[str | RobotSpec, str, str]:
     if args.model is not None or args.agent or args.video:
         raise InvalidInputError("--mjcf: --model, --agent and --video take a registered --robot")
     spec = load(args.mjcf, site=args.site, task=args.task).spec
-    return spec, "mujoco", f"{spec.name} ({args.mjcf}, site {spec.site})"
+    backend = "mujoco" if args.backend == "mujoco" else "chain"  # (a file has no closed form)
+    return spec, backend, f"{spec.name} ({args.mjcf}, site {spec.site})"
 
 
 def run(args: argparse.Namespace) -> int:
