@@ -79,6 +79,29 @@ def _align(axis: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * kx + (1.0 - c) * (kx @ kx)
 
 
+def _site_frame(model: mujoco.MjModel, site: int) -> tuple[np.ndarray, np.ndarray]:
+    """The site's offset and quaternion in its body's frame as ``mj_kinematics`` applies them:
+    MuJoCo's compiler marks a site whose frame is within its tolerance of the body's (or of the
+    body's inertial frame) as the same frame (``site_sameframe``), and then uses that frame
+    instead of the site's own ``pos``/``quat`` (a quaternion 1e-7 from the identity is the
+    identity)."""
+    same = int(model.site_sameframe[site])
+    body = int(model.site_bodyid[site])
+    pos = np.asarray(model.site_pos[site], dtype=float)
+    quat = np.asarray(model.site_quat[site], dtype=float)
+    kinds = mujoco.mjtSameFrame
+    identity = np.array([1.0, 0.0, 0.0, 0.0])
+    if same == int(kinds.mjSAMEFRAME_BODY):
+        return np.zeros(3), identity
+    if same == int(kinds.mjSAMEFRAME_BODYROT):
+        return pos, identity
+    if same == int(kinds.mjSAMEFRAME_INERTIA):
+        return np.asarray(model.body_ipos[body], dtype=float), model.body_iquat[body]
+    if same == int(kinds.mjSAMEFRAME_INERTIAROT):
+        return pos, model.body_iquat[body]
+    return pos, quat
+
+
 def chain_params(model: mujoco.MjModel, joints: list[int], site: int) -> np.ndarray:
     """The flat parameters of the chain from the world to ``site`` moving ``joints``.
 
@@ -118,8 +141,9 @@ def chain_params(model: mujoco.MjModel, joints: list[int], site: int) -> np.ndar
                 np.concatenate([pre_rot.ravel(), pre_off, [HINGE if hinge else SLIDE, ref]])
             )
             rot, off = A.T, -(A.T @ anchor)
-    site_off = off + rot @ model.site_pos[site]
-    site_rot = rot @ _quat_mat(model.site_quat[site])
+    site_pos, site_quat = _site_frame(model, site)
+    site_off = off + rot @ site_pos
+    site_rot = rot @ _quat_mat(site_quat)
     assert len(rows) == len(joints), "every moving joint lies on the site's chain"
     return np.concatenate([[float(len(joints))], *rows, site_rot.ravel(), site_off])
 

@@ -281,6 +281,11 @@ def _home(
     return [float(v) for v in np.where(limited, np.clip(qpos, lower, upper), qpos)]
 
 
+#: The smallest reach [m] the env defaults are scaled by (1 cm: their rounding keeps them
+#: positive).
+MIN_REACH = 1e-2
+
+
 def reach_defaults_for(robot: Robot, samples: int = 4000) -> ReachDefaults:
     """Reach-env defaults for an arm without its own, scaled by its reach ``r`` (the largest
     magnitude of a position coordinate of ``k(q)`` [m] over ``samples`` configurations within
@@ -288,10 +293,11 @@ def reach_defaults_for(robot: Robot, samples: int = 4000) -> ReachDefaults:
     its 1 m: joint steps of 0.05 rad or m; IK tolerance ``0.002 r``; goals ``0.05 r .. 0.5 r``
     away, drawn within 0.5 rad (or m) of the start per joint; workspace bound ``1.2 r``;
     task-space steps of ``0.03 r`` (0.1 rad on a pose's rotation rows) and the RL tolerance
-    ``0.03 r``; 50-step RL episodes."""
+    ``0.03 r``; 50-step RL episodes. ``r`` is at least :data:`MIN_REACH` (an arm whose site
+    only turns about the origin still gets positive defaults)."""
     x = robot.fk(robot.random_q(np.random.default_rng(0), samples))
     rows = [i for i, row in enumerate(robot.spec.task) if row.kind == "pos"]
-    reach = float(np.max(np.abs(x[..., rows])))
+    reach = max(float(np.max(np.abs(x[..., rows]))), MIN_REACH)
     step = round(0.03 * reach, 4)
     return ReachDefaults(
         step_size=0.05,

@@ -240,3 +240,62 @@ def test_a_urdf_arm_is_the_same_chain_as_its_mjcf():
     np.testing.assert_allclose(urdf.jacobian(q), xml.jacobian(q), atol=1e-12)
     with pytest.raises(InvalidInputError, match="body"):
         load(EXAMPLES / "ur5e.urdf")
+
+
+#: A site MuJoCo's compiler takes as its body's frame (a quaternion 6e-8 from the identity:
+#: ``site_sameframe`` BODY), one at its body's inertial frame (INERTIA), and one with the body's
+#: rotation but its own offset (BODYROT), under a body turned half a turn.
+SAMEFRAME = """<mujoco><worldbody>
+  <body name="a" pos="0 0 1" quat="0 0 0 1"><joint name="j1" type="hinge" axis="0 0 1"/>
+    <geom type="sphere" size="0.05" pos="0.2 0.1 0.3" mass="1"/>
+    <body name="b" pos="0.4 0 0" quat="0.9 0.1 0.3 0.2"><joint name="j2" type="hinge" axis="0 1 0"/>
+      <inertial pos="0.1 0.05 0" quat="0.8 0.2 0.1 0.3" mass="1" diaginertia="1 1 1"/>
+      <site name="body" pos="0 0 0" quat="1 5.960464477539063e-08 0 0"/>
+      <site name="inertia" pos="0.1 0.05 0" quat="0.8 0.2 0.1 0.3"/>
+      <site name="bodyrot" pos="0.3 0.2 0.1" quat="1 1e-9 0 0"/>
+      <site name="own" pos="0.3 0.2 0.1" quat="0.7 0.1 0.7 0.1"/>
+    </body>
+  </body></worldbody></mujoco>"""
+
+
+@pytest.mark.parametrize("site", ["body", "inertia", "bodyrot", "own"])
+def test_a_site_is_where_mujoco_puts_it(tmp_path, site):
+    """MuJoCo places a site whose frame its compiler found equal to the body's (or the body's
+    inertial frame) at that frame, not at its own pos/quat (found by the hypothesis campaign:
+    a site quaternion 6e-8 from the identity was a 1e-7 rad difference): the chain follows."""
+    path = tmp_path / "sameframe.xml"
+    path.write_text(SAMEFRAME)
+    robot = load(path, site=site, task="pose")
+    model = robot.spec.model
+    kinds = {
+        "body": mujoco.mjtSameFrame.mjSAMEFRAME_BODY,
+        "inertia": mujoco.mjtSameFrame.mjSAMEFRAME_INERTIA,
+        "bodyrot": mujoco.mjtSameFrame.mjSAMEFRAME_BODYROT,
+        "own": mujoco.mjtSameFrame.mjSAMEFRAME_NONE,
+    }
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
+    assert int(model.site_sameframe[sid]) == int(kinds[site])  # the case this checks
+    q = robot.random_q(np.random.default_rng(5), 20)
+    x, J = robot.fk_jacobian(q)
+    for k in range(len(q)):
+        pose, jac = _mujoco(robot, q[k])
+        np.testing.assert_allclose(x[k, :3], pose[:3], atol=1e-12)
+        np.testing.assert_allclose(_quat_matrix(x[k, 3:]), pose[3:], atol=1e-12)
+        np.testing.assert_allclose(J[k], jac, atol=1e-12)
+
+
+def test_an_arm_whose_site_only_turns_loads_with_positive_defaults(tmp_path):
+    """A site on the joint axis at the origin never moves (reach 0): the arm loads, its pose
+    task solves, and the env defaults are scaled by the 1 cm floor (MuJoCo refused the render
+    scene's marker of size 0 before)."""
+    from jacobian_ik.models.mjcf import MIN_REACH
+
+    path = tmp_path / "turn.xml"
+    path.write_text(
+        '<mujoco><worldbody><body name="a"><joint name="j" type="hinge" axis="0 0 1"/>'
+        '<geom type="sphere" size="0.05"/><site name="tip"/></body></worldbody></mujoco>'
+    )
+    robot = load(path, site="tip", task="pose")
+    assert robot.spec.reach.tolerance > 0 and robot.spec.reach.workspace >= MIN_REACH
+    goal = robot.fk(np.array([0.7]))
+    assert solve(robot, np.array([0.0]), goal, tol=1e-9).status == "converged"
