@@ -80,6 +80,16 @@ def _quat_matrix(quat: np.ndarray) -> np.ndarray:
     return mat
 
 
+def _assert_equals_mujoco(robot, q: np.ndarray, x: np.ndarray, J: np.ndarray) -> None:
+    """The chain's pose ``x`` and Jacobian ``J`` at each row of ``q`` equal a fresh MuJoCo
+    model's (position, rotation matrix, 6 x n Jacobian) within 1e-12."""
+    for k in range(len(q)):
+        pose, jac = _mujoco(robot, q[k])
+        np.testing.assert_allclose(x[k, :3], pose[:3], atol=1e-12)
+        np.testing.assert_allclose(_quat_matrix(x[k, 3:]), pose[3:], atol=1e-12)
+        np.testing.assert_allclose(J[k], jac, atol=1e-12)
+
+
 @pytest.mark.parametrize("name", ARMS)
 def test_chain_equals_mujoco_on_every_example_arm(name):
     """FK (position and rotation) and the world-frame 6 x n Jacobian of the compiled chain equal
@@ -92,11 +102,7 @@ def test_chain_equals_mujoco_on_every_example_arm(name):
     xn, Jn = fk_jacobian_numpy(robot.chain_params, q, pose=True)
     np.testing.assert_allclose(xn, x, atol=1e-13)
     np.testing.assert_allclose(Jn, J, atol=1e-13)
-    for k in range(len(q)):
-        pose, jac = _mujoco(robot, q[k])
-        np.testing.assert_allclose(x[k, :3], pose[:3], atol=1e-12)
-        np.testing.assert_allclose(_quat_matrix(x[k, 3:]), pose[3:], atol=1e-12)
-        np.testing.assert_allclose(J[k], jac, atol=1e-12)
+    _assert_equals_mujoco(robot, q, x, J)
 
 
 def test_chain_of_an_odd_arm_equals_mujoco_and_differences(tmp_path):
@@ -277,11 +283,7 @@ def test_a_site_is_where_mujoco_puts_it(tmp_path, site):
     assert int(model.site_sameframe[sid]) == int(kinds[site])  # the case this checks
     q = robot.random_q(np.random.default_rng(5), 20)
     x, J = robot.fk_jacobian(q)
-    for k in range(len(q)):
-        pose, jac = _mujoco(robot, q[k])
-        np.testing.assert_allclose(x[k, :3], pose[:3], atol=1e-12)
-        np.testing.assert_allclose(_quat_matrix(x[k, 3:]), pose[3:], atol=1e-12)
-        np.testing.assert_allclose(J[k], jac, atol=1e-12)
+    _assert_equals_mujoco(robot, q, x, J)
 
 
 def test_an_arm_whose_site_only_turns_loads_with_positive_defaults(tmp_path):
