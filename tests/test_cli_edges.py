@@ -375,3 +375,21 @@ def test_gitignore_lists_the_main_jobs_outputs() -> None:
     figures/ and reproduce.json."""
     lines = (ROOT / ".gitignore").read_text().splitlines()
     assert "/figures/" in lines and "/reproduce.json" in lines
+
+
+def test_a_closed_pipe_ends_the_command_quietly():
+    """``jacobian-ik models | head``: the reader closing the pipe ends the command with 141
+    (128 + SIGPIPE, as a shell reports a killed process) and nothing on stderr (a
+    BrokenPipeError traceback before)."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "jacobian_ik", "methods"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait(timeout=120) == 141 and err == ""

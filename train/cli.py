@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import re
 import sys
 import traceback
@@ -70,6 +71,8 @@ _EXTRAS = {
 
 #: The exit codes of :func:`main`.
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+#: The reader of the output closed the pipe (128 + SIGPIPE, as a shell reports a killed process).
+EXIT_BROKEN_PIPE = 141
 
 _FILE = "; replaced atomically if it exists; its directory must exist (it is not created)"
 _DIR = "; created with its parents if missing"
@@ -549,7 +552,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``jacobian-ik`` console script; returns the exit code.
 
     0 success; 2 a usage error (a bad argument value, checked before any work, or a package
-    error the library raised about one); 1 a runtime failure; 130 interrupted (Ctrl-C). Every
+    error the library raised about one); 1 a runtime failure; 130 interrupted (Ctrl-C); 141
+    the output's reader closed the pipe (as a process killed by SIGPIPE; nothing printed). Every
     error is one line on stderr (``jacobian-ik [COMMAND]: error: ...``); ``--debug`` prints the
     traceback instead.
     """
@@ -563,7 +567,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # argparse already printed help, version or the error line
         return _code(exc)
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
+        sys.stdout.flush()  # (a closed pipe shows here, not in the interpreter's last flush)
+        return code
+    except BrokenPipeError:  # the reader went away (``jacobian-ik models | head``): say nothing
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # (so the interpreter's last flush is quiet too)
+        return EXIT_BROKEN_PIPE
     except KeyboardInterrupt:
         return _fail(args, "jacobian-ik: interrupted", EXIT_INTERRUPTED)
     except JacobianIKError as exc:
