@@ -110,7 +110,7 @@ def _cli(argv: list[str], cwd: Path, env: dict[str, str] | None = None, code: st
         env=env,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=600,  # a hang guard (a cold numba cache compiles first), not a timing
     )
 
 
@@ -380,7 +380,7 @@ def _stderr_on_a_terminal(argv: list[str], cwd: Path) -> tuple[int, str]:
         elif proc.poll() is not None:
             break
     proc.stdout.read()
-    code = proc.wait(timeout=120)
+    code = proc.wait(timeout=600)
     os.close(master)
     return code, seen.decode(errors="replace")
 

@@ -392,4 +392,4 @@ def test_a_closed_pipe_ends_the_command_quietly():
     proc.stdout.close()
     err = proc.stderr.read().decode()
     proc.stderr.close()
-    assert proc.wait(timeout=120) == 141 and err == ""
+    assert proc.wait(timeout=600) == 141 and err == ""

@@ -161,7 +161,7 @@ def _load_in_thread(path: Path, fifo: Path) -> BaseException | None:
 
     thread = threading.Thread(target=run, daemon=True)
     thread.start()
-    thread.join(timeout=30.0)
+    thread.join(timeout=300.0)  # (loading may compile kernels first on a cold numba cache)
     blocked = thread.is_alive()
     if blocked:  # a reader waits on the FIFO: give it a writer, then EOF
         os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))
