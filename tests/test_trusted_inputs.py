@@ -355,7 +355,9 @@ def _corrupt(data: dict[str, Any], how: str, i: int) -> dict[str, Any]:
 
 
 @settings(
-    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=max(150, settings.default.max_examples),  # (at least; the profile's if more)
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(how=st.sampled_from(sorted(CORRUPTIONS)), i=st.integers(0, 50))
 def test_a_corrupted_gate_is_refused(tmp_path: Path, how: str, i: int):
@@ -425,7 +427,7 @@ def _trees(draw: Any) -> dict[str, Any]:
             "right": right, "action": action, "names": names, "ops": 1}  # fmt: skip
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=max(100, settings.default.max_examples), deadline=None)
 @given(tree=_trees(), x=st.lists(st.floats(-3, 3, width=32), min_size=5, max_size=5))
 def test_a_valid_tree_loads_and_decides_as_walked_by_hand(tree: dict[str, Any], x: list[float]):
     """Every valid tree passes the checks, and its decision is the leaf a walk from the root
