@@ -74,7 +74,9 @@ if nb is not None:
         M[0, 2] = M[2, 0] = s02
         M[1, 2] = M[2, 1] = s12
 
-    @nb.njit(cache=True, inline="always")
+    # The m = 6 paths below are compiled once and called, not inlined: inlined into every site
+    # that may see a pose, their unrolled bodies cost about 10 s of a cold first run.
+    @nb.njit(cache=True, _nrt=False)
     def _gram6(J, cols, M):
         """:func:`_gram_loops` at m = 6 (a pose), 21 independent accumulators, the same bits
         (measured: 150 -> 50 ns for 7 joints)."""
@@ -337,7 +339,11 @@ if nb is not None:
                 F[i, i] = fill
         return free < m
 
-    @nb.njit(cache=True, inline="always")
+    # Called, not inlined (one compiled copy for every kernel): the general path (every
+    # method's B, the locked directions) inlined into the solver's kernel took most of a cold
+    # first run's compilation (reproduce 73 -> 45 s; the hot paths, dls_direction and
+    # chol_direction, stay inlined).
+    @nb.njit(cache=True, _nrt=False)
     def direction(J, e, lam, method, cols, locked, work, rules):
         """d = J^T B e and u = M B e over the columns ``cols``; True where B is defined.
 
@@ -396,11 +402,16 @@ if nb is not None:
                 s += M[i, k] * be[k]
             u[i] = s
 
+    @nb.njit(cache=True, _nrt=False)
+    def _joint_motion6(J, M, cols, be, d, u):
+        """:func:`_joint_motion_loops` at m = 6 (unrolled; compiled once, called)."""
+        _joint_motion_loops(J, M, cols, be, d, u, 6)
+
     @nb.njit(cache=True, inline="always")
     def _joint_motion(J, M, cols, be, d, u):
         """d = J^T be over the columns ``cols`` and u = M be."""
         if J.shape[0] == 6:
-            _joint_motion_loops(J, M, cols, be, d, u, 6)
+            _joint_motion6(J, M, cols, be, d, u)
         else:
             _joint_motion_loops(J, M, cols, be, d, u, J.shape[0])
 
@@ -436,6 +447,11 @@ if nb is not None:
             be[i] = s / A[i, i]
         return True
 
+    @nb.njit(cache=True, _nrt=False)
+    def _cholesky_solve6(A, e, be):
+        """:func:`_cholesky_solve` at m = 6 (unrolled; compiled once, called)."""
+        return _cholesky_solve(A, e, be, 6)
+
     @nb.njit(cache=True, inline="always")
     def chol_direction(J, e, lam, lm, tiny_trace, cols, work):
         """:func:`direction` of levenberg (``lm`` False) or lm with every joint free, for any m
@@ -455,7 +471,7 @@ if nb is not None:
             tr += A[i, i]
         if not tr > tiny_trace:
             return False
-        solved = _cholesky_solve(A, e, be, 6) if m == 6 else _cholesky_solve(A, e, be, m)
+        solved = _cholesky_solve6(A, e, be) if m == 6 else _cholesky_solve(A, e, be, m)
         if not solved:
             return False
         _joint_motion(J, M, cols, be, d, u)
