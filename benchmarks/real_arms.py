@@ -77,6 +77,18 @@ from jacobian_ik.models.atomic import atomic_write_json
 from jacobian_ik.solvers import solve
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "models" / "examples"
+
+
+def _portable(path: Path) -> str:
+    """``path`` relative to the repository where it lies inside it (a JSON kept in the repository
+    must not name this machine's folders), else as given."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        return str(Path(path).resolve().relative_to(root))
+    except ValueError:
+        return str(path)
+
+
 #: End-effector site of a file with several sites: the first of these it has.
 SITE_PREFERENCE = (
     "tool",
@@ -583,7 +595,7 @@ def run_arm(arm: Arm, opts: Options) -> dict[str, Any]:
             rounds[kind] = alternate(arm, checker, tasks, kind, opts)
     return {
         "arm": arm.name,
-        "file": str(arm.path),
+        "file": _portable(arm.path),
         "site": arm.site,
         "joints": arm.n,
         "nominal": arm.nominal,

@@ -27,13 +27,17 @@ def _ratio(summary: dict[str, Any], key: str) -> str:
     return "–" if part is None else f"{part['median']:.1f}× ({part['min']:.1f}×)"
 
 
+def _head(*cells: str) -> list[str]:
+    """A markdown table's header and separator lines."""
+    return ["| " + " | ".join(cells) + " |", "|" + "---|" * len(cells)]
+
+
 def summary(data: dict[str, Any]) -> list[str]:
     """The summary table: one row per arm and task."""
-    lines = [
-        "| arm (joints) | task | ours, restarts=20: solved % | rtb ik_LM: solved % "
-        "| two threads / rtb | one thread / rtb | ours, one thread, per solve |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    lines = _head(
+        "arm (joints)", "task", "ours, restarts=20: solved %", "rtb ik_LM: solved %",
+        "two threads / rtb", "one thread / rtb", "ours, one thread, per solve",
+    )  # fmt: skip
     for arm in data["results"]:
         for kind in ("pose", "position"):
             ours = _row(arm, kind, "ours, restarts=20")
@@ -54,11 +58,10 @@ def summary(data: dict[str, Any]) -> list[str]:
 
 def full(data: dict[str, Any]) -> list[str]:
     """Every solver's row (the script's own table)."""
-    lines = [
-        "| arm | task | solver | tasks | solved % | mean µs | p99 µs | solves/s | × rtb | false "
-        "| outside | mean it |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
+    lines = _head(
+        "arm", "task", "solver", "tasks", "solved %", "mean µs", "p99 µs", "solves/s", "× rtb",
+        "false", "outside", "mean it",
+    )  # fmt: skip
     for arm in data["results"]:
         for row in arm["rows"]:
             if row["status"] != "ok":
@@ -75,7 +78,7 @@ def full(data: dict[str, Any]) -> list[str]:
 
 def verdicts(data: dict[str, Any]) -> list[str]:
     """Each target's verdict per arm."""
-    lines = ["| arm | target | verdict |", "|---|---|---|"]
+    lines = _head("arm", "target", "verdict")
     for arm in data["results"]:
         for v in arm.get("verdicts", []):
             verdict = "met" if v["met"] else "**not met**"
