@@ -1,7 +1,8 @@
 """Markdown tables of a ``benchmarks/real_arms.py --json FILE`` run (for the README and
 docs/real-arms.md): ``python benchmarks/real_arms_report.py FILE``.
 
-Prints one summary table (per arm and task: solved % with ``restarts=20`` and rtb's, the
+Prints (or with ``--fill`` writes into the README's and docs/real-arms.md's generated blocks)
+one summary table (per arm and task: solved % with ``restarts=20`` and rtb's, the
 alternating rounds' ratios to rtb as median (minimum), our time per solve on one thread), the
 full table of every solver, and each target's verdict, all read from the file (nothing is
 measured here).
@@ -11,8 +12,19 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 from pathlib import Path
 from typing import Any
+
+#: The generated blocks (``<!-- TAG -->`` ... ``<!-- /TAG -->``) of each page, and their part.
+PAGES = {
+    "README.md": {"REAL-ARMS-TABLE": "summary"},
+    "docs/real-arms.md": {
+        "REAL-ARMS-TABLE": "summary",
+        "REAL-ARMS-FULL": "full",
+        "REAL-ARMS-VERDICTS": "verdicts",
+    },
+}
 
 
 def _row(arm: dict[str, Any], kind: str, solver: str) -> dict[str, Any] | None:
@@ -86,12 +98,38 @@ def verdicts(data: dict[str, Any]) -> list[str]:
     return lines
 
 
+def fill(data: dict[str, Any], root: Path) -> list[Path]:
+    """Replace the generated blocks of :data:`PAGES` under ``root`` with this run's tables
+    (each page written atomically); returns the pages written."""
+    from jacobian_ik.models.atomic import atomic_write_text
+
+    parts = {"summary": summary, "full": full, "verdicts": verdicts}
+    written = []
+    for name, blocks in PAGES.items():
+        path = root / name
+        text = path.read_text()
+        for tag, part in blocks.items():
+            body = f"<!-- {tag} -->\n" + "\n".join(parts[part](data)) + f"\n<!-- /{tag} -->"
+            pattern = re.compile(rf"<!-- {tag} -->.*?<!-- /{tag} -->", re.S)
+            text = pattern.sub(lambda _m, body=body: body, text, count=1)
+        atomic_write_text(path, text)
+        written.append(path)
+    return written
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("json_path", type=Path, help="the JSON of a real_arms.py run")
     p.add_argument("--part", choices=("summary", "full", "verdicts", "all"), default="all")
+    p.add_argument(
+        "--fill", action="store_true", help="write the tables into README.md and docs/real-arms.md"
+    )
     args = p.parse_args(argv)
     data = json.loads(args.json_path.read_text())
+    if args.fill:
+        for path in fill(data, Path(__file__).resolve().parents[1]):
+            print(f"wrote {path}")
+        return 0
     parts = {"summary": summary, "full": full, "verdicts": verdicts}
     chosen = parts if args.part == "all" else {args.part: parts[args.part]}
     for k, fn in enumerate(chosen.values()):

@@ -187,3 +187,22 @@ def test_tiny_run_writes_every_row_and_verdict(tmp_path: Path) -> None:
     assert {v["verdict"] for v in result["verdicts"]} <= {"met", "NO", "n/a"}
     assert len(result["verdicts"]) == 5  # solve rate, then 2 speed lines per kind
     assert doc["results"][0]["arm"] == "arm6"
+
+
+def test_the_report_fills_only_its_blocks(tmp_path: Path) -> None:
+    """real_arms_report --fill replaces each page's generated blocks with the tables of a run's
+    JSON (the kept run here) and leaves the rest of the page as it was."""
+    import real_arms_report as rep
+
+    data = json.loads((BENCH.parent / "docs" / "real_arms.json").read_text())
+    for name, blocks in rep.PAGES.items():
+        page = tmp_path / name
+        page.parent.mkdir(parents=True, exist_ok=True)
+        stale = "".join(f"<!-- {tag} -->\nold\n<!-- /{tag} -->\ntext {tag}\n" for tag in blocks)
+        page.write_text("before\n" + stale)
+    rep.fill(data, tmp_path)
+    readme = (tmp_path / "README.md").read_text()
+    assert "old" not in readme and readme.startswith("before\n")
+    assert "text REAL-ARMS-TABLE" in readme
+    assert "| panda (7) | pose |" in readme  # a row of the summary table
+    assert readme.count("<!-- /REAL-ARMS-TABLE -->") == 1
