@@ -30,8 +30,8 @@ import numpy as np
 
 from ..models import MAX_ABS, InvalidInputError, Robot
 from ..solvers import adaptive_damping, get_method, limited_direction, step_coefficient
+from ..solvers.complexity import iteration_ops
 from ..solvers.direction import dot, gram
-from ..solvers.paper.complexity import iteration_ops
 from ..solvers.step import check_step
 from .rewards import log_progress
 from .sampling import task_error

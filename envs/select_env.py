@@ -83,7 +83,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
     term whose sum over a successful episode is nearly fixed, so it guides learning without
     changing which policy is best), ``cost = 1`` per step (``cost="iterations"``) or the step's
     operation count relative to the cheapest method in the set (``cost="flops"``,
-    :func:`jacobian_ik.solvers.paper.complexity.iteration_ops`).
+    :func:`jacobian_ik.solvers.complexity.iteration_ops`).
 
     ## Episode end
 

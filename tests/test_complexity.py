@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from jacobian_ik.solvers import method_matrix
-from jacobian_ik.solvers.paper.complexity import SCALAR_METHODS, counted_ops, formula17
+from jacobian_ik.solvers.complexity import SCALAR_METHODS, counted_ops, formula17
 from jacobian_ik.solvers.paper.paper_data import TABLE1
 
 

@@ -11,7 +11,7 @@ import pytest
 
 from jacobian_ik.envs import SELECT_DEFAULTS, MethodSelectEnv
 from jacobian_ik.models import InvalidInputError
-from jacobian_ik.solvers.paper.complexity import iteration_ops
+from jacobian_ik.solvers.complexity import iteration_ops
 from jacobian_ik.train import distill as D
 from jacobian_ik.train.cli import main
 from jacobian_ik.train.selector import evaluate_selector, held_out_tasks, rollout, shipped_model

@@ -15,7 +15,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import jacobian_ik.envs  # noqa: F401  (registers the ids)
 from jacobian_ik.envs import ENV_IDS, SELECT_DEFAULTS, SELECT_IDS, GatePolicy, MethodSelectEnv
 from jacobian_ik.models import InvalidInputError
-from jacobian_ik.solvers.paper.complexity import iteration_ops
+from jacobian_ik.solvers.complexity import iteration_ops
 from jacobian_ik.solvers.paper.paper_data import TABLE1
 from jacobian_ik.train.cli import main
 from jacobian_ik.train.selector import (

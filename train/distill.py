@@ -10,7 +10,7 @@ thresholds refined on the distillation tasks (:func:`_refine`), and the validati
 file shipped beside ``model.zip`` (``distilled.json``).
 
 Cost of a decision (:attr:`DistilledGate.ops`), counted like
-:func:`jacobian_ik.solvers.paper.complexity.iteration_ops` (additions and multiplications, and
+:func:`jacobian_ik.solvers.complexity.iteration_ops` (additions and multiplications, and
 here every comparison too): the worst root-to-leaf path's comparisons plus what its features
 cost beyond the candidates' own computation (:data:`FEATURE_OPS`). A threshold on a monotone
 function of a quantity the candidates compute anyway is a comparison with a precomputed constant:
@@ -536,8 +536,8 @@ DISTILL_SEED = 200_000
 
 def decision_budget(env: MethodSelectEnv) -> int:
     """The largest decision cost allowed: 10 % of one transpose iteration (the cheapest
-    candidate's :func:`jacobian_ik.solvers.paper.complexity.iteration_ops`), rounded down."""
-    from ..solvers.paper.complexity import iteration_ops
+    candidate's :func:`jacobian_ik.solvers.complexity.iteration_ops`), rounded down."""
+    from ..solvers.complexity import iteration_ops
 
     return iteration_ops("transpose", env.robot.n, env.robot.m) // 10
 

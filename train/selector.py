@@ -11,7 +11,7 @@ Counting:
   budget counts the whole budget (so ``mean_iterations`` penalises failures; the mean over the
   solved tasks only is reported as ``mean_iterations_solved``).
 * ``flops`` / ``flops_total``: arithmetic operations per task (mean) / over all tasks
-  (:func:`jacobian_ik.solvers.paper.complexity.iteration_ops`)
+  (:func:`jacobian_ik.solvers.complexity.iteration_ops`)
   of what the policy must compute per iteration: the chosen method (pure methods, the paper's
   gate), mLM plus the transpose where it switches (safeguard), every candidate (greedy, and the
   agent, whose observation holds every candidate's predicted motion). The agent's network is

@@ -14,9 +14,9 @@ from typing import Any
 import numpy as np
 
 from ...models import load
+from ..complexity import counted_ops, formula17
 from ..methods import get_method
 from ..solve import solve
-from .complexity import counted_ops, formula17
 from .measures import (
     Eq15Grid,
     angle_stats,

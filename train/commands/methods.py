@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ...solvers import METHODS
-from ...solvers.paper.complexity import counted_ops, formula17
+from ...solvers.complexity import counted_ops, formula17
 from ..tables import format_table
 
 __all__ = ["run"]
