@@ -301,10 +301,10 @@ def _diff(a: Any, b: Any, path: str, found: list[str]) -> None:
 
 def compare(a: Path, b: Path) -> int:
     bad = 0
-    for fa in sorted(a.glob("*.json")):
-        fb = b / fa.name
-        if not fb.exists():
-            print(f"{fa.name}: missing in {b}")
+    for fb in sorted(b.glob("*.json")):  # the parts B holds
+        fa = a / fb.name
+        if not fa.exists():
+            print(f"{fb.name}: missing in {a}")
             bad += 1
             continue
         found: list[str] = []
