@@ -27,6 +27,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 import peers
+from adapters import rtb as rtb_adapter
 from load import competing
 
 from jacobian_ik.models import load
@@ -124,7 +125,8 @@ def targets(
 def run(robot: Any, q0: np.ndarray, goal: np.ndarray, rounds: int, load_: int) -> dict[str, Any]:
     """The alternating protocol (module docstring) with ``load_`` competing processes:
     ``{"load", "rounds": [{"ours1", "ours2", "rtb"}, ...], "summary"}``."""
-    variant = next(v for v in peers.rtb_variants(robot) if v.name == "rtb ik_LM default restarts")
+    variants = rtb_adapter.puma_variants(robot, peers.TOL)
+    variant = next(v for v in variants if v.name == "rtb ik_LM default restarts")
     threads_before = numba.get_num_threads()
     try:
         with competing(load_):

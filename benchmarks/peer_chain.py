@@ -9,12 +9,9 @@ every library". Nothing here calls jacobian-ik.
   site's ``site_pos``/``site_quat``. MuJoCo moves a hinge as a rotation by ``q - qpos0`` about
   the axis through the anchor (``mj_kinematics``), so each joint becomes
   ``T(anchor) R(axis, q - qpos0) T(-anchor)`` between constant transforms.
-* :func:`rtb_ets` turns it into a roboticstoolbox ``ETS`` (constant ``ET.SE3`` and
-  ``ET.Rx/Ry/Rz``/``tx/ty/tz`` joints; an axis off x, y, z is rotated onto z), with each joint's
-  ``qlim`` (an unlimited hinge gets [-2 pi, 2 pi], see :data:`UNLIMITED_QLIM`).
-* :func:`pin_model` turns it into a pinocchio ``Model`` (``JointModelRX``/... or the unaligned
-  revolute/prismatic joints, an operational frame at the site); :func:`pin_model_from_mjcf` is
-  pinocchio's own MJCF import, used when it reproduces MuJoCo's FK.
+* The peers' models are built from it by their adapters: ``adapters.rtb.ets`` (a roboticstoolbox
+  ``ETS``; an unlimited hinge gets the qlim :data:`UNLIMITED_QLIM`), ``adapters.pinocchio``
+  (``chain_model``, built joint by joint, and ``mjcf_model``, pinocchio's own MJCF import).
 * :class:`MujocoChecker` is a fresh ``MjModel.from_xml_path`` of the arm's file with its own
   ``MjData``: ``mj_kinematics``, then ``site_xpos``/``site_xmat``, the reference every answer
   and every peer model is measured against.
@@ -80,7 +77,7 @@ class SerialChain:
         arithmetic, to check that it was read right)."""
         t = np.eye(4)
         for joint, value in zip(self.joints, np.asarray(q, dtype=float)):
-            t = t @ joint.before @ _motion(joint.kind, joint.axis, value - joint.qpos0)
+            t = t @ joint.before @ motion(joint.kind, joint.axis, value - joint.qpos0)
         return t @ self.after
 
 
@@ -113,7 +110,7 @@ def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
 
 
-def _motion(kind: str, axis: np.ndarray, value: float) -> np.ndarray:
+def motion(kind: str, axis: np.ndarray, value: float) -> np.ndarray:
     if kind == "hinge":
         return transform(rot=axis_angle(axis, value))
     return transform(pos=axis * value)
@@ -173,100 +170,6 @@ def serial_chain(model: Any, site: str) -> SerialChain:
             pending = transform(-anchor)
     site_t = transform(model.site_pos[site_id], quat_matrix(model.site_quat[site_id]))
     return SerialChain(tuple(joints), pending @ site_t, site)
-
-
-# ------------------------------------------------------------------------------ rtb
-def _rtb_joint(joint: ChainJoint) -> list[Any]:
-    """ETs for one joint's motion by q (qpos0 and an off-axis direction as constants)."""
-    from roboticstoolbox import ET
-
-    qlim = [joint.lower, joint.upper] if joint.limited else list(UNLIMITED_QLIM)
-    axis = joint.axis
-    hits = np.flatnonzero(np.isclose(np.abs(axis), 1.0, rtol=0, atol=1e-15))
-    offset = transform() if joint.qpos0 == 0 else _motion(joint.kind, axis, -joint.qpos0)
-    if hits.size == 1:
-        i = int(hits[0])
-        make = (ET.Rx, ET.Ry, ET.Rz)[i] if joint.kind == "hinge" else (ET.tx, ET.ty, ET.tz)[i]
-        return [ET.SE3(offset), make(qlim=qlim, flip=bool(axis[i] < 0))]
-    r = transform(rot=align_z(axis))
-    make = ET.Rz if joint.kind == "hinge" else ET.tz
-    return [ET.SE3(offset @ r), make(qlim=qlim), ET.SE3(r.T)]
-
-
-def rtb_ets(chain: SerialChain) -> Any:
-    """The chain as a roboticstoolbox ``ETS`` whose ``eval(q)`` is the site's world pose."""
-    import roboticstoolbox as rtb
-    from roboticstoolbox import ET
-
-    ets: list[Any] = []
-    for joint in chain.joints:
-        ets += [ET.SE3(joint.before), *_rtb_joint(joint)]
-    ets.append(ET.SE3(chain.after))
-    make: Any = rtb.ETS  # (mypy sees the module roboticstoolbox.robot.ETS here)
-    return make(ets)
-
-
-# ------------------------------------------------------------------------------ pinocchio
-def _pin_joint_model(pin: Any, joint: ChainJoint) -> Any:
-    axis = joint.axis
-    hits = np.flatnonzero(np.isclose(axis, 1.0, rtol=0, atol=1e-15))
-    if hits.size == 1:
-        names = ("RX", "RY", "RZ") if joint.kind == "hinge" else ("PX", "PY", "PZ")
-        return getattr(pin, "JointModel" + names[int(hits[0])])()
-    if joint.kind == "hinge":
-        return pin.JointModelRevoluteUnaligned(*axis)
-    return pin.JointModelPrismaticUnaligned(*axis)
-
-
-def pin_model(chain: SerialChain) -> tuple[Any, int]:
-    """The chain as a pinocchio ``Model`` built joint by joint; returns it and the site's frame
-    id. q is in chain order (one coordinate per joint)."""
-    import pinocchio as pin
-
-    model = pin.Model()
-    parent = 0
-    big = 1e10  # pinocchio bounds of an unlimited joint
-    for joint in chain.joints:
-        placement = joint.before
-        if joint.qpos0 != 0:
-            placement = placement @ _motion(joint.kind, joint.axis, -joint.qpos0)
-        lo, hi = (joint.lower, joint.upper) if joint.limited else (-big, big)
-        parent = model.addJoint(
-            parent,
-            _pin_joint_model(pin, joint),
-            pin.SE3(placement[:3, :3].copy(), placement[:3, 3].copy()),
-            joint.name,
-            np.array([big]),
-            np.array([big]),
-            np.array([lo]),
-            np.array([hi]),
-        )
-    after = pin.SE3(chain.after[:3, :3].copy(), chain.after[:3, 3].copy())
-    frame = model.addFrame(pin.Frame(chain.site, parent, after, pin.FrameType.OP_FRAME))
-    return model, int(frame)
-
-
-def pin_model_from_mjcf(path: str | Path, chain: SerialChain) -> tuple[Any, int, np.ndarray]:
-    """pinocchio's MJCF import of ``path``: the model, the site's frame id and, for each chain
-    joint, its index in pinocchio's q.
-
-    Raises:
-        ValueError: a chain joint missing or not of one coordinate in pinocchio's model.
-    """
-    import pinocchio as pin
-
-    model = pin.buildModelFromMJCF(str(path))
-    idx = []
-    for joint in chain.joints:
-        if not model.existJointName(joint.name):
-            raise ValueError(f"pinocchio's MJCF import has no joint {joint.name!r}")
-        jmodel = model.joints[model.getJointId(joint.name)]
-        if jmodel.nq != 1:
-            raise ValueError(f"pinocchio's joint {joint.name!r} has nq = {jmodel.nq}")
-        idx.append(jmodel.idx_q)
-    if model.nq != len(idx):
-        raise ValueError(f"pinocchio's model has nq = {model.nq}, the chain {len(idx)} joints")
-    return model, int(model.getFrameId(chain.site)), np.asarray(idx)
 
 
 # ------------------------------------------------------------------------------ the checker

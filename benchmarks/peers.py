@@ -57,21 +57,20 @@ from __future__ import annotations
 import argparse
 import importlib.metadata
 import json
-import logging
 import os
 import subprocess
 import sys
 import tempfile
 import time
-import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from adapters import Variant, ikpy, mink, pinocchio, rtb
 
-from jacobian_ik.models import Robot, load, spec
+from jacobian_ik.models import Robot, load
 from jacobian_ik.models.atomic import atomic_write_text
 from jacobian_ik.solvers import solve
 
@@ -83,17 +82,6 @@ WARMUP = 5  #: tasks solved before timing
 BATCH_REPEATS = 15  #: timed calls of the batched rows (the median is reported)
 RESTARTS = 20  #: random restarts of our "restarts" rows (rtb's default allows 100 searches)
 CAP = 1000  #: iteration cap of the loops written here (pinocchio CLIK, mink)
-
-# The paper's PUMA (eq 20) as a standard DH chain, T_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i),
-# followed by the tool Tz(D6). It matches robot.fk to ~3e-16 m with no joint offsets and no sign
-# changes (checked at run time below for every peer model).
-# The lengths are the PUMA spec's parameters (typed once, in models/puma/); the twists are the
-# DH convention's.
-_PUMA = spec("puma").params
-DH_ALPHA = np.deg2rad([-90.0, 0.0, 90.0, -90.0, 90.0])
-DH_D = (0.0, _PUMA["d2"], 0.0, _PUMA["d4"], 0.0)
-DH_A = (0.0, _PUMA["a2"], 0.0, 0.0, 0.0)
-TOOL_D6 = _PUMA["d6"]
 
 PEERS = ("ours-single", "ours-batched", "rtb", "pinocchio", "ikpy", "mink", "envs")
 DISTRIBUTIONS = (
@@ -111,19 +99,6 @@ DISTRIBUTIONS = (
     "qpsolvers",
     "daqp",
 )
-
-#: One task: (q0, goal) -> (final q, iterations or None).
-SolveOne = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, int | None]]
-
-
-@dataclass
-class Variant:
-    """One configured solver of a peer."""
-
-    name: str
-    solve_one: SolveOne
-    fk: Callable[[np.ndarray], np.ndarray]  # one configuration -> position (model check)
-    note: str
 
 
 @dataclass
@@ -289,194 +264,12 @@ def ours_batched(
 
 
 # ------------------------------------------------------------------------------ peers
-def rtb_variants(robot: Robot) -> list[Variant]:
-    """roboticstoolbox-python: the C++ ``ETS.ik_LM`` (Chan damping) on the DH chain."""
-    import roboticstoolbox as rtb
-    from spatialmath import SE3
-
-    links = [
-        rtb.RevoluteDH(d=DH_D[i], a=DH_A[i], alpha=DH_ALPHA[i], qlim=[lo, hi])
-        for i, (lo, hi) in enumerate(zip(robot.lower, robot.upper))
-    ]
-    # .ets() folds the tool into the ETS; ETS.ik_LM then applies it once (DHRobot.ik_LM with a
-    # tool applies it twice in rtb 1.5.0)
-    ets = rtb.DHRobot(links, tool=SE3.Tz(TOOL_D6), name="puma5").ets()
-    mask = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])  # position only
-    tol = 0.5 * TOL**2  # rtb stops on E = 0.5 e^T W e <= tol, i.e. |e| <= TOL
-
-    def fk(q: np.ndarray) -> np.ndarray:
-        return np.asarray(ets.eval(q))[:3, 3]
-
-    def make(ilimit: int, slimit: int, joint_limits: bool) -> SolveOne:
-        def one(q: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, int | None]:
-            tep = np.eye(4)
-            tep[:3, 3] = g
-            sol = ets.ik_LM(
-                tep,
-                q0=q,
-                ilimit=ilimit,
-                slimit=slimit,
-                tol=tol,
-                mask=mask,
-                joint_limits=joint_limits,
-            )
-            return sol.q, int(sol.iterations)
-
-        return one
-
-    return [
-        Variant(
-            "rtb ik_LM 1 search",
-            make(500, 1, True),
-            fk,
-            "ilimit=500 slimit=1 from q0; rejects (does not clip) a solution past a limit",
-        ),
-        Variant(
-            "rtb ik_LM 1 search, no lim",
-            make(500, 1, False),
-            fk,
-            "ilimit=500 slimit=1 joint_limits=False: limits ignored",
-        ),
-        Variant(
-            "rtb ik_LM default restarts",
-            make(30, 100, True),
-            fk,
-            "ilimit=30 slimit=100 (defaults): restarts from random q",
-        ),
-    ]
-
-
-def pinocchio_variants(robot: Robot) -> list[Variant]:
-    """pinocchio: a damped least-squares CLIK loop on its MJCF import of ``puma.xml``."""
-    import pinocchio as pin
-
-    model = pin.buildModelFromMJCF(str(robot.spec.xml_path()))
-    data = model.createData()
-    frame = model.getFrameId("end_effector")  # the MJCF site becomes an operational frame
-    eye = np.eye(3)
-
-    def fk(q: np.ndarray) -> np.ndarray:
-        pin.framesForwardKinematics(model, data, q)
-        return data.oMf[frame].translation.copy()
-
-    def make(dt: float, damp: float) -> SolveOne:
-        def one(q: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, int | None]:
-            q = np.array(q, dtype=float)
-            for it in range(CAP + 1):
-                pin.framesForwardKinematics(model, data, q)
-                err = data.oMf[frame].translation - g
-                if it == CAP or np.linalg.norm(err) <= TOL:
-                    break
-                jac = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-                v = -jac.T @ np.linalg.solve(jac @ jac.T + damp * eye, err)
-                q = pin.integrate(model, q, v * dt)
-            return q, it
-
-        return one
-
-    return [
-        Variant(
-            "pinocchio CLIK DT=0.1",
-            make(0.1, 1e-12),
-            fk,
-            f"DLS, DT=0.1 damp=1e-12 cap {CAP} (pinocchio's example); limits ignored",
-        ),
-        Variant(
-            "pinocchio CLIK DT=1",
-            make(1.0, 1e-12),
-            fk,
-            f"DLS full step, damp=1e-12 cap {CAP}; limits ignored",
-        ),
-    ]
-
-
-def ikpy_variants(robot: Robot) -> list[Variant]:
-    """ikpy: ``Chain.inverse_kinematics`` (scipy least_squares within the joint bounds)."""
-    from ikpy.chain import Chain
-    from ikpy.link import OriginLink, URDFLink
-
-    # URDF-style links from the DH rows: joint i+1 sits at (a_i, 0, d_i) rotated by Rx(alpha_i).
-    # (Chain.from_mjcf_file misreads puma.xml in ikpy 4.2.1: joints 2-5 get axis (0, 1, 0)
-    # because the childclass default axis is not inherited, so the chain is built here.)
-    links: list[Any] = [OriginLink()]
-    xyz, rpy = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
-    for i, (lo, hi) in enumerate(zip(robot.lower, robot.upper)):
-        links.append(
-            URDFLink(f"joint{i + 1}", xyz, rpy, rotation=[0, 0, 1], bounds=(float(lo), float(hi)))
-        )
-        xyz, rpy = [DH_A[i], 0.0, DH_D[i]], [float(DH_ALPHA[i]), 0.0, 0.0]
-    # tool: Rx(alpha_5) then Tz(d6) = translation (0, -d6, 0) in frame 5 (alpha_5 = 90 deg)
-    tool_xyz = [
-        xyz[0],
-        xyz[1] - TOOL_D6 * np.sin(DH_ALPHA[4]),
-        xyz[2] + TOOL_D6 * np.cos(DH_ALPHA[4]),
-    ]
-    links.append(URDFLink("tool", tool_xyz, [0.0, 0.0, 0.0], joint_type="fixed"))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        chain = Chain(links, active_links_mask=[False] + [True] * robot.n + [False])
-
-    def full(q: np.ndarray) -> np.ndarray:
-        return np.concatenate([[0.0], q, [0.0]])
-
-    def fk(q: np.ndarray) -> np.ndarray:
-        return chain.forward_kinematics(full(q))[:3, 3]
-
-    def one(q: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, int | None]:
-        sol = chain.inverse_kinematics(g, initial_position=full(q))
-        return np.asarray(sol[1 : 1 + robot.n]), None
-
-    return [Variant("ikpy", one, fk, "inverse_kinematics defaults (scipy least_squares, bounds)")]
-
-
-def mink_variants(robot: Robot) -> list[Variant]:
-    """mink: differential IK (QP with joint limits) integrated to convergence."""
-    import mink
-    import mujoco
-
-    logging.getLogger("mink").setLevel(logging.ERROR)
-    model = mujoco.MjModel.from_xml_path(str(robot.spec.xml_path()))
-    cfg = mink.Configuration(model)
-    site = model.site("end_effector").id
-    task = mink.FrameTask("end_effector", "site", position_cost=1.0, orientation_cost=0.0)
-    limits = [mink.ConfigurationLimit(model)]
-    solver = "daqp"
-    # mink's default damping 1e-12 lets daqp fail on ~1 % of these rank-3 (position-only) QPs
-    damping = 1e-9
-
-    def fk(q: np.ndarray) -> np.ndarray:
-        cfg.update(q)
-        return cfg.data.site_xpos[site].copy()
-
-    def one(q: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, int | None]:
-        cfg.update(q)
-        task.set_target(mink.SE3.from_translation(g))  # orientation target unused (cost 0)
-        for it in range(CAP + 1):
-            if it == CAP or np.linalg.norm(cfg.data.site_xpos[site] - g) <= TOL:
-                break
-            try:
-                v = mink.solve_ik(cfg, [task], 1.0, solver, damping=damping, limits=limits)
-            except mink.exceptions.NoSolutionFound:
-                break
-            cfg.integrate_inplace(v, 1.0)  # gain 1, dt 1: the full QP step
-        return cfg.q.copy(), it
-
-    return [
-        Variant(
-            "mink solve_ik",
-            one,
-            fk,
-            f"FrameTask position only, {solver}, damping {damping:g}, ConfigurationLimit,"
-            f" cap {CAP}",
-        )
-    ]
-
-
+#: Each peer's distribution and its adapter's configured solvers (``benchmarks/adapters/``).
 PEER_VARIANTS: dict[str, tuple[str, Callable[[Robot], list[Variant]]]] = {
-    "rtb": ("roboticstoolbox-python", rtb_variants),
-    "pinocchio": ("pin", pinocchio_variants),
-    "ikpy": ("ikpy", ikpy_variants),
-    "mink": ("mink", mink_variants),
+    "rtb": ("roboticstoolbox-python", lambda robot: rtb.puma_variants(robot, TOL)),
+    "pinocchio": ("pin", lambda robot: pinocchio.puma_variants(robot, TOL, CAP)),
+    "ikpy": ("ikpy", ikpy.puma_variants),
+    "mink": ("mink", lambda robot: mink.puma_variants(robot, TOL, CAP)),
 }
 
 

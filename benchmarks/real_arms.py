@@ -28,7 +28,7 @@ Protocol
 * Solvers: ours ``load(path, site=..., task="pose"|"position")`` and one batched ``solve`` call
   for all tasks, defaults and ``restarts=20, seed=0``; rtb ``ETS.ik_LM`` with its defaults
   (30 iterations x up to 100 searches, Chan damping, joint limits on) on an ETS built from the
-  compiled model (``peer_chain.rtb_ets``, checked equal to MuJoCo's FK to 1e-12 first), one
+  compiled model (``adapters.rtb.ets``, checked equal to MuJoCo's FK to 1e-12 first), one
   task at a time; mink (``FrameTask`` with ``lm_damping=1``, ``ConfigurationLimit``,
   ``solve_ik(..., "daqp", damping=1e-3)``, the full step ``dt = 1``, at most ``--mink-iter``
   updates) and pinocchio (its MJCF import when it reproduces MuJoCo's FK, else a model built from
@@ -53,7 +53,6 @@ from __future__ import annotations
 import argparse
 import importlib.metadata
 import inspect
-import logging
 import os
 import platform
 import subprocess
@@ -71,6 +70,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import peer_chain as pc
+from adapters import mink, pinocchio, rtb
 
 from jacobian_ik.models import load
 from jacobian_ik.models.atomic import atomic_write_json
@@ -346,131 +346,29 @@ def model_error(fk: Callable[[np.ndarray], np.ndarray], arm: Arm, checker: Any) 
 
 
 def rtb_solver(arm: Arm, checker: Any, kind: str) -> tuple[Callable[..., Any], float]:
-    """rtb's ``ik_LM`` with its defaults: ``(one(tasks, i), model error)``."""
-    ets = pc.rtb_ets(arm.chain)
-    err = model_error(ets.eval, arm, checker)
-    mask = np.array([1.0, 1, 1, 1, 1, 1]) if kind == "pose" else np.array([1.0, 1, 1, 0, 0, 0])
-    tol = 0.5 * TOL**2  # rtb stops on E = 0.5 e^T W e <= tol: |e| <= TOL
-
-    def one(tasks: Tasks, i: int) -> tuple[np.ndarray, bool, int]:
-        tep = np.eye(4)
-        tep[:3, :3], tep[:3, 3] = tasks.rot[i], tasks.pos[i]
-        sol = ets.ik_LM(tep, q0=arm.nominal.copy(), tol=tol, mask=mask)
-        return sol.q, bool(sol.success), int(sol.iterations)
-
-    return one, err
+    """rtb's ``ik_LM`` with its defaults (``adapters.rtb``): ``(one(tasks, i), model error)``."""
+    one, fk = rtb.chain_solver(arm, kind, TOL)
+    return one, model_error(fk, arm, checker)
 
 
 def mink_solver(arm: Arm, checker: Any, kind: str, cap: int) -> tuple[Callable[..., Any], float]:
-    """mink's example loop: ``(one(tasks, i), model error)``."""
-    import mink
-
-    logging.getLogger("mink").setLevel(logging.ERROR)
-    model = mujoco.MjModel.from_xml_path(str(arm.path))  # mink's own copy
-    cfg = mink.Configuration(model)
-    site = model.site(arm.site).id
-    adr = np.array([j.qpos_adr for j in arm.chain.joints])
-    cost = 1.0 if kind == "pose" else 0.0
-    task = mink.FrameTask(
-        arm.site, "site", position_cost=1.0, orientation_cost=cost, lm_damping=1.0
-    )
-    limits = [mink.ConfigurationLimit(model)]
-
-    def pose(q: np.ndarray) -> np.ndarray:
-        full = cfg.q.copy()
-        full[adr] = q
-        cfg.update(full)
-        return pc.transform(cfg.data.site_xpos[site], cfg.data.site_xmat[site].reshape(3, 3))
-
-    def done(tasks: Tasks, i: int) -> bool:
-        p, r = cfg.data.site_xpos[site], cfg.data.site_xmat[site].reshape(1, 3, 3)
-        ok = bool(np.all(np.abs(p - tasks.pos[i]) <= TOL))
-        return ok and (kind != "pose" or pc.rotation_angle(tasks.rot[i : i + 1], r)[0] <= TOL)
-
-    def one(tasks: Tasks, i: int) -> tuple[np.ndarray, bool, int]:
-        pose(arm.nominal)
-        t = pc.transform(tasks.pos[i], tasks.rot[i])
-        task.set_target(mink.SE3.from_matrix(t))
-        it = 0
-        while not (ok := done(tasks, i)) and it < cap:
-            try:
-                v = mink.solve_ik(cfg, [task], 1.0, "daqp", damping=MINK_DAMPING, limits=limits)
-            except mink.exceptions.NoSolutionFound:
-                break
-            cfg.integrate_inplace(v, 1.0)
-            it += 1
-        return cfg.q[adr].copy(), ok, it
-
-    return one, model_error(pose, arm, checker)
-
-
-def pin_build(arm: Arm, checker: Any) -> tuple[Any, int, np.ndarray, float, str]:
-    """pinocchio's MJCF import if it reproduces MuJoCo's FK, else the chain built joint by
-    joint: (model, frame id, q index of each chain joint, model error, which)."""
-    import pinocchio as pin
-
-    def error(model: Any, frame: int, idx: np.ndarray) -> float:
-        data = model.createData()
-
-        def fk(q: np.ndarray) -> np.ndarray:
-            full = pin.neutral(model)
-            full[idx] = q
-            pin.framesForwardKinematics(model, data, full)
-            return data.oMf[frame].homogeneous
-
-        return model_error(fk, arm, checker)
-
-    try:
-        model, frame, idx = pc.pin_model_from_mjcf(arm.path, arm.chain)
-        err = error(model, frame, idx)
-        if err <= MODEL_TOL:
-            return model, frame, idx, err, "pinocchio's MJCF import"
-    except Exception:  # pinocchio's importer refusing a file: build the model instead
-        pass
-    model, frame = pc.pin_model(arm.chain)
-    idx = np.arange(arm.n)
-    return model, frame, idx, error(model, frame, idx), "built from the compiled MjModel"
+    """mink's example loop (``adapters.mink``): ``(one(tasks, i), model error)``."""
+    one, fk = mink.chain_solver(arm, kind, (TOL, cap, MINK_DAMPING))
+    return one, model_error(fk, arm, checker)
 
 
 def pin_solver(
     arm: Arm, checker: Any, kind: str, cap: int
 ) -> tuple[Callable[..., Any], float, str]:
-    """pinocchio's CLIK example loop (clipped into the limits): ``(one, model error, which)``."""
-    import pinocchio as pin
-
-    model, frame, idx, err, which = pin_build(arm, checker)
-    data = model.createData()
-    lo, hi = arm.chain.lower, arm.chain.upper
-    rows = 6 if kind == "pose" else 3
-    eye = np.eye(rows)
-
-    def one(tasks: Tasks, i: int) -> tuple[np.ndarray, bool, int]:
-        goal = pin.SE3(tasks.rot[i].copy(), tasks.pos[i].copy())
-        q, full = arm.nominal.copy(), pin.neutral(model)
-        for it in range(cap + 1):
-            full[idx] = q
-            pin.framesForwardKinematics(model, data, full)
-            here = data.oMf[frame]
-            ok = bool(np.all(np.abs(here.translation - goal.translation) <= TOL))
-            if kind == "pose":
-                ok &= float(np.linalg.norm(pin.log3(goal.rotation.T @ here.rotation))) <= TOL
-            if ok or it == cap:
-                return q, ok, it
-            if kind == "pose":
-                d_m = goal.actInv(here)
-                e = pin.log6(d_m).vector
-                jac = pin.computeFrameJacobian(model, data, full, frame)  # LOCAL
-                jac = pin.Jlog6(d_m) @ jac
-            else:
-                e = here.translation - goal.translation
-                jac = pin.computeFrameJacobian(model, data, full, frame, pin.LOCAL_WORLD_ALIGNED)
-                jac = jac[:3]
-            jac = jac[:, idx]
-            v = -jac.T @ np.linalg.solve(jac @ jac.T + PIN_DAMP * eye, e)
-            q = np.clip(q + PIN_DT * v, lo, hi)  # revolute/prismatic: integrate = q + v dt
-        return q, False, cap
-
-    return one, err, which
+    """pinocchio's CLIK example loop, clipped into the limits (``adapters.pinocchio``):
+    ``(one, model error, which)``."""
+    return pinocchio.chain_solver(
+        arm,
+        kind,
+        (TOL, cap, PIN_DT, PIN_DAMP),
+        lambda fk: model_error(fk, arm, checker),
+        MODEL_TOL,
+    )
 
 
 # ------------------------------------------------------------------------------ one arm

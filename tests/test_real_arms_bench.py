@@ -1,7 +1,8 @@
-"""benchmarks/real_arms.py and benchmarks/peer_chain.py: the peer models built from a compiled
-MjModel (roboticstoolbox ETS, pinocchio, built joint by joint and by pinocchio's MJCF import)
-reproduce MuJoCo's own kinematics on every example arm and on a chain with off-axis, reversed,
-sliding and offset joints; the independent success check; a tiny run of the whole benchmark."""
+"""benchmarks/real_arms.py, benchmarks/peer_chain.py and benchmarks/adapters/: the peer models
+built from a compiled MjModel (roboticstoolbox ETS, pinocchio, built joint by joint and by
+pinocchio's MJCF import) reproduce MuJoCo's own kinematics on every example arm and on a chain
+with off-axis, reversed, sliding and offset joints; the independent success check; a tiny run of
+the whole benchmark."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 sys.path.insert(0, str(BENCH))
 import peer_chain as pc  # noqa: E402
 import real_arms as ra  # noqa: E402
+from adapters import pinocchio, rtb  # noqa: E402
 
 EXAMPLE_FILES = sorted(ra.EXAMPLES.glob("*.xml"))
 FK_TOL = 1e-10
@@ -73,8 +75,8 @@ def _assert_peer_models_match(path: Path, site: str) -> None:
     checker = pc.MujocoChecker(path, site, chain.names)
     qs = _configurations(chain, 40, 7)
     ref = checker.pose_matrix(qs)  # MuJoCo's mj_kinematics, site_xpos / site_xmat
-    ets = pc.rtb_ets(chain)
-    pin_model, frame = pc.pin_model(chain)
+    ets = rtb.ets(chain)
+    pin_model, frame = pinocchio.chain_model(chain)
     idx = np.arange(len(chain.joints))
     for q, t in zip(qs, ref):
         assert np.abs(chain.fk(q) - t).max() <= FK_TOL
@@ -95,7 +97,7 @@ def test_pinocchio_mjcf_import_equals_mujoco_fk(path: Path) -> None:
     """pinocchio's own MJCF import of every example arm reproduces MuJoCo's site pose (1e-10)."""
     model = mujoco.MjModel.from_xml_path(str(path))
     chain = pc.serial_chain(model, ra.end_effector(model, path.stem))
-    pin_model, frame, idx = pc.pin_model_from_mjcf(path, chain)
+    pin_model, frame, idx = pinocchio.mjcf_model(path, chain)
     checker = pc.MujocoChecker(path, chain.site, chain.names)
     qs = _configurations(chain, 40, 8)
     for q, t in zip(qs, checker.pose_matrix(qs)):
