@@ -32,6 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from jacobian_ik.models.atomic import atomic_write_text
+
 ROOT = Path(__file__).resolve().parents[1]
 #: Keys whose values are timings or machine facts (dropped before comparing).
 VOLATILE = (
@@ -59,16 +61,21 @@ VOLATILE = (
 
 def _volatile(key: str) -> bool:
     k = key.lower()
+    if k.endswith("ratio_to_pinv") and not k.startswith("paper_"):
+        return True  # Table 5's measured time ratios (the paper's column is kept)
     return any(k == v or k.endswith("_" + v) or k.startswith(v + "_") for v in VOLATILE) or (
         "second" in k or "/s" in k or "µs" in k or "per s" in k
     )
 
 
 def _clean(obj: Any) -> Any:
+    """``obj`` without its timings, and with the checkout's path written ``<repo>``."""
     if isinstance(obj, dict):
         return {k: _clean(v) for k, v in obj.items() if not _volatile(str(k))}
     if isinstance(obj, list):
         return [_clean(v) for v in obj]
+    if isinstance(obj, str):
+        return obj.replace(str(ROOT), "<repo>")
     return obj
 
 
@@ -276,10 +283,8 @@ def main() -> None:
                 data = snapshot_peers(tmp)
             else:
                 data = PARTS[part]()
-            final = args.out / f"{part}.json"
-            partial = final.with_suffix(".json.tmp")
-            partial.write_text(json.dumps(data, sort_keys=True, default=str))
-            os.replace(partial, final)
+            text = json.dumps(data, sort_keys=True, default=str)
+            atomic_write_text(args.out / f"{part}.json", text)
             print(f"{part}: written", flush=True)
 
 
