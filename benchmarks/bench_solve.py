@@ -9,7 +9,7 @@ tasks, ``|e| <= 1e-6`` m and the joints within their limits, checked with our FK
 times, on the same tasks and in this order: ours with one thread (``numba.set_num_threads(1)``;
 the median of 15 calls), ours with two threads (median of 15), rtb (median of 3 runs over all
 tasks). Before the first round each thread setting is warmed up with 16 calls, so that the
-thread policy (:class:`jacobian_ik.solvers.fast.Pace`) has seen both drivers. Reported: per
+thread policy (:class:`jacobian_ik.solvers.kernel.Pace`) has seen both drivers. Reported: per
 round the ratios to rtb, and over the rounds their median and minimum, next to the targets of
 issue 14. ``--load 1`` runs one competing CPU-bound process (a busy loop) throughout.
 """

@@ -49,7 +49,7 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
     AVAILABLE = False
 
 #: The folders whose code the compiled kernels are built from (a kernel inlines functions of
-#: other modules: the solver's drivers in ``solvers/fast.py`` those of ``kernel_methods.py``,
+#: other modules: the solver's drivers in ``solvers/kernel.py`` those of ``kernel_methods.py``,
 #: ``limits.py``, ``restarts.py``, the robots' ``fkj`` of ``models/``).
 KERNEL_FOLDERS = ("models", "solvers", "envs")
 

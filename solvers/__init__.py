@@ -10,21 +10,38 @@
 >>> result = solve(robot, robot.home, [0.5, 0.2, 0.1], tol=1e-6)
 >>> str(result.status)
 'converged'
+>>> from jacobian_ik.solvers import Levenberg, Solver, Step
+>>> solver = Solver(Levenberg(damping=0.01), step=Step(0.05))
+>>> str(solver.solve(robot, robot.home, [0.5, 0.2, 0.1]).status)
+'converged'
 """
 
 from .direction import limited_direction, method_direction
+from .kernel import pin_driver
+from .limits import Limits
 from .methods import (
     ALPHAS,
     METHODS,
+    Adjoint,
+    FirstApprox,
+    Levenberg,
+    LevenbergMarquardt,
     Method,
+    ModifiedLM,
+    PseudoInverse,
+    SecondApprox,
     SingularMatrixError,
+    Transpose,
     adaptive_damping,
     alpha_value,
     get_method,
     method_matrix,
 )
-from .solve import DEFAULT_METHOD, STATUSES, SolveOptions, SolveResult, solve
-from .step import STEP_SPACES, step_coefficient
+from .restarts import Restarts
+from .solve import solve
+from .solver import DEFAULT_METHOD, STATUSES, Solver, SolveResult
+from .step import STEP_SPACES, Step, step_coefficient
+from .tolerance import Tolerance
 
 __all__ = [
     "ALPHAS",
@@ -32,16 +49,29 @@ __all__ = [
     "METHODS",
     "STATUSES",
     "STEP_SPACES",
+    "Adjoint",
+    "FirstApprox",
+    "Levenberg",
+    "LevenbergMarquardt",
+    "Limits",
     "Method",
+    "ModifiedLM",
+    "PseudoInverse",
+    "Restarts",
+    "SecondApprox",
     "SingularMatrixError",
-    "SolveOptions",
     "SolveResult",
+    "Solver",
+    "Step",
+    "Tolerance",
+    "Transpose",
     "adaptive_damping",
     "alpha_value",
     "get_method",
     "limited_direction",
     "method_direction",
     "method_matrix",
+    "pin_driver",
     "solve",
     "step_coefficient",
 ]

@@ -110,7 +110,7 @@ def _without_zero_rows(
     solvable. B is formed from M with the mean of the other diagonal entries on the zero rows'
     diagonal (so scale-free tests such as pinv's keep their meaning), a block that neither
     ``d = J^T B e`` nor ``u = M B e`` sees (the rows of J and M are zero there); the kernels do
-    the same (:func:`jacobian_ik.solvers.fast._direction`).
+    the same (:func:`jacobian_ik.solvers.kernel._step_direction`).
     """
     mm = gram(J)
     diag = np.diagonal(mm, axis1=-2, axis2=-1)

@@ -15,14 +15,38 @@ Both engines use these masks and :func:`into_limits`; the kernel repeats its ari
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..models import Robot
+from ..models.checks import check_bool
 
-__all__ = ["TWO_PI", "blocking", "into_limits", "wrapping"]
+__all__ = ["TWO_PI", "Limits", "blocking", "into_limits", "wrapping"]
 
 #: One turn [rad].
 TWO_PI = 2.0 * np.pi
+
+
+@dataclass(frozen=True)
+class Limits:
+    """How a solve treats the joint limits, validated when made.
+
+    Attributes:
+        enforce: After every update clip the blocking joints into their range (projection onto
+            the box), lock a joint at a bound that the direction pushes further out, and wrap
+            the hinges wider than a turn (:func:`into_limits`); ``q0`` must then lie within the
+            limits. False: the limits are ignored.
+    """
+
+    enforce: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "enforce", check_bool("joint_limits", self.enforce))
+
+    def apply(self, robot: Robot) -> bool:
+        """True where the limits are enforced on ``robot``: asked for, and it has some."""
+        return self.enforce and bool(robot.limited.any())
 
 
 def wrapping(robot: Robot) -> np.ndarray:

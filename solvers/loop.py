@@ -3,13 +3,13 @@
 Each iteration: ``e = x_f - k(q)``, the method's direction ``d = J^T B e`` with the joints at a
 limit locked, ``xi`` from the step rule (optionally a fallback method where the method would
 not descend), the update (clipped into the limits), backtracking, then the status rules of
-:mod:`.rules`. The compiled kernel (:mod:`.fast`) repeats this for the options it supports.
+:mod:`.rules`. The compiled kernel (:mod:`.kernel`) repeats this for the options it supports.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -18,8 +18,10 @@ from . import rules
 from .direction import limited_direction, method_direction
 from .limits import blocking, into_limits
 from .methods import Method, adaptive_damping
-from .options import SolveOptions
 from .step import step_coefficient
+
+if TYPE_CHECKING:
+    from .solver import Solver
 
 __all__ = ["Attempt", "iterate", "passes", "rotation_rows"]
 
@@ -66,20 +68,20 @@ class _State:
 
 def rotation_rows(robot: Robot) -> int:
     """The number of the task's rotation rows (an angle, or a pose's rotation vector), which
-    come last in every task of the package (:meth:`SolveOptions.part_tolerances`' test)."""
+    come last in every task of the package (:meth:`.tolerance.Tolerance.part_tolerances`' test)."""
     kinds = [row.kind in ("rot", "rotvec") for row in robot.spec.task]
     count = sum(kinds)
     assert not any(kinds[: len(kinds) - count]), "rotation rows come last"
     return count
 
 
-def passes(robot: Robot, opts: SolveOptions, x: np.ndarray, xf: np.ndarray, err: np.ndarray):
+def passes(robot: Robot, opts: Solver, x: np.ndarray, xf: np.ndarray, err: np.ndarray):
     """Where the tasks at ``x`` (goals ``xf``, distances ``err``) pass the convergence test:
-    ``err <= tol``, or (:attr:`SolveOptions.test` ``"parts"``) the position rows within
+    ``err <= tol``, or (:attr:`.tolerance.Tolerance.test` ``"parts"``) the position rows within
     ``tol_pos`` and the rotation rows within ``tol_rot``."""
-    if opts.test == "norm":
-        return err <= opts.tol
-    tol_pos, tol_rot = opts.part_tolerances()
+    if opts.tolerance.test == "norm":
+        return err <= opts.tolerance.tol
+    tol_pos, tol_rot = opts.tolerance.part_tolerances()
     e = robot.task_error(x, xf)
     k = e.shape[-1] - rotation_rows(robot)
     pos = np.sqrt(np.sum(e[..., :k] ** 2, axis=-1))
@@ -87,7 +89,7 @@ def passes(robot: Robot, opts: SolveOptions, x: np.ndarray, xf: np.ndarray, err:
     return (pos <= tol_pos) & (rot <= tol_rot)
 
 
-def _start(robot: Robot, q: np.ndarray, xf: np.ndarray, opts: SolveOptions) -> _State:
+def _start(robot: Robot, q: np.ndarray, xf: np.ndarray, opts: Solver) -> _State:
     n_tasks = q.shape[0]
     x, jac = robot.fk_jacobian(q)
     err = np.linalg.norm(robot.task_error(x, xf), axis=-1)
@@ -114,7 +116,7 @@ def _start(robot: Robot, q: np.ndarray, xf: np.ndarray, opts: SolveOptions) -> _
 
 def iterate(
     robot: Robot,
-    opts: SolveOptions,
+    opts: Solver,
     q: np.ndarray,
     xf: np.ndarray,
     patience: int,
@@ -125,16 +127,16 @@ def iterate(
 
     Args:
         robot: The kinematics.
-        opts: The solve's options.
+        opts: The solver's settings.
         q: Start configurations.
         xf: Goals.
         patience: This attempt's patience.
         joint_limits: Clip and lock the limited joints (the robot has some and the options ask).
         limit_rtol: The progress that counts for ``patience`` while a limited joint sits at a
-            bound (:meth:`SolveOptions.limit_rtol`; elsewhere ``rules.STALL_RTOL``).
+            bound (:meth:`Solver.limit_rtol`; elsewhere ``rules.STALL_RTOL``).
     """
     st = _start(robot, q, xf, opts)
-    meth, fallback = opts.meth, opts.fallback_meth
+    meth, fallback = opts.method, opts.fallback
     for _ in range(opts.max_iter):
         idx = np.flatnonzero(st.active)
         if idx.size == 0:
@@ -151,7 +153,7 @@ def iterate(
 
 def _iteration(
     robot: Robot,
-    opts: SolveOptions,
+    opts: Solver,
     meth: Method,
     fallback: Method | None,
     st: _State,
@@ -163,16 +165,16 @@ def _iteration(
     """One update of the active tasks ``idx`` (``stall``: the patience and the limit_rtol)."""
     qa, ja = st.q[idx], st.jac[idx]
     e = robot.task_error(st.x[idx], xf[idx])
-    lam = adaptive_damping(st.err[idx]) if opts.adaptive else float(opts.damping)
-    direction = _direction(robot, meth, opts.alpha, qa, ja, e, lam, joint_limits)
+    lam = adaptive_damping(st.err[idx]) if meth.adaptive else float(meth.damping)
+    direction = _direction(robot, meth, meth.alpha, qa, ja, e, lam, joint_limits)
     mm, ok, d, u, past_limit = direction
     st.status[idx[past_limit]] = rules.LIMIT
     if not np.all(ok):
         bad = idx[~ok]
         st.status[bad] = np.where(st.status[bad] == rules.LIMIT, rules.LIMIT, rules.SINGULAR)
         st.active[bad] = False
-    scale = meth.scale(mm, opts.alpha) if opts.full else None  # only the full step uses it
-    xi = step_coefficient(e, d, u, scale, opts.step, opts.step_space)
+    scale = meth.scale(mm, meth.alpha) if opts.step.full else None  # only the full step uses it
+    xi = step_coefficient(e, d, u, scale, opts.step.size, opts.step.space)
     xi = np.where(ok, xi, 0.0)
     if fallback is not None:
         _fallback(robot, opts, fallback, st, idx, qa, ja, e, ok, d, xi, joint_limits)
@@ -205,7 +207,7 @@ def _direction(
 
 def _fallback(
     robot: Robot,
-    opts: SolveOptions,
+    opts: Solver,
     fallback: Method,
     st: _State,
     idx: np.ndarray,
@@ -227,8 +229,8 @@ def _fallback(
     mf, okf, df, uf, _ = _direction(
         robot, fallback, "a1", qa[rows], ja[rows], e[rows], 1.0, joint_limits
     )
-    scale = fallback.scale(mf, "a1") if opts.full else None
-    xi_f = step_coefficient(e[rows], df, uf, scale, opts.step, opts.step_space)
+    scale = fallback.scale(mf, "a1") if opts.step.full else None
+    xi_f = step_coefficient(e[rows], df, uf, scale, opts.step.size, opts.step.space)
     d[rows], xi[rows] = df, np.where(okf, xi_f, 0.0)
     st.fallbacks[idx[rows]] += 1
 

@@ -23,11 +23,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError, JacobianIKError, real_array
+from ..models.checks import check_positive
 from .rules import DAMPING_SCALE, TINY
 
 __all__ = [
     "ALPHAS",
     "METHODS",
+    "AlphaMethod",
+    "DampedMethod",
     "Method",
     "SingularMatrixError",
     "adaptive_damping",
@@ -170,6 +173,91 @@ class Method:
         """Factor ``(...)`` that makes ``scale * B`` an approximation of ``M^-1`` (1 by default)."""
         return np.ones(M.shape[:-2])
 
+    @property
+    def alpha(self) -> str | float:
+        """The alpha the solver runs this method with (``"a1"``, unused, for a method without
+        alpha; :class:`AlphaMethod` carries its own)."""
+        return "a1"
+
+    @property
+    def damping(self) -> float | str:
+        """The damping the solver runs this method with (``"adaptive"``, unused, for a method
+        without damping; :class:`DampedMethod` carries its own)."""
+        return "adaptive"
+
+    @property
+    def adaptive(self) -> bool:
+        """True for the error-scaled damping ``rules.DAMPING_SCALE * |e|^2``."""
+        return isinstance(self.damping, str)
+
+    def kernel_fields(self, m: int) -> dict[str, float | int | bool]:
+        """This method's part of the kernel's options (:class:`.kernel.KernelOptions`) for a
+        task of ``m`` rows: its code in :data:`.kernel_methods.METHOD_CODES`, the damping
+        (the fixed lambda, or the scale of ``|e|^2`` when adaptive) and alpha
+        (:func:`.kernel_methods.alpha_spec`; a1's for a method without alpha, unused)."""
+        from .kernel_methods import METHOD_CODES, alpha_spec
+
+        value, by_trace = alpha_spec(self.alpha, m)
+        return {
+            "code": METHOD_CODES.index(self.name),
+            "adaptive": self.adaptive,
+            "damping": DAMPING_SCALE if self.adaptive else float(self.damping),
+            "alpha": value,
+            "by_trace": by_trace,
+        }
+
+
+def check_damping_setting(damping: object) -> float | str:
+    """``damping`` of a solve: a positive number (as a float) or ``"adaptive"``."""
+    if isinstance(damping, str):
+        if damping == "adaptive":
+            return damping
+        raise InvalidInputError(
+            f"`damping` must be a positive number or 'adaptive', got {damping!r}"
+        )
+    return check_positive("damping", damping, np.inf)
+
+
+def check_alpha_setting(alpha: object) -> str | float:
+    """``alpha`` of a solve: one of :data:`ALPHAS` or a positive number (as a float)."""
+    if isinstance(alpha, str):
+        if alpha not in ALPHAS:
+            raise InvalidInputError(f"unknown alpha {alpha!r}; known: {', '.join(ALPHAS)}")
+        return alpha
+    return check_positive("alpha", alpha, np.inf)
+
+
+@dataclass(frozen=True)
+class DampedMethod(Method):
+    """A method of eq 6, carrying its damping.
+
+    Attributes:
+        damping: lambda, a positive number, or ``"adaptive"``: ``rules.DAMPING_SCALE * |e|^2``
+            (0.1 |e|^2) at each iteration.
+    """
+
+    damping: float | str = "adaptive"  # type: ignore[assignment]
+    uses_damping: ClassVar[bool] = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "damping", check_damping_setting(self.damping))
+
+
+@dataclass(frozen=True)
+class AlphaMethod(Method):
+    """An approximation of eq 9, carrying its alpha.
+
+    Attributes:
+        alpha: ``"a1"``..``"a5"`` of eq 21 or a positive number (default ``"a1"``, the
+            pessimistic value that always preserves convergence).
+    """
+
+    alpha: str | float = "a1"  # type: ignore[assignment]
+    uses_alpha: ClassVar[bool] = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "alpha", check_alpha_setting(self.alpha))
+
 
 @dataclass(frozen=True)
 class PseudoInverse(Method):
@@ -239,26 +327,25 @@ def _damped_inverse(
 
 
 @dataclass(frozen=True)
-class Levenberg(Method):
-    """Levenberg's singularity-robust inverse, eq 6 with A = I: ``B = (M + lambda I)^-1``."""
+class Levenberg(DampedMethod):
+    """Levenberg's singularity-robust inverse, eq 6 with A = I: ``B = (M + lambda I)^-1``
+    (``Levenberg(damping=0.01)``: a fixed lambda)."""
 
     name: ClassVar[str] = "levenberg"
     label: ClassVar[str] = "Levenberg"
     equation: ClassVar[str] = "6"
-    uses_damping: ClassVar[bool] = True
 
     def matrix(self, M, alpha="a1", damping=1e-3):
         return _damped_inverse(M, _eye_like(M), damping)
 
 
 @dataclass(frozen=True)
-class LevenbergMarquardt(Method):
+class LevenbergMarquardt(DampedMethod):
     """Levenberg-Marquardt, eq 6 with A = diag(M): ``B = (M + lambda diag(M))^-1``."""
 
     name: ClassVar[str] = "lm"
     label: ClassVar[str] = "Levenberg-Marquardt"
     equation: ClassVar[str] = "6"
-    uses_damping: ClassVar[bool] = True
 
     def matrix(self, M, alpha="a1", damping=1e-3):
         return _damped_inverse(M, _diag(M)[..., None, :] * _eye_like(M), damping)
@@ -298,14 +385,13 @@ class ModifiedLM(Method):
 
 
 @dataclass(frozen=True)
-class FirstApprox(Method):
+class FirstApprox(AlphaMethod):
     """First-order approximation of ``J^#``, eq 12 / row 3 of eq 16: ``B = I - M_alpha / 2``
-    with ``M_alpha = alpha M``; ``Y_1 = 2 alpha J^T B`` of eq 9."""
+    with ``M_alpha = alpha M``; ``Y_1 = 2 alpha J^T B`` of eq 9 (``FirstApprox(alpha="a2")``)."""
 
     name: ClassVar[str] = "approx1"
     label: ClassVar[str] = "1st approx."
     equation: ClassVar[str] = "12"
-    uses_alpha: ClassVar[bool] = True
 
     def matrix(self, M, alpha="a1", damping=1e-3):
         a, ok = alpha_value(alpha, M)
@@ -317,14 +403,13 @@ class FirstApprox(Method):
 
 
 @dataclass(frozen=True)
-class SecondApprox(Method):
+class SecondApprox(AlphaMethod):
     """Second-order approximation of ``J^#``, eq 13 / row 4 of eq 16:
     ``B = I + M_a (-3/2 I + M_a (I - M_a / 4))``; ``Y_2 = 4 alpha J^T B`` of eq 9."""
 
     name: ClassVar[str] = "approx2"
     label: ClassVar[str] = "2nd approx."
     equation: ClassVar[str] = "13"
-    uses_alpha: ClassVar[bool] = True
 
     def matrix(self, M, alpha="a1", damping=1e-3):
         a, ok = alpha_value(alpha, M)
@@ -337,7 +422,7 @@ class SecondApprox(Method):
         return 4.0 * alpha_value(alpha, M)[0]
 
 
-#: Every method by name, in the paper's order.
+#: Every method by name, in the paper's order, with its default parameters.
 METHODS: dict[str, Method] = {
     cls.name: cls()
     for cls in (

@@ -1,4 +1,5 @@
-"""Restarts, written once for both engines: the draw of the starts and the keep-the-best rule.
+"""Restarts, written once for both engines: the policy, the draw of the starts and the
+keep-the-best rule.
 
 A task that did not converge is re-solved from its own list of random starts within the limits
 (:func:`draw_starts`: a counter-based generator keyed by the seed, so both engines try the same
@@ -6,16 +7,12 @@ starts and a task's starts depend on its index in the batch alone),
 attempt after attempt until one converges; :func:`keeps` decides which attempt is kept. The
 starts are tried nearest first (:func:`nearest_first`: by the distance of their end effector to
 the goal; equal distances in drawing order): a start whose k(q) is already near the goal is more
-often in the goal's arm branch. Chosen on 2000 random reachable tasks per robot (seed 123, not
-the benchmark's tasks), with ``restarts=20``: mean iterations over all attempts, drawing order
--> nearest first, PUMA 11.20 -> 9.70, planar4 12.98 -> 12.12, SCARA and planar3 unchanged (5.25,
-6.40), 100 % solved either way (with the former damping scale 0.5: PUMA 14.05 -> 11.95, planar4
-24.95 -> 21.24; all measured with the earlier draw of the starts); the price is one forward
-kinematics per start of a task that needs restarts. An attempt is given up sooner at a joint
-limit (:data:`.rules.RESTART_LIMIT_RTOL`, :meth:`SolveOptions.limit_rtol`). The
-numpy engine runs the attempts round by round over all failed tasks (:func:`rounds`); the
+often in the goal's arm branch, which saves iterations for the price of one forward kinematics
+per start of a task that needs restarts (measured in docs/solver.md, *Restarts*). An attempt is
+given up sooner at a joint limit (:data:`.rules.RESTART_LIMIT_RTOL`, :meth:`Solver.limit_rtol`).
+The numpy engine runs the attempts round by round over all failed tasks (:func:`rounds`); the
 compiled engine runs each task's first attempt and then, where it failed, its restarts in one
-parallel loop (:func:`jacobian_ik.solvers.fast.restarts_kernel`), drawing each start there
+parallel loop (:func:`jacobian_ik.solvers.kernel.restarts_kernel`), drawing each start there
 with the same generator (:func:`uniform_compiled`), with the same :func:`keeps` compiled and
 the same order (tested).
 """
@@ -23,20 +20,25 @@ the same order (tested).
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..models import Robot
+from ..models.checks import check_int
 from ..models.compiled import nb
 from . import rules
 from .loop import Attempt
-from .options import SolveOptions
+
+if TYPE_CHECKING:
+    from .solver import Solver
 
 __all__ = [
     "AttemptFn",
     "RestartFn",
+    "Restarts",
     "draw_starts",
     "keeps",
     "nearest_first",
@@ -53,6 +55,26 @@ AttemptFn = Callable[[np.ndarray, np.ndarray, int, float], Attempt]
 #: attempts but the last, of the last), best, rows)``; it updates the rows ``rows`` of the kept
 #: attempt ``best`` in place.
 RestartFn = Callable[[np.ndarray, np.ndarray, int, tuple[float, float], Attempt, np.ndarray], None]
+
+
+@dataclass(frozen=True)
+class Restarts:
+    """The restart policy of a solve, validated when made.
+
+    Attributes:
+        count: Re-solve each task that did not converge from up to this many random
+            configurations within the limits (0: no restarts).
+        seed: Seed of the starts (task ``t`` of a batch gets the same starts for the same seed,
+            whatever the other tasks do; None: fresh ones every call).
+    """
+
+    count: int = 0
+    seed: int | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "count", check_int("restarts", self.count, 0))
+        if self.seed is not None:
+            object.__setattr__(self, "seed", check_int("seed", self.seed, 0))
 
 
 def keeps(status: Any, error: Any, best_error: Any) -> Any:
@@ -104,7 +126,7 @@ def draw_starts(robot: Robot, tasks: np.ndarray, restarts: int, key: np.uint64) 
     ``lower_j + (upper_j - lower_j) u`` with u the draw number ``(t restarts + r) n + j`` of
     :func:`uniforms`. A task's starts depend on the key and its index alone, not on which other
     tasks needed restarts, and the compiled kernel draws each start where it is needed, inside
-    the parallel loop, instead of receiving them (drawing them all up front in numpy was a
+    the parallel loop, instead of receiving them (drawing them all up front in numpy costs a
     tenth of a batched solve's time)."""
     n = robot.n
     t = np.asarray(tasks, dtype=np.uint64)[:, None, None]
@@ -135,18 +157,18 @@ def nearest_first(robot: Robot, starts: np.ndarray, goals: np.ndarray) -> np.nda
 
 
 def with_restarts(
-    run: RestartFn, robot: Robot, opts: SolveOptions, goals: np.ndarray, first: Attempt
+    run: RestartFn, robot: Robot, opts: Solver, goals: np.ndarray, first: Attempt
 ) -> Attempt:
-    """Re-solve each task of ``first`` that did not converge from up to ``opts.restarts``
-    starts (:func:`draw_starts` from ``opts.seed``) with :attr:`SolveOptions.restart_patience`,
+    """Re-solve each task of ``first`` that did not converge from up to ``opts.restarts.count``
+    starts (:func:`draw_starts` from its seed) with :attr:`Solver.restart_patience`,
     until one converges, keeping the attempt :func:`keeps` chooses. Updates and returns
     ``first``; ``iterations`` and ``fallbacks`` count all attempts. With ``max_iter = 0`` no
     attempt can iterate, so none is made (the result is ``q0``)."""
-    if not opts.restarts or opts.max_iter == 0:
+    if not opts.restarts.count or opts.max_iter == 0:
         return first
     bad = np.flatnonzero(first.status != rules.CONVERGED)
     if len(bad):
-        starts = draw_starts(robot, bad, opts.restarts, start_key(opts.seed))
+        starts = draw_starts(robot, bad, opts.restarts.count, start_key(opts.restarts.seed))
         rtols = (opts.limit_rtol(), opts.limit_rtol(last=True))
         run(starts, goals[bad], opts.restart_patience, rtols, first, bad)
     return first
@@ -164,7 +186,7 @@ def rounds(
 ) -> None:
     """The restart loop for a batch engine: attempt ``r`` (of the starts :func:`nearest_first`
     orders) for every task still unconverged; ``limit_rtols`` are
-    :meth:`SolveOptions.limit_rtol` of the attempts but the last and of the last."""
+    :meth:`Solver.limit_rtol` of the attempts but the last and of the last."""
     starts = nearest_first(robot, starts, goals)
     todo = np.arange(len(rows))
     for r in range(starts.shape[1]):

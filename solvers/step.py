@@ -16,25 +16,60 @@ In both bounded rules ``xi`` is also capped by ``xi*`` (never past the linearise
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..models import InvalidInputError
+from ..models.checks import check_positive
 from .direction import dot
 from .rules import TINY
 
-__all__ = ["STEP_SPACES", "check_step", "step_coefficient"]
+__all__ = ["STEP_SPACES", "Step", "check_step", "step_coefficient"]
 
 STEP_SPACES = ("joint", "task")
 
 
 def check_step(step: float | None, step_space: str) -> None:
     """Validate the step bound and its space, raising InvalidInputError."""
-    if step_space not in STEP_SPACES:
+    if not isinstance(step_space, str) or step_space not in STEP_SPACES:
         raise InvalidInputError(
             f"unknown `step_space` {step_space!r}; known: {', '.join(STEP_SPACES)}"
         )
     if step is not None and (not np.isfinite(step) or step <= 0):
         raise InvalidInputError(f"`step` must be None or a positive number, got {step!r}")
+
+
+@dataclass(frozen=True)
+class Step:
+    """The step rule of a solve, validated when made.
+
+    Attributes:
+        size: Bound on each step (None: the full step ``xi = min(scale, xi*)``).
+        space: ``"task"`` (bound the predicted task motion ``|J dq|``) or ``"joint"`` (bound
+            ``|dq|``).
+    """
+
+    size: float | None = None
+    space: str = "task"
+
+    def __post_init__(self) -> None:
+        if self.size is not None:
+            object.__setattr__(self, "size", check_positive("step", self.size, np.inf))
+        check_step(self.size, self.space)
+
+    @property
+    def full(self) -> bool:
+        """True for the full step (no step bound)."""
+        return self.size is None
+
+    def kernel_fields(self) -> dict[str, float | bool]:
+        """This rule's part of the kernel's options: the bound (-1: the full step) and whether
+        it bounds the joint step."""
+        return {
+            "step": -1.0 if self.size is None else self.size,
+            "joint_step": self.space == "joint",
+        }
 
 
 def step_coefficient(

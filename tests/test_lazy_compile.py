@@ -52,10 +52,10 @@ def test_a_lazy_kernel_compiles_on_first_use_and_announces_a_cold_cache(
 
 def test_importing_the_solvers_and_envs_compiles_no_driver():
     """The solver's drivers are lazy: importing jacobian_ik.solvers compiles none of them."""
-    from jacobian_ik.solvers import fast
+    from jacobian_ik.solvers import kernel
 
     for name in ("_solve_serial", "_solve_parallel", "_restarts_serial", "_restarts_parallel"):
-        assert isinstance(getattr(fast, name), compiled.LazyKernel), name
+        assert isinstance(getattr(kernel, name), compiled.LazyKernel), name
 
 
 def test_a_change_to_any_kernel_source_invalidates_every_cached_kernel(tmp_path, monkeypatch):

@@ -212,28 +212,42 @@ def test_bad_input_errors() -> None:
         solve(robot, q, g, tol=0)
 
 
+def _settings(kind: str, **kwargs):
+    """A settings object of :mod:`jacobian_ik.solvers` built from ``kwargs`` (for the table)."""
+    from jacobian_ik.solvers import FirstApprox, Levenberg, Restarts, Solver, Tolerance
+
+    makers = {
+        "solver": Solver,
+        "restarts": lambda **kw: Restarts(kw.pop("restarts")),
+        "levenberg": Levenberg,
+        "approx1": FirstApprox,
+        "tolerance": Tolerance,
+    }
+    return makers[kind](**kwargs)
+
+
 @pytest.mark.parametrize(
-    ("kwargs", "name"),
+    ("kwargs", "name", "settings"),
     [
-        (dict(max_iter=-1), "max_iter"),
-        (dict(max_iter=2.5), "max_iter"),
-        (dict(patience=-3), "patience"),
-        (dict(restarts=1.5), "restarts"),
-        (dict(restarts=True), "restarts"),
-        (dict(damping="large"), "damping"),
-        (dict(damping=-1.0), "damping"),
-        (dict(method="approx1", alpha=-2.0), "alpha"),
-        (dict(fallback="newton"), "newton"),
-        (dict(engine="cuda"), "engine"),
-        (dict(tol=float("nan")), "tol"),
+        (dict(max_iter=-1), "max_iter", ("solver", {})),
+        (dict(max_iter=2.5), "max_iter", ("solver", {})),
+        (dict(patience=-3), "patience", ("solver", {})),
+        (dict(restarts=1.5), "restarts", ("restarts", {})),
+        (dict(restarts=True), "restarts", ("restarts", {})),
+        (dict(damping="large"), "damping", ("levenberg", {})),
+        (dict(damping=-1.0), "damping", ("levenberg", {})),
+        (dict(method="approx1", alpha=-2.0), "alpha", ("approx1", dict(alpha=-2.0))),
+        (dict(fallback="newton"), "newton", ("solver", {})),
+        (dict(engine="cuda"), "engine", ("solver", {})),
+        (dict(tol=float("nan")), "tol", ("tolerance", {})),
     ],
 )
-def test_solve_options_name_the_bad_parameter(kwargs, name) -> None:
-    """SolveOptions.create (used by solve) rejects a bad value with an error naming it."""
-    from jacobian_ik.solvers import SolveOptions
-
+def test_solve_options_name_the_bad_parameter(kwargs, name, settings) -> None:
+    """The settings object that carries a value (a Solver, a method, Restarts, Tolerance)
+    rejects a bad one when made, with an error naming it, and so does solve."""
+    kind, own = settings
     with pytest.raises(ValueError, match=name):
-        SolveOptions.create(**kwargs)
+        _settings(kind, **(own or kwargs))
     robot = load("puma")
     with pytest.raises(ValueError, match=name):
         solve(robot, robot.home, robot.fk(robot.home), **kwargs)
@@ -242,12 +256,12 @@ def test_solve_options_name_the_bad_parameter(kwargs, name) -> None:
 def test_solve_options_resolve_the_step_dependent_defaults() -> None:
     """Full steps default to 500 iterations, patience 30 and backtracking; bounded steps to
     200 000, 20 000 and none; restarts cap the patience at RESTART_PATIENCE."""
-    from jacobian_ik.solvers import SolveOptions
+    from jacobian_ik.solvers import Levenberg, Restarts, Solver, Step
     from jacobian_ik.solvers.rules import RESTART_PATIENCE
 
-    full, bounded = SolveOptions.create(), SolveOptions.create(step=0.01)
+    full, bounded = Solver(), Solver(step=Step(0.01))
     assert (full.max_iter, full.patience, full.backtrack) == (500, 30, True)
     assert (bounded.max_iter, bounded.patience, bounded.backtrack) == (200_000, 20_000, False)
-    assert SolveOptions.create(restarts=2).patience == RESTART_PATIENCE
-    assert SolveOptions.create(restarts=2, patience=50).restart_patience == RESTART_PATIENCE
-    assert full.adaptive and not SolveOptions.create(damping=0.1).adaptive
+    assert Solver(restarts=Restarts(2)).patience == RESTART_PATIENCE
+    assert Solver(restarts=Restarts(2), patience=50).restart_patience == RESTART_PATIENCE
+    assert full.method.adaptive and not Solver(Levenberg(damping=0.1)).method.adaptive

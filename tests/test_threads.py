@@ -1,8 +1,8 @@
 """solve() from several Python threads at once gives what it gives alone (hypothesis).
 
-The parallel driver is pinned (``fast.pin_driver``), so that the property does not depend on
+The parallel driver is pinned (``kernel.pin_driver``), so that the property does not depend on
 which driver the thread policy picks under the machine's load; a batch of at least
-``fast.PARALLEL_MIN`` tasks is what runs on it. Profiles as ``tests/conftest.py``: ``long``
+``kernel.PARALLEL_MIN`` tasks is what runs on it. Profiles as ``tests/conftest.py``: ``long``
 runs 10 000 cases per property.
 """
 
@@ -16,7 +16,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from jacobian_ik.models import ROBOTS, example_arms, load
-from jacobian_ik.solvers import fast, solve
+from jacobian_ik.solvers import kernel, solve
 
 #: The paper's robots and two file arms on the compiled chain (a full pose at m = 6, and a
 #: position task of a 7-joint arm: other buffer shapes, the chain's kinematics).
@@ -37,7 +37,7 @@ def _jobs(robot, seed: int, size: int):
 def _check_together(robot, jobs, **kw) -> None:
     """Every threaded call equals the same call made alone, and every task it reports converged
     has an error by the robot's own FK within tol."""
-    with fast.pin_driver("parallel"):
+    with kernel.pin_driver("parallel"):
         alone = [solve(robot, q0, goal, **kw) for q0, goal in jobs]
         with ThreadPoolExecutor(THREADS) as pool:
             together = list(pool.map(lambda job: solve(robot, *job, **kw), jobs * 3))
@@ -55,7 +55,7 @@ def _check_together(robot, jobs, **kw) -> None:
 @pytest.mark.parametrize("name", ROBOT_NAMES)
 @given(
     seed=st.integers(0, 2**31 - 1),
-    size=st.integers(fast.PARALLEL_MIN, 3 * fast.PARALLEL_MIN),
+    size=st.integers(kernel.PARALLEL_MIN, 3 * kernel.PARALLEL_MIN),
     restarts=st.sampled_from([0, 0, 3]),
     method=st.sampled_from([None, "levenberg", "transpose", "mlm"]),
     tol=st.sampled_from([1e-4, 1e-6, 1e-9]),
@@ -73,7 +73,7 @@ def test_one_start_many_goals_runs_on_the_kernel():
     compiled engine and equals the numpy engine's answer and the explicit repeated start."""
     for robot in _ROBOTS.values():
         rng = np.random.default_rng(3)
-        goal = robot.fk(robot.random_q(rng, 2 * fast.PARALLEL_MIN))
+        goal = robot.fk(robot.random_q(rng, 2 * kernel.PARALLEL_MIN))
         one = solve(robot, robot.home, goal, engine="numba")
         many = solve(robot, np.repeat(robot.home[None], len(goal), axis=0), goal, engine="numba")
         reference = solve(robot, robot.home, goal, engine="numpy")
@@ -84,5 +84,5 @@ def test_one_start_many_goals_runs_on_the_kernel():
 
 def test_pin_driver_refuses_an_unknown_mode():
     """pin_driver names its parameter for a mode other than serial, parallel or None."""
-    with pytest.raises(ValueError, match="mode"), fast.pin_driver("threads"):
+    with pytest.raises(ValueError, match="mode"), kernel.pin_driver("threads"):
         pass

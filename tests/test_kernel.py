@@ -13,11 +13,13 @@ import pytest
 
 from jacobian_ik.models import ROBOTS, InvalidInputError, load
 from jacobian_ik.models.compiled import kernel_spec
-from jacobian_ik.solvers import SolveOptions, fast, rules, solve
+from jacobian_ik.solvers import Restarts, Solver, Tolerance, kernel, rules, solve
 from jacobian_ik.solvers.loop import iterate
 from jacobian_ik.solvers.rules import RESTART_PATIENCE
 
-pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba is a dependency; not importable")
+pytestmark = pytest.mark.skipif(
+    not kernel.AVAILABLE, reason="numba is a dependency; not importable"
+)
 
 ROBOT_NAMES = list(ROBOTS)
 
@@ -220,7 +222,7 @@ def test_restarts_reach_the_goals_the_local_method_misses():
     assert again.success_rate >= 0.99
     # with restarts every attempt gives up sooner; the first attempt is the numpy loop's with
     # the restart rules (an independent engine), and its converged tasks are kept as they are
-    opts = SolveOptions.create(tol=1e-6, restarts=10)
+    opts = Solver(tolerance=Tolerance(1e-6), restarts=Restarts(10))
     first = iterate(robot, opts, q0.copy(), goal, opts.patience, True, opts.limit_rtol())
     first_converged = first.status == rules.CONVERGED
     assert opts.patience == RESTART_PATIENCE
@@ -253,26 +255,29 @@ def test_compiled_kinematics_match_the_numpy_models(name: str, rng):
     assert kernel_spec(load(name, backend="mujoco")) is None
 
 
-def test_kernel_tuple_carries_the_rules_the_method_and_alpha():
-    """The kernel's option tuple holds the rules of ``rules.py`` and the methods' guards, the
+def test_kernel_options_carry_the_rules_the_method_and_alpha():
+    """The kernel's named options hold the rules of ``rules.py`` and the methods' guards, the
     method's code, alpha as numerator over tr M (a1..a4, for the task dimension) or a number,
     the step bound (-1: full step) and the progress that counts at a limit (restarts: but in the
     last attempt), so the kernel retypes no constant."""
+    from jacobian_ik.solvers import FirstApprox, LevenbergMarquardt, SecondApprox, Step
     from jacobian_ik.solvers.kernel_methods import METHOD_CODES
     from jacobian_ik.solvers.methods import SINGULAR_RTOL, TINY_TRACE
 
-    opts = SolveOptions.create("lm", damping=0.2)
-    tup = opts.kernel_tuple(opts.patience, True, 3)
-    assert tup[12:18] == rules.KERNEL_RULES and tup[18:20] == (SINGULAR_RTOL, TINY_TRACE)
-    assert tup[4] == 0.2 and METHOD_CODES[tup[5]] == "lm" and tup[10] == -1.0
-    assert tup[20] == rules.STALL_RTOL  # the progress that counts at a limit: without restarts
-    restarting = SolveOptions.create(restarts=3)
-    assert restarting.kernel_tuple(3, True, 3)[20] == rules.RESTART_LIMIT_RTOL
-    assert restarting.kernel_tuple(3, True, 3, last=True)[20] == rules.STALL_RTOL
-    approx = SolveOptions.create("approx2", alpha="a2", step=0.01, step_space="joint")
-    tup = approx.kernel_tuple(approx.patience, True, 3)
-    assert tup[8:12] == (6.0, True, 0.01, True)  # a2 = 2m / tr M
-    assert SolveOptions.create("approx1", alpha=0.3).kernel_tuple(5, True, 2)[8:10] == (0.3, False)
+    opts = Solver(LevenbergMarquardt(damping=0.2))
+    tup = opts.kernel_options(opts.patience, True, 3)
+    assert {name: getattr(tup, name) for name in rules.KERNEL_RULES} == rules.KERNEL_RULES
+    assert (tup.singular_rtol, tup.tiny_trace) == (SINGULAR_RTOL, TINY_TRACE)
+    assert tup.damping == 0.2 and METHOD_CODES[tup.code] == "lm" and tup.step == -1.0
+    assert tup.limit_rtol == rules.STALL_RTOL  # the progress that counts at a limit: no restarts
+    restarting = Solver(restarts=Restarts(3))
+    assert restarting.kernel_options(3, True, 3).limit_rtol == rules.RESTART_LIMIT_RTOL
+    assert restarting.kernel_options(3, True, 3, last=True).limit_rtol == rules.STALL_RTOL
+    approx = Solver(SecondApprox(alpha="a2"), step=Step(0.01, "joint"))
+    tup = approx.kernel_options(approx.patience, True, 3)
+    assert (tup.alpha, tup.by_trace, tup.step, tup.joint_step) == (6.0, True, 0.01, True)  # a2
+    tup = Solver(FirstApprox(alpha=0.3)).kernel_options(5, True, 2)
+    assert (tup.alpha, tup.by_trace) == (0.3, False)
     assert rules.STATUSES[rules.LIMIT] == "limit" and rules.CONVERGED == 0
 
 
@@ -287,7 +292,7 @@ def test_compiled_entry_points_are_cache_hits_in_a_new_process():
         from jacobian_ik.envs import ENV_IDS
         from jacobian_ik.envs import fast as env_fast
         from jacobian_ik.models import load
-        from jacobian_ik.solvers import fast, solve
+        from jacobian_ik.solvers import kernel, solve
         gym.register_envs(jacobian_ik.envs)
         robot = load("puma")
         q = robot.random_q(np.random.default_rng(0), 100)
@@ -296,7 +301,7 @@ def test_compiled_entry_points_are_cache_hits_in_a_new_process():
         env = gym.make(ENV_IDS["puma"], engine="numba")
         env.reset(seed=0)
         env.step(np.zeros(robot.n, dtype=np.float32))
-        for f in (fast._solve_serial, fast._solve_parallel, env_fast._step_single):
+        for f in (kernel._solve_serial, kernel._solve_parallel, env_fast._step_single):
             print(f.__name__, sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))
         """
     )
@@ -423,7 +428,7 @@ def test_restart_attempts_give_up_at_a_limit_but_the_last():
 
     robot = load("puma")
     q0, goal = _tasks(robot, 200, seed=8)
-    opts = SolveOptions.create(tol=1e-6, restarts=1, seed=3)
+    opts = Solver(tolerance=Tolerance(1e-6), restarts=Restarts(1, seed=3))
     patience = opts.patience
     first = iterate(robot, opts, q0.copy(), goal, patience, True, opts.limit_rtol())
     creeping = iterate(robot, opts, q0.copy(), goal, patience, True, rules.STALL_RTOL)
@@ -447,7 +452,7 @@ def test_thread_count_changes_nothing_but_the_driver():
     import numba
 
     robot = load("puma")
-    q0, goal = _tasks(robot, 3 * fast.PARALLEL_MIN, seed=5)
+    q0, goal = _tasks(robot, 3 * kernel.PARALLEL_MIN, seed=5)
     before = numba.get_num_threads()
     out = {}
     try:
@@ -469,8 +474,8 @@ def test_pace_takes_the_faster_driver_and_probes_the_other():
     with the lower mean seconds per iteration (a bimodal parallel window loses), the other
     as a probe PROBE calls after the choice changed and then at doubling intervals up to
     PROBE_MAX while it holds; small batches and one thread are always serial."""
-    pace, window = fast.Pace(), fast.Pace.WINDOW
-    assert pace.choose(fast.PARALLEL_MIN - 1, 2) == "serial"
+    pace, window = kernel.Pace(), kernel.Pace.WINDOW
+    assert pace.choose(kernel.PARALLEL_MIN - 1, 2) == "serial"
     assert pace.choose(10_000, 1) == "serial"
     modes = []
     for _ in range(2 * window + 2):
@@ -478,32 +483,32 @@ def test_pace_takes_the_faster_driver_and_probes_the_other():
         modes.append(mode)
         pace.record(mode, {"parallel": 2.0, "serial": 1.0}[mode], 1000)
     assert modes == ["parallel"] * (window + 1) + ["serial"] * (window + 1)
-    calls = 8 * fast.Pace.PROBE_MAX
+    calls = 8 * kernel.Pace.PROBE_MAX
     chosen = [pace.choose(10_000, 2) for _ in range(calls)]
     probes = [i for i, mode in enumerate(chosen) if mode == "parallel"]
     gaps = np.diff(probes).tolist()
-    probe = fast.Pace.PROBE
-    assert gaps[:4] == [probe, 2 * probe, 4 * probe, fast.Pace.PROBE_MAX]
-    assert set(gaps[4:]) == {fast.Pace.PROBE_MAX}
-    assert probes[0] <= fast.Pace.PROBE  # the first probe: PROBE calls after the switch
+    probe = kernel.Pace.PROBE
+    assert gaps[:4] == [probe, 2 * probe, 4 * probe, kernel.Pace.PROBE_MAX]
+    assert set(gaps[4:]) == {kernel.Pace.PROBE_MAX}
+    assert probes[0] <= kernel.Pace.PROBE  # the first probe: PROBE calls after the switch
     pace.record("parallel", 0.5, 1000)  # one fast call does not decide (the window's mean does)
-    after = [pace.choose(10_000, 2) for _ in range(fast.Pace.PROBE_MAX)]
+    after = [pace.choose(10_000, 2) for _ in range(kernel.Pace.PROBE_MAX)]
     assert after.count("parallel") == 1  # the one probe of the interval
     for _ in range(window):  # the load goes away: parallel becomes the faster one
         pace.record("parallel", 0.1, 1000)
     assert pace.choose(10_000, 2) == "parallel"
-    bimodal = fast.Pace()  # parallel mostly faster but once slow (a descheduled thread): serial
+    bimodal = kernel.Pace()  # parallel mostly faster but once slow (a descheduled thread): serial
     bimodal.record("serial", 1.0, 1000)  # (the first call of each driver is not counted)
     bimodal.record("parallel", 1.0, 1000)
     for k in range(window):
         bimodal.record("serial", 1.0, 1000)
         bimodal.record("parallel", 3.0 if k == 1 else 0.5, 1000)
-    calls = fast.Pace.PROBE - 1
+    calls = kernel.Pace.PROBE - 1
     assert [bimodal.choose(10_000, 2) for _ in range(calls)] == ["serial"] * calls
     # the load goes: each probe now beats serial and is repeated at once, so the window holds
     # only fast calls after WINDOW probes and parallel is chosen (not after PROBE_MAX gaps)
     chosen = []
-    for _ in range(fast.Pace.PROBE + 2 * window + 2):
+    for _ in range(kernel.Pace.PROBE + 2 * window + 2):
         mode = bimodal.choose(10_000, 2)
         chosen.append(mode)
         bimodal.record(mode, {"parallel": 0.5, "serial": 1.0}[mode], 1000)

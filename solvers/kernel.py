@@ -1,17 +1,18 @@
-"""Compiled (numba) kernel of :func:`jacobian_ik.solvers.solve`.
+"""The compiled (numba) kernel of :class:`jacobian_ik.solvers.Solver`, and the choice of engine.
 
 The numpy loop in :mod:`.loop` is the reference: this module repeats its algorithm line for line
-(every method of :data:`KERNEL_METHODS` through :mod:`.kernel_methods`, error-scaled or fixed
-damping, the full step ``xi = min(scale, xi*)`` or a step bounded in joint or task space,
-backtracking, joint-limit clipping with the active set, patience, the same statuses, recorded
-paths) for a robot's compiled kinematics (:mod:`jacobian_ik.models.compiled`), one task per loop
-iteration. The rules (tolerances, halvings, guards) arrive in the option tuple built by
-:meth:`SolveOptions.kernel_tuple`, the status codes are :mod:`.rules`'. The tests compare both
+(every method of :data:`.kernel_methods.METHOD_CODES` through :mod:`.kernel_methods`,
+error-scaled or fixed damping, the full step ``xi = min(scale, xi*)`` or a step bounded in joint
+or task space, backtracking, joint-limit clipping with the active set, patience, the same
+statuses, recorded paths) for a robot's compiled kinematics (:mod:`jacobian_ik.models.compiled`),
+one task per loop iteration. Its settings arrive in one :class:`KernelOptions` per attempt (each
+settings object writes its own fields, :meth:`Solver.kernel_options`), the rules (tolerances,
+halvings, guards) among them; the status codes are :mod:`.rules`'. The tests compare both
 engines task by task over the option grid; differences are rounding only (a 2x2/3x3 adjugate
 inverse and plain matrix products here, LAPACK and BLAS there).
 
-``solve()`` uses this path automatically (``engine="auto"``) when numba is installed, the robot
-has compiled kinematics and the options are ones the kernel supports (:func:`unsupported`);
+:func:`choose_engine` decides which engine runs a solve (``engine="auto"``: this kernel when numba
+is installed, the robot has compiled kinematics and the settings are ones the kernel supports);
 the restart policy (starts, which attempt is kept) is :mod:`.restarts`', for both engines.
 """
 
@@ -22,11 +23,11 @@ import time
 from collections import deque
 from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple, get_type_hints
 
 import numpy as np
 
-from ..models import Robot
+from ..models import InvalidInputError, Robot
 from ..models.checks import MAX_ABS
 from ..models.compiled import AVAILABLE, kernel_spec, nb
 from .kernel_methods import METHOD_CODES
@@ -35,22 +36,20 @@ from .restarts import keeps_compiled, uniform_compiled
 from .rules import CONVERGED, LIMIT, MAX_ITER, SINGULAR, STALLED
 
 if TYPE_CHECKING:
-    from .options import SolveOptions
+    from .solver import Solver
 
 __all__ = [
     "AVAILABLE",
-    "KERNEL_METHODS",
     "PACES",
+    "Engine",
+    "KernelOptions",
     "Pace",
+    "choose_engine",
     "kernel_spec",
     "pin_driver",
     "restarts_kernel",
     "solve_kernel",
-    "unsupported",
 ]
-
-#: Methods the kernel runs (every method but ``adjoint``, an eigen-decomposition).
-KERNEL_METHODS = METHOD_CODES
 
 #: The largest recorded paths the kernel keeps (``record=True``: ``max_iter + 1`` rows of q and
 #: k(q) per task, allocated up front); a larger recording runs the numpy loop, which grows its
@@ -67,19 +66,86 @@ PARALLEL_MIN = 64
 PAD = 64
 
 
-def unsupported(opts: SolveOptions, n_tasks: int = 1, width: int = 0) -> list[str]:
-    """The options given in ``opts`` that the kernel does not support (empty if none), for
-    ``n_tasks`` tasks of ``width = n + m`` coordinates (the recording's size)."""
+class KernelOptions(NamedTuple):
+    """The settings of one attempt as the kernel reads them (by name; a numba named tuple).
+
+    Written by the settings objects (:meth:`Solver.kernel_options`): the method
+    (:meth:`.methods.Method.kernel_fields`: ``code``, ``adaptive``, ``damping``, ``alpha``,
+    ``by_trace``), the step rule (:meth:`.step.Step.kernel_fields`), the convergence test
+    (:meth:`.tolerance.Tolerance.kernel_fields`), the fixed rules (:data:`.rules.KERNEL_RULES`
+    and the methods' guards), and the attempt (``max_iter``, ``patience``, ``joint_limits``,
+    ``backtrack``, ``limit_rtol``, ``rot_rows``).
+    """
+
+    tol: float  #: ``|e| <= tol`` (the norm test)
+    max_iter: int
+    patience: int
+    adaptive: bool  #: damping is the scale of ``|e|^2``, else the fixed lambda
+    damping: float
+    code: int  #: the method's index in :data:`.kernel_methods.METHOD_CODES`
+    joint_limits: bool
+    backtrack: bool
+    alpha: float  #: :func:`.kernel_methods.alpha_spec`'s value
+    by_trace: bool  #: alpha is ``alpha / tr M``
+    step: float  #: the step bound; -1: the full step
+    joint_step: bool  #: the bound is on ``|dq|`` (else ``|J dq|``)
+    lock_atol: float
+    at_limit_atol: float
+    halvings: int
+    tiny: float
+    stall_rtol: float
+    lock_push_rtol: float
+    singular_rtol: float
+    tiny_trace: float
+    limit_rtol: float  #: the progress that counts while a joint sits at a limit
+    tol_pos: float  #: the parts test's position bound; -1: the norm test
+    tol_rot: float
+    rot_rows: int  #: the task's trailing rotation rows
+
+
+class Engine(NamedTuple):
+    """Which engine runs a solve (``"numba"`` or ``"numpy"``) and why the kernel does not
+    (empty when it runs)."""
+
+    name: str
+    blockers: tuple[str, ...]
+
+
+def _blockers(solver: Solver, robot: Robot, n_tasks: int) -> list[str]:
+    """The reasons the kernel cannot run ``solver`` on ``n_tasks`` tasks of ``robot``."""
     found = []
-    if opts.method not in KERNEL_METHODS:
-        found.append(f"method={opts.method!r}")
-    if opts.alpha == "a5" and opts.meth.uses_alpha:
+    method = solver.method
+    if method.name not in METHOD_CODES:
+        found.append(f"method={method.name!r}")
+    if method.uses_alpha and method.alpha == "a5":
         found.append("alpha='a5'")
-    if opts.fallback is not None:
-        found.append(f"fallback={opts.fallback!r}")
-    if opts.record and n_tasks * (opts.max_iter + 1) * width * 8 > RECORD_MAX_BYTES:
-        found.append(f"record=True with {n_tasks} x {opts.max_iter + 1} rows")
+    if solver.fallback is not None:
+        found.append(f"fallback={solver.fallback.name!r}")
+    width = robot.n + robot.m
+    if solver.record and n_tasks * (solver.max_iter + 1) * width * 8 > RECORD_MAX_BYTES:
+        found.append(f"record=True with {n_tasks} x {solver.max_iter + 1} rows")
+    if not AVAILABLE:
+        found.append("no numba (not installed, or JACOBIAN_IK_DISABLE_NUMBA set)")
+    elif kernel_spec(robot) is None:
+        found.append(f"robot {robot.name!r} with the {robot.backend!r} backend")
     return found
+
+
+def choose_engine(solver: Solver, robot: Robot, n_tasks: int) -> Engine:
+    """The engine that runs ``solver`` on ``n_tasks`` tasks of ``robot``: ``engine="numpy"``
+    the reference loop; ``"auto"`` this kernel where nothing blocks it, else numpy;
+    ``"numba"`` the kernel, or InvalidInputError naming what blocks it."""
+    if solver.engine == "numpy":
+        return Engine("numpy", ("engine='numpy'",))
+    blockers = tuple(_blockers(solver, robot, n_tasks))
+    if solver.engine == "numba" and blockers:
+        raise InvalidInputError(
+            f"engine='numba' cannot run: {'; '.join(blockers)} (the kernel runs "
+            f"{'/'.join(METHOD_CODES)} with compiled kinematics, alpha a1-a4 or a "
+            "number, no fallback, and records up to kernel.RECORD_MAX_BYTES; engine='auto' "
+            "falls back to numpy)"
+        )
+    return Engine("numpy" if blockers else "numba", blockers)
 
 
 if nb is not None:
@@ -106,20 +172,13 @@ if nb is not None:
         (_RO_VECTOR, _RO_VECTOR, types.Array(types.boolean, 1, "C", readonly=True))
     )
 
-    #: Numba type of :meth:`SolveOptions.kernel_tuple` (flat: a parallel loop cannot take a
-    #: nested tuple): ``(tol, max_iter, patience, adaptive, damping, code, joint_limits,
-    #: backtrack, alpha value, alpha by_trace, step, joint step)``, then ``rules.KERNEL_RULES``
-    #: ``(lock_atol, at_limit_atol, halvings, tiny, stall_rtol, lock_push_rtol)`` and the
-    #: methods' guards ``(SINGULAR_RTOL, TINY_TRACE)``, then the progress an attempt at a joint
-    #: limit must make (:meth:`SolveOptions.limit_rtol`), and the parts test ``(tol_pos, tol_rot,
-    #: rot_rows)`` (``tol_pos`` < 0: the norm test ``|e| <= tol``).
-    OPTIONS = types.Tuple(
-        (
-            *(_F, types.int64, types.int64, types.boolean, _F, types.int64),
-            *(types.boolean, types.boolean, _F, types.boolean, _F, types.boolean),
-            *(_F, _F, types.int64, _F, _F, _F, _F, _F, _F),
-            *(_F, _F, types.int64),
-        )
+    #: Numba type of :class:`KernelOptions` (flat: a parallel loop cannot take a nested tuple).
+    OPTIONS = types.NamedTuple(
+        tuple(
+            {float: _F, int: types.int64, bool: types.boolean}[kind]
+            for kind in get_type_hints(KernelOptions).values()
+        ),
+        KernelOptions,
     )
 
     #: Numba type of the recorded paths ``(q (N, T + 1, n), x (N, T + 1, m))``: (N, 0, .)
@@ -159,7 +218,12 @@ if nb is not None:
     def _passed(e, err, options):
         """The convergence test: ``|e| <= tol``, or (``tol_pos >= 0``) the position rows within
         ``tol_pos`` and the trailing ``rot_rows`` rotation rows within ``tol_rot``."""
-        tol, tol_pos, tol_rot, rot_rows = options[0], options[21], options[22], options[23]
+        tol, tol_pos, tol_rot, rot_rows = (
+            options.tol,
+            options.tol_pos,
+            options.tol_rot,
+            options.rot_rows,
+        )
         if tol_pos < 0.0:
             return err <= tol
         m = e.shape[0]
@@ -243,10 +307,11 @@ if nb is not None:
         """The method's direction at q with the joints at a limit locked: (ok, past a limit,
         xi) as the numpy loop's ``_direction`` and ``step_coefficient``."""
         lower, upper, limited = limits
-        adaptive, damping, code, joint_limits = options[3], options[4], options[5], options[6]
-        value, by_trace, h, joint = options[8], options[9], options[10], options[11]
-        lock_atol, tiny, push_rtol = options[12], options[15], options[17]
-        rtol, tiny_trace = options[18], options[19]
+        adaptive, damping, code = options.adaptive, options.damping, options.code
+        joint_limits, value, by_trace = options.joint_limits, options.alpha, options.by_trace
+        h, joint = options.step, options.joint_step
+        lock_atol, tiny, push_rtol = options.lock_atol, options.tiny, options.lock_push_rtol
+        rtol, tiny_trace = options.singular_rtol, options.tiny_trace
         _, _, _, _, _, _, _, M, A, B, be, d, u, cols, _, F, T = work
         lam = max(damping * err * err, tiny) if adaptive else damping  # (damping: the scale)
         meth, buffers, guards = (
@@ -292,10 +357,10 @@ if nb is not None:
         numpy loop records every lockstep iteration, moving or not).
         """
         lower, upper, limited = limits
-        max_iter, patience = options[1], options[2]
-        joint_limits, backtrack = options[6], options[7]
-        at_limit_atol, halvings, stall_rtol = options[13], options[14], options[16]
-        limit_rtol = options[20]
+        max_iter, patience = options.max_iter, options.patience
+        joint_limits, backtrack = options.joint_limits, options.backtrack
+        at_limit_atol, halvings = options.at_limit_atol, options.halvings
+        stall_rtol, limit_rtol = options.stall_rtol, options.limit_rtol
         x, J, e, qn, xn, Jn, en = work[:7]
         d = work[11]
         fkj(par, q, x, J)
@@ -661,7 +726,7 @@ def _chunks(size: int = CHUNK) -> Iterator[None]:
 
 
 def _kernel_args(
-    robot: Robot, q: np.ndarray, goal: np.ndarray, options: tuple
+    robot: Robot, q: np.ndarray, goal: np.ndarray, options: KernelOptions
 ) -> tuple[tuple, np.ndarray]:
     """The driver arguments ``(fk, par, q, goal, limits, options)`` (contiguous copies)."""
     from ..models.compiled import address
@@ -705,7 +770,7 @@ def _paced(
 
 
 def solve_kernel(
-    robot: Robot, q: np.ndarray, goal: np.ndarray, options: tuple, record: bool = False
+    robot: Robot, q: np.ndarray, goal: np.ndarray, options: KernelOptions, record: bool = False
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple | None]:
     """Run the compiled solver on ``q (N, n)`` (modified in place) and ``goal (N, m)``.
 
@@ -713,7 +778,7 @@ def solve_kernel(
         robot: Kinematics with a compiled kernel.
         q: Start configurations ``(N, n)``.
         goal: Goals ``(N, m)``.
-        options: :meth:`SolveOptions.kernel_tuple`.
+        options: :meth:`Solver.kernel_options`.
         record: Keep the paths.
 
     Returns:
@@ -722,7 +787,7 @@ def solve_kernel(
         numpy loop (a task that finished repeats its final row), else None.
     """
     args, q = _kernel_args(robot, q, goal, options)
-    n_tasks, rows = q.shape[0], options[1] + 1
+    n_tasks, rows = q.shape[0], options.max_iter + 1
     out = (np.zeros(n_tasks, dtype=np.int64), np.empty(n_tasks, dtype=np.int64), np.empty(n_tasks))
     passes = np.zeros(n_tasks, dtype=np.int64)
     if record:
@@ -743,7 +808,7 @@ def restarts_kernel(
     robot: Robot,
     q: np.ndarray,
     goal: np.ndarray,
-    options: tuple[tuple, tuple, tuple],
+    options: tuple[KernelOptions, KernelOptions, KernelOptions],
     tries: int,
     key: np.uint64,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -758,7 +823,7 @@ def restarts_kernel(
         robot: Kinematics with a compiled kernel.
         q: Start configurations ``(N, n)`` (modified in place).
         goal: Goals ``(N, m)``.
-        options: :meth:`SolveOptions.kernel_tuple` of the first attempt, of the restart attempts
+        options: :meth:`Solver.kernel_options` of the first attempt, of the restart attempts
             but the last, and of the last one.
         tries: Restarts per task (0: the first attempt only).
         key: :func:`jacobian_ik.solvers.restarts.start_key` of the seed.
