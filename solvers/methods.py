@@ -17,7 +17,7 @@ absorbs into ``xi``. :meth:`Method.scale` returns that factor, so ``scale * B`` 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -190,7 +190,7 @@ class Method:
         """True for the error-scaled damping ``rules.DAMPING_SCALE * |e|^2``."""
         return isinstance(self.damping, str)
 
-    def kernel_fields(self, m: int) -> dict[str, float | int | bool]:
+    def kernel_fields(self, m: int) -> dict[str, Any]:
         """This method's part of the kernel's options (:class:`.kernel.KernelOptions`) for a
         task of ``m`` rows: its code in :data:`.kernel_methods.METHOD_CODES`, the damping
         (the fixed lambda, or the scale of ``|e|^2`` when adaptive) and alpha
@@ -236,7 +236,7 @@ class DampedMethod(Method):
             (0.1 |e|^2) at each iteration.
     """
 
-    damping: float | str = "adaptive"  # type: ignore[assignment]
+    damping: float | str = "adaptive"
     uses_damping: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
@@ -252,7 +252,7 @@ class AlphaMethod(Method):
             pessimistic value that always preserves convergence).
     """
 
-    alpha: str | float = "a1"  # type: ignore[assignment]
+    alpha: str | float = "a1"
     uses_alpha: ClassVar[bool] = True
 
     def __post_init__(self) -> None:

@@ -9,6 +9,8 @@ engines' statuses).
 
 from __future__ import annotations
 
+from typing import Any
+
 __all__ = [
     "AT_LIMIT_ATOL",
     "CONVERGED",
@@ -82,7 +84,7 @@ RESTART_LIMIT_RTOL = 0.3
 RESTART_PATIENCE = 3
 
 #: The numeric rules as the kernel's options name them (:class:`.kernel.KernelOptions`).
-KERNEL_RULES: dict[str, float | int] = {
+KERNEL_RULES: dict[str, Any] = {
     "lock_atol": float(LOCK_ATOL),
     "at_limit_atol": float(AT_LIMIT_ATOL),
     "halvings": int(HALVINGS),

@@ -17,6 +17,7 @@ In both bounded rules ``xi`` is also capped by ``xi*`` (never past the linearise
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -63,7 +64,7 @@ class Step:
         """True for the full step (no step bound)."""
         return self.size is None
 
-    def kernel_fields(self) -> dict[str, float | bool]:
+    def kernel_fields(self) -> dict[str, Any]:
         """This rule's part of the kernel's options: the bound (-1: the full step) and whether
         it bounds the joint step."""
         return {

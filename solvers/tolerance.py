@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from ..models import InvalidInputError
 from ..models.checks import check_positive
@@ -59,7 +60,7 @@ class Tolerance:
         rot = self.tol if self.tol_rot is None else self.tol_rot
         return pos, rot
 
-    def kernel_fields(self) -> dict[str, float]:
+    def kernel_fields(self) -> dict[str, Any]:
         """This test's part of the kernel's options (``tol_pos`` -1: the norm test)."""
         if self.test == "norm":
             return {"tol": self.tol, "tol_pos": -1.0, "tol_rot": -1.0}
