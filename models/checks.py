@@ -89,6 +89,8 @@ def check_real(name: str, value: Any, expected: str = "a real number") -> float:
 
 def check_positive(name: str, value: Any, high: float = MAX_ABS) -> float:
     """A finite number in ``(0, high]`` as a float, else InvalidInputError."""
+    if type(value) is float and 0.0 < value < np.inf and value <= high:  # (the common case)
+        return value
     expected = "a positive number" + ("" if high == np.inf else f" <= {high:g}")
     out = check_real(name, value, expected)
     if not (np.isfinite(out) and 0 < out <= high):
@@ -98,6 +100,8 @@ def check_positive(name: str, value: Any, high: float = MAX_ABS) -> float:
 
 def check_int(name: str, value: Any, low: int, high: int | None = None) -> int:
     """An integer (not bool, not float) in ``[low, high]`` as an int, else InvalidInputError."""
+    if type(value) is int and value >= low and (high is None or value <= high):  # (common case)
+        return value
     span = f">= {low}" if high is None else f"in [{low}, {high}]"
     if isinstance(value, np.ndarray) and value.shape == ():
         value = value[()]

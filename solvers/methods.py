@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike
 
 from ..models import InvalidInputError, JacobianIKError, real_array
 from ..models.checks import check_positive
+from .kernel_methods import METHOD_CODES, alpha_spec
 from .rules import DAMPING_SCALE, TINY
 
 __all__ = [
@@ -195,8 +196,6 @@ class Method:
         task of ``m`` rows: its code in :data:`.kernel_methods.METHOD_CODES`, the damping
         (the fixed lambda, or the scale of ``|e|^2`` when adaptive) and alpha
         (:func:`.kernel_methods.alpha_spec`; a1's for a method without alpha, unused)."""
-        from .kernel_methods import METHOD_CODES, alpha_spec
-
         value, by_trace = alpha_spec(self.alpha, m)
         return {
             "code": METHOD_CODES.index(self.name),

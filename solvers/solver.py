@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from functools import partial
+from functools import lru_cache, partial
 from typing import Any, cast
 
 import numpy as np
@@ -121,7 +121,7 @@ def _method(name: str, value: Any) -> Method:
 def _setting(name: str, value: Any, kind: type) -> Any:
     """``value`` if it is a ``kind`` (None: ``kind()``, its defaults), else InvalidInputError."""
     if value is None:
-        return kind()
+        return _DEFAULTS[kind]
     if not isinstance(value, kind):
         raise InvalidInputError(f"`{name}` must be a {kind.__name__}, got {value!r}")
     return value
@@ -213,7 +213,6 @@ class Solver:
             raise InvalidInputError("`record` keeps one trajectory per task; use restarts=0")
         put("limits", _setting("limits", limits, Limits))
         put("patience", _patience(patience, bounded, self.restarts.count))
-        put("_kernel", {})  # the kernel options of its attempts, made once (not a field)
 
     @property
     def restart_patience(self) -> int:
@@ -232,28 +231,12 @@ class Solver:
     def kernel_options(
         self, patience: int, joint_limits: bool, m: int, last: bool = False, rot_rows: int = 0
     ) -> kernel.KernelOptions:
-        """The kernel's options of an attempt (made once per solver and attempt): each settings
-        object writes its own fields; ``patience`` is the attempt's, ``joint_limits`` whether
-        they apply, ``m`` the task rows (alpha a2 is 2m / tr M), ``last`` the last attempt
+        """The kernel's options of an attempt (made once per equal solver and attempt: a
+        single-task solve in a loop builds them once): each settings object writes its own
+        fields; ``patience`` is the attempt's, ``joint_limits`` whether they apply, ``m`` the
+        task rows (alpha a2 is 2m / tr M), ``last`` the last attempt
         (:meth:`limit_rtol`), ``rot_rows`` the task's trailing rotation rows (the parts test)."""
-        key = (patience, joint_limits, m, last, rot_rows)
-        made = self._kernel.get(key)  # type: ignore[attr-defined]
-        if made is None:
-            made = self._kernel[key] = kernel.KernelOptions(  # type: ignore[attr-defined]
-                **self.method.kernel_fields(int(m)),
-                **self.step.kernel_fields(),
-                **self.tolerance.kernel_fields(),
-                **rules.KERNEL_RULES,
-                singular_rtol=float(SINGULAR_RTOL),
-                tiny_trace=float(TINY_TRACE),
-                max_iter=self.max_iter,
-                patience=int(patience),
-                joint_limits=bool(joint_limits),
-                backtrack=self.backtrack,
-                limit_rtol=self.limit_rtol(last),
-                rot_rows=int(rot_rows),
-            )
-        return made
+        return _kernel_options(self, int(patience), bool(joint_limits), int(m), last, rot_rows)
 
     def solve(self, robot: Robot, q0: ArrayLike, goal: ArrayLike) -> SolveResult:
         """Solve ``k(q) = goal`` from ``q0`` (:func:`jacobian_ik.solvers.solve` with these
@@ -275,6 +258,32 @@ class Solver:
             first = attempt(q, xf, self.patience, self.limit_rtol())
             best = with_restarts(run, robot, self, xf, first)
         return _result(robot, best, lead, time.perf_counter() - t_start, self, xf)
+
+
+#: The settings a solver uses when one is not given (frozen: shared).
+_DEFAULTS = {kind: kind() for kind in (Step, Tolerance, Restarts, Limits)}
+
+
+@lru_cache(maxsize=256)
+def _kernel_options(
+    solver: Solver, patience: int, joint_limits: bool, m: int, last: bool, rot_rows: int
+) -> kernel.KernelOptions:
+    """:meth:`Solver.kernel_options`, remembered by the solver's value (its settings are
+    validated and normalised, so equal solvers run alike)."""
+    return kernel.KernelOptions(
+        **solver.method.kernel_fields(m),
+        **solver.step.kernel_fields(),
+        **solver.tolerance.kernel_fields(),
+        **rules.KERNEL_RULES,
+        singular_rtol=float(SINGULAR_RTOL),
+        tiny_trace=float(TINY_TRACE),
+        max_iter=solver.max_iter,
+        patience=patience,
+        joint_limits=joint_limits,
+        backtrack=solver.backtrack,
+        limit_rtol=solver.limit_rtol(bool(last)),
+        rot_rows=int(rot_rows),
+    )
 
 
 def _check_parts(robot: Robot, opts: Tolerance) -> None:
