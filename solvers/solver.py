@@ -119,7 +119,7 @@ def _method(name: str, value: Any) -> Method:
 
 
 def _setting(name: str, value: Any, kind: type) -> Any:
-    """``value`` if it is a ``kind`` (None: ``kind()``, its defaults), else InvalidInputError."""
+    """``value`` if it is a ``kind`` (None: the shared ``kind()``), else InvalidInputError."""
     if value is None:
         return _DEFAULTS[kind]
     if not isinstance(value, kind):
@@ -261,7 +261,7 @@ class Solver:
 
 
 #: The settings a solver uses when one is not given (frozen: shared).
-_DEFAULTS = {kind: kind() for kind in (Step, Tolerance, Restarts, Limits)}
+_DEFAULTS: dict[type, Any] = {kind: kind() for kind in (Step, Tolerance, Restarts, Limits)}
 
 
 @lru_cache(maxsize=256)
