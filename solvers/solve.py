@@ -147,10 +147,11 @@ def solve(
     """
     return Solver(
         _method(method, alpha, damping),
-        step=Step(step, step_space),
-        tolerance=Tolerance(tol, tol_pos, tol_rot),
-        restarts=Restarts(restarts, seed),
-        limits=Limits(joint_limits),
+        # (None where every argument is its default: the shared default object)
+        step=None if step is None and _is_task(step_space) else Step(step, step_space),
+        tolerance=None if tol is tol_pos is tol_rot is None else Tolerance(tol, tol_pos, tol_rot),
+        restarts=None if _no_restarts(restarts, seed) else Restarts(restarts, seed),
+        limits=None if joint_limits is True else Limits(joint_limits),
         max_iter=max_iter,
         patience=patience,
         backtrack=backtrack,
@@ -158,6 +159,16 @@ def solve(
         record=record,
         engine=engine,
     ).solve(robot, q0, goal)
+
+
+def _is_task(step_space: object) -> bool:
+    """True for the default step space."""
+    return isinstance(step_space, str) and step_space == "task"
+
+
+def _no_restarts(restarts: object, seed: object) -> bool:
+    """True for the default restart policy (no restarts, no seed)."""
+    return type(restarts) is int and restarts == 0 and seed is None
 
 
 def _method(

@@ -194,25 +194,28 @@ class Solver:
         record: bool = False,
         engine: str = "auto",
     ) -> None:
-        put = partial(object.__setattr__, self)
-        put("method", _method("method", DEFAULT_METHOD if method is None else method))
-        put("step", _setting("step", step, Step))
-        put("fallback", None if fallback is None else _method("fallback", fallback))
-        put("tolerance", _setting("tolerance", tolerance, Tolerance))
-        bounded = int(not self.step.full)
+        step = _setting("step", step, Step)
+        bounded = int(not step.full)
         if max_iter is None:
             max_iter = DEFAULT_MAX_ITER[bounded]
-        put("max_iter", check_int("max_iter", max_iter, 0, MAX_ITER_LIMIT))
-        put("record", check_bool("record", record))
-        put("backtrack", not bounded if backtrack is None else check_bool("backtrack", backtrack))
         if not isinstance(engine, str) or engine not in ENGINES:
             raise InvalidInputError(f"unknown `engine` {engine!r}; known: {', '.join(ENGINES)}")
-        put("engine", engine)
-        put("restarts", _setting("restarts", restarts, Restarts))
-        if self.record and self.restarts.count:
+        values = dict(
+            method=_method("method", DEFAULT_METHOD if method is None else method),
+            step=step,
+            fallback=None if fallback is None else _method("fallback", fallback),
+            tolerance=_setting("tolerance", tolerance, Tolerance),
+            max_iter=check_int("max_iter", max_iter, 0, MAX_ITER_LIMIT),
+            record=check_bool("record", record),
+            backtrack=not bounded if backtrack is None else check_bool("backtrack", backtrack),
+            engine=engine,
+            restarts=_setting("restarts", restarts, Restarts),
+            limits=_setting("limits", limits, Limits),
+        )
+        if values["record"] and values["restarts"].count:
             raise InvalidInputError("`record` keeps one trajectory per task; use restarts=0")
-        put("limits", _setting("limits", limits, Limits))
-        put("patience", _patience(patience, bounded, self.restarts.count))
+        values["patience"] = _patience(patience, bounded, values["restarts"].count)
+        self.__dict__.update(values)  # (frozen: set once, here)
 
     @property
     def restart_patience(self) -> int:
