@@ -15,8 +15,15 @@ from .limits import Limits
 from .methods import Method, check_damping_setting
 from .restarts import Restarts
 from .rules import RESTART_PATIENCE, STALL_RTOL, STATUSES
-from .solver import DEFAULT_METHOD, ENGINES, NEEDS_FULL_RANK, Solver, SolveResult, pose_goals
-from .solver import _method as _named_method
+from .solver import (
+    DEFAULT_METHOD,
+    ENGINES,
+    NEEDS_FULL_RANK,
+    Solver,
+    SolveResult,
+    as_method,
+    pose_goals,
+)
 from .step import Step
 from .tolerance import Tolerance
 
@@ -177,7 +184,7 @@ def _method(
     """The method named ``method`` (None: the default) carrying ``alpha`` (approx1/approx2
     only) and ``damping`` (validated for every method, carried by levenberg/lm; the others
     ignore it)."""
-    meth = _named_method("method", DEFAULT_METHOD if method is None else method)
+    meth = as_method("method", DEFAULT_METHOD if method is None else method)
     if alpha is not None:
         if not meth.uses_alpha:
             raise InvalidInputError(f"`alpha` applies to approx1/approx2 only, not {meth.name!r}")

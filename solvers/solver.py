@@ -41,6 +41,7 @@ __all__ = [
     "NEEDS_FULL_RANK",
     "SolveResult",
     "Solver",
+    "as_method",
     "pose_goals",
 ]
 
@@ -107,9 +108,9 @@ class SolveResult:
         return float(np.mean(self.converged))
 
 
-def _method(name: str, value: Any) -> Method:
-    """A method object, or the default instance of the method named ``value``; the error names
-    the parameter ``name``."""
+def as_method(name: str, value: Any) -> Method:
+    """``value`` if it is a method object, else the default instance of the method named
+    ``value``; the error names the parameter ``name``."""
     if isinstance(value, Method):
         return value
     try:
@@ -201,9 +202,9 @@ class Solver:
         if not isinstance(engine, str) or engine not in ENGINES:
             raise InvalidInputError(f"unknown `engine` {engine!r}; known: {', '.join(ENGINES)}")
         values = dict(
-            method=_method("method", DEFAULT_METHOD if method is None else method),
+            method=as_method("method", DEFAULT_METHOD if method is None else method),
             step=step,
-            fallback=None if fallback is None else _method("fallback", fallback),
+            fallback=None if fallback is None else as_method("fallback", fallback),
             tolerance=_setting("tolerance", tolerance, Tolerance),
             max_iter=check_int("max_iter", max_iter, 0, MAX_ITER_LIMIT),
             record=check_bool("record", record),
