@@ -3,7 +3,7 @@
 Importing this module registers, for every robot of :data:`jacobian_ik.models.ROBOTS`, a reach
 env ``jacobian_ik/Reach-<Robot>-v0`` (with ``max_episode_steps`` and a native vector entry point)
 and a method-selector env ``jacobian_ik/MethodSelect-<Robot>-v1`` (also a native vector entry point)
-(:mod:`jacobian_ik.envs.select_env`, baselines in :mod:`jacobian_ik.envs.gates`); ``<Robot>``
+(:mod:`jacobian_ik.envs.select.env`, baselines in :mod:`jacobian_ik.envs.select.gates`); ``<Robot>``
 is the robot's name capitalised:
 
 >>> import gymnasium as gym
@@ -11,11 +11,13 @@ is the robot's name capitalised:
 >>> env = gym.make("jacobian_ik/Reach-Puma-v0")
 >>> envs = gym.make_vec("jacobian_ik/Reach-Puma-v0", 8, vectorization_mode="vector_entry_point")
 
-Modules: :mod:`.defaults` (per-robot defaults), :mod:`.sampling` (task error, goals),
-:mod:`.layout` (observation), :mod:`.rewards`, :mod:`.validation`, :mod:`.reach`, :mod:`.vector`,
-:mod:`.fast` (compiled step), :mod:`.trail` and :mod:`.rendering`, :mod:`.policy` and
-:mod:`.wrappers` (scripted policies, ``info["method"]``), :mod:`.select_layout`,
-:mod:`.select_core`, :mod:`.select_env` and :mod:`.gates` (the method selector).
+Layout: two wings over a common hall. :mod:`.common` holds what both families use (argument
+checks, per-robot defaults, sampling, rewards, layout helpers, rendering and its trail, the
+engine choice and the lockstep vector-env base); :mod:`.reach` the reach family (its batch
+core :class:`ReachCore`, the single and vector envs, the compiled step, the observation layout,
+the scripted policies, their wrappers and ``evaluate``); :mod:`.select` the method selector
+(:class:`SelectCore`, its envs, kernel, layout and gates). The wings import only
+:mod:`.common`, never each other.
 """
 
 from __future__ import annotations
@@ -23,17 +25,18 @@ from __future__ import annotations
 import gymnasium as gym
 
 from ..models import RobotSpec, on_register
-from .defaults import DEFAULTS, SELECT_DEFAULTS, ReachDefaults, SelectDefaults
-from .gates import GATES, GatePolicy
-from .layout import ObsLayout
-from .policy import JacobianPolicy, jacobian_step
-from .reach import ReachEnv
-from .select_core import SelectCore
-from .select_env import MethodSelectEnv
-from .select_layout import SelectLayout
-from .select_vector import MethodSelectVectorEnv
-from .vector import ReachVectorEnv
-from .wrappers import RecordMethod, VectorRecordMethod
+from .common.defaults import DEFAULTS, SELECT_DEFAULTS, ReachDefaults, SelectDefaults
+from .reach.core import ReachCore
+from .reach.env import ReachEnv
+from .reach.layout import ObsLayout
+from .reach.policy import JacobianPolicy, jacobian_step
+from .reach.vector import ReachVectorEnv
+from .reach.wrappers import RecordMethod, VectorRecordMethod
+from .select.core import SelectCore
+from .select.env import MethodSelectEnv
+from .select.gates import GATES, GatePolicy
+from .select.layout import SelectLayout
+from .select.vector import MethodSelectVectorEnv
 
 __all__ = [
     "ANY_REACH_ID",
@@ -49,6 +52,7 @@ __all__ = [
     "MethodSelectEnv",
     "MethodSelectVectorEnv",
     "ObsLayout",
+    "ReachCore",
     "ReachDefaults",
     "ReachEnv",
     "ReachVectorEnv",
@@ -105,8 +109,8 @@ def _register_ids(robot: RobotSpec) -> None:
             "Reach",
             robot.name,
             robot.reach.max_episode_steps,
-            entry_point="jacobian_ik.envs.reach:ReachEnv",
-            vector_entry_point="jacobian_ik.envs.vector:ReachVectorEnv",
+            entry_point="jacobian_ik.envs.reach.env:ReachEnv",
+            vector_entry_point="jacobian_ik.envs.reach.vector:ReachVectorEnv",
         )
     if robot.select is not None:
         _register(
@@ -114,30 +118,30 @@ def _register_ids(robot: RobotSpec) -> None:
             "MethodSelect",
             robot.name,
             robot.select.max_episode_steps,
-            entry_point="jacobian_ik.envs.select_env:MethodSelectEnv",
-            vector_entry_point="jacobian_ik.envs.select_vector:MethodSelectVectorEnv",
+            entry_point="jacobian_ik.envs.select.env:MethodSelectEnv",
+            vector_entry_point="jacobian_ik.envs.select.vector:MethodSelectVectorEnv",
         )
 
 
 on_register(_register_ids)
 
 #: The reach env of any robot: ``gym.make(ANY_REACH_ID, robot=<name or MJCF path>, site=...,
-#: task=..., joints=...)`` (:func:`jacobian_ik.envs.reach.make_reach`; 200 steps per episode;
+#: task=..., joints=...)`` (:func:`jacobian_ik.envs.reach.env.make_reach`; 200 steps per episode;
 #: v1 since 0.4.0: file arms on the compiled chain, wrapping hinges, pose defaults by position
-#: reach, :class:`~jacobian_ik.envs.reach.ReachEnv`'s Version History).
+#: reach, :class:`~jacobian_ik.envs.reach.env.ReachEnv`'s Version History).
 ANY_REACH_ID = "jacobian_ik/Reach-v1"
 if ANY_REACH_ID not in gym.registry:
     gym.register(
-        id=ANY_REACH_ID, entry_point="jacobian_ik.envs.reach:make_reach", max_episode_steps=200
+        id=ANY_REACH_ID, entry_point="jacobian_ik.envs.reach.env:make_reach", max_episode_steps=200
     )
 
-#: The method-selector env of any robot (:func:`jacobian_ik.envs.select_env.make_select`; 300
+#: The method-selector env of any robot (:func:`jacobian_ik.envs.select.env.make_select`; 300
 #: iterations per episode), with the dynamics of the per-robot ``MethodSelect-<Robot>-v1`` ids;
 #: v1 since 0.4.0 (file arms: compiled chain, wrapping hinges, pose defaults by position reach).
 ANY_SELECT_ID = "jacobian_ik/MethodSelect-v1"
 if ANY_SELECT_ID not in gym.registry:
     gym.register(
         id=ANY_SELECT_ID,
-        entry_point="jacobian_ik.envs.select_env:make_select",
+        entry_point="jacobian_ik.envs.select.env:make_select",
         max_episode_steps=300,
     )

@@ -108,7 +108,7 @@ def test_json_is_standard_nan_as_null(tmp_path) -> None:
 def test_evaluate_json_writes_null_when_nothing_is_solved(tmp_path, monkeypatch) -> None:
     """`evaluate --json` when a policy solves nothing (mean steps NaN): standard JSON, null."""
     import jacobian_ik.train.commands.evaluate as command
-    from jacobian_ik.envs.evaluate import EvalRow
+    from jacobian_ik.envs.reach.evaluate import EvalRow
 
     def nothing_solved(robot, method, alpha, episodes, seed, backend, **kw) -> EvalRow:
         nan = float("nan")

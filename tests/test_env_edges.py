@@ -22,8 +22,8 @@ from jacobian_ik.envs import (
     ReachEnv,
     ReachVectorEnv,
 )
-from jacobian_ik.envs.layout import error_bounds
-from jacobian_ik.envs.sampling import task_distance
+from jacobian_ik.envs.common.layout import error_bounds
+from jacobian_ik.envs.common.sampling import task_distance
 from jacobian_ik.models import InvalidInputError, load
 
 gym.register_envs(jacobian_ik.envs)

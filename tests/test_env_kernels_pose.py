@@ -1,6 +1,6 @@
 """The env kernels on arms from files (compiled chain), position and full-pose tasks: the reach
-step (:mod:`jacobian_ik.envs.fast`) and the selector's kernel (:mod:`jacobian_ik.envs.select_fast`)
-equal their numpy references bit for bit, step by step."""
+step (:mod:`jacobian_ik.envs.reach.kernel`) and the selector's kernel
+(:mod:`jacobian_ik.envs.select.kernel`) equal their numpy references bit for bit, step by step."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 
 import jacobian_ik.envs
 from jacobian_ik.envs import MethodSelectVectorEnv, ReachVectorEnv, SelectCore
-from jacobian_ik.envs.defaults import any_robot
+from jacobian_ik.envs.common.defaults import any_robot
 from jacobian_ik.models import load
 
 gym.register_envs(jacobian_ik.envs)

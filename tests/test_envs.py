@@ -315,7 +315,7 @@ def test_bad_input_raises():
 @pytest.mark.slow
 def test_evaluate_writes_table_and_json(tmp_path, capsys):
     """`jacobian-ik evaluate` prints every policy and writes a JSON with one row per policy."""
-    from jacobian_ik.envs.evaluate import POLICIES
+    from jacobian_ik.envs.reach.evaluate import POLICIES
     from jacobian_ik.train.cli import main
 
     out = tmp_path / "eval.json"
@@ -331,7 +331,7 @@ def test_evaluate_writes_table_and_json(tmp_path, capsys):
 @pytest.mark.parametrize("reward_type", ["dense", "sparse", "log"])
 def test_scalar_and_batched_rewards_agree(reward_type: str):
     """The single env's scalar reward equals the batched rule, bit for bit, around the tolerance."""
-    from jacobian_ik.envs.rewards import distance_reward, step_reward
+    from jacobian_ik.envs.common.rewards import distance_reward, step_reward
 
     tol = 2e-3
     dist = np.array([0.0, np.nextafter(tol, 0), tol, np.nextafter(tol, 1), 0.3, 7.0])
@@ -493,7 +493,7 @@ def test_camera_frames_the_goal_in_nearly_every_reset_frame(robot_name: str):
     segmentation rendering: pixels whose object is the marker's geom) in >= 95 % of 100 seeded
     reset frames. The seeds are fresh: the scene settings were chosen on seeds 0-199 and
     1000-1199."""
-    from jacobian_ik.envs.rendering import ReachRenderer
+    from jacobian_ik.envs.common.rendering import ReachRenderer
 
     env = gym.make(ENV_IDS[robot_name])
     u = env.unwrapped
@@ -514,7 +514,7 @@ def test_rl_episode_steps_is_the_shortest_length_the_straight_line_needs(name):
     and 200 steps at which the straight-line task policy ``a = e / task_step`` (clipped) solves
     >= 99 % of 300 goals at the RL tolerance, so that the limit caps no agent by more than a
     point. First-success step of each goal, from a native vector env without a time limit."""
-    from jacobian_ik.envs.sampling import task_error
+    from jacobian_ik.envs.common.sampling import task_error
 
     k = 300
     vec = gym.make_vec(

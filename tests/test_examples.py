@@ -79,8 +79,8 @@ DOCTEST_MODULES = [
     "jacobian_ik.models.registry",
     "jacobian_ik.solvers",
     "jacobian_ik.envs",
-    "jacobian_ik.envs.wrappers",
-    "jacobian_ik.envs.policy",
+    "jacobian_ik.envs.reach.wrappers",
+    "jacobian_ik.envs.reach.policy",
 ]
 
 

@@ -285,7 +285,7 @@ def test_compiled_entry_points_are_cache_hits_in_a_new_process():
         import gymnasium as gym
         import jacobian_ik.envs
         from jacobian_ik.envs import ENV_IDS
-        from jacobian_ik.envs import fast as env_fast
+        from jacobian_ik.envs.reach import kernel as env_fast
         from jacobian_ik.models import load
         from jacobian_ik.solvers import fast, solve
         gym.register_envs(jacobian_ik.envs)

@@ -381,7 +381,7 @@ def test_evaluate_runs_the_scripted_policies_on_a_file_arm(tmp_path, capsys):
     results); --site without --mjcf and --mjcf with --agent are refused."""
     import json
 
-    from jacobian_ik.envs.evaluate import POLICIES
+    from jacobian_ik.envs.reach.evaluate import POLICIES
     from jacobian_ik.train.cli import main
 
     out = tmp_path / "e.json"

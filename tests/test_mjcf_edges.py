@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from jacobian_ik.envs.reach import ReachEnv
+from jacobian_ik.envs.reach.env import ReachEnv
 from jacobian_ik.models import InvalidInputError, load
 from jacobian_ik.models.mjcf import robot_from_model
 from jacobian_ik.models.mujoco_backend import MujocoRobot

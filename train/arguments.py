@@ -333,7 +333,7 @@ def gl_problem() -> str | None:
     be created is for the caller to try once.
     """
     try:
-        from ..envs.rendering import has_display  # imports mujoco, which reads MUJOCO_GL
+        from ..envs.common.rendering import has_display  # imports mujoco, which reads MUJOCO_GL
     except RuntimeError as exc:
         return f"MuJoCo cannot load its OpenGL backend ({exc}); set MUJOCO_GL=egl"
     if os.environ.get("MUJOCO_GL") or has_display() or not sys.platform.startswith("linux"):

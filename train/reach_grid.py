@@ -121,7 +121,7 @@ def held_out_test(
 ) -> dict[str, Any]:
     """The run's ``model.zip`` on the held-out goals; writes and returns ``test.json`` (and the
     success per goal, ``test_goals.npy``)."""
-    from ..envs.evaluate import agent_episodes
+    from ..envs.reach.evaluate import agent_episodes
     from .reach_training import load_reach_agent
 
     agent, config = load_reach_agent(run / "model.zip")

@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 
 from ..envs import SELECT_DEFAULTS, GatePolicy, MethodSelectEnv
-from ..envs.defaults import DEFAULT_METHODS
+from ..envs.common.defaults import DEFAULT_METHODS
 from ..models import InvalidInputError
 from .progress import progress_bar
 from .search import DEFAULT_BEAM, beam_search

@@ -11,9 +11,9 @@ from pathlib import Path
 from typing import Any
 
 from ...envs import ENV_IDS, JacobianPolicy
-from ...envs.defaults import reach_defaults
-from ...envs.evaluate import POLICIES, EvalRow, evaluate
-from ...envs.reach import resolve_tolerance
+from ...envs.common.defaults import reach_defaults
+from ...envs.reach.env import resolve_tolerance
+from ...envs.reach.evaluate import POLICIES, EvalRow, evaluate
 from ...models import InvalidInputError, RobotSpec, load
 from ...models.atomic import atomic_write_json
 from ..arguments import before_work, gl_problem, prepare_dir, require
@@ -168,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
         bar.update()
     tolerance, limit = d.tolerance, d.max_episode_steps
     if agent is not None:
-        from ...envs.evaluate import agent_episodes
+        from ...envs.reach.evaluate import agent_episodes
 
         model, config = agent
         label = f"agent ({config['algo']}, {config['control']})"

@@ -16,7 +16,7 @@ ratio of the singular values), and on the planar arms, whose Jacobian scale chan
 magnitude across the workspace, a fixed joint step is either far too short or overshoots.
 ``step_space="joint"`` and ``step=None`` (the full step of ``solve()``) are kept as options.
 
-Engines: the numpy code here is the reference; :mod:`.select_fast` runs the same arithmetic
+Engines: the numpy code here is the reference; :mod:`.kernel` runs the same arithmetic
 compiled (the transpose and mLM; compiled kinematics, position and pose tasks) and the tests
 require both to agree bit for bit. Every product is summed in index order for that reason
 (:func:`jacobian_ik.solvers.direction.gram`, ``dot``); the logarithms are numpy's in both.
@@ -28,22 +28,19 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..models import MAX_ABS, InvalidInputError, Robot
-from ..solvers import adaptive_damping, get_method, limited_direction, step_coefficient
-from ..solvers.complexity import iteration_ops
-from ..solvers.direction import dot, gram
-from ..solvers.step import check_step
-from .rewards import log_progress
-from .sampling import task_error
-from .select_fast import SelectKernel, supported
-from .select_layout import SelectLayout
-from .validation import check_choice
+from ...models import MAX_ABS, InvalidInputError, Robot
+from ...solvers import adaptive_damping, get_method, limited_direction, step_coefficient
+from ...solvers.complexity import iteration_ops
+from ...solvers.direction import dot, gram
+from ...solvers.step import check_step
+from ..common.checks import check_choice
+from ..common.engine import ENGINES, use_kernel
+from ..common.rewards import log_progress
+from ..common.sampling import task_error
+from .kernel import SelectKernel, supported
+from .layout import SelectLayout
 
-__all__ = ["ENGINES", "LIMIT_ATOL", "SelectCore"]
-
-#: ``engine`` values: the compiled kernel where it applies (``"auto"``), always (``"numba"``,
-#: refused naming what keeps it from running) or never (``"numpy"``, the reference).
-ENGINES = ("auto", "numba", "numpy")
+__all__ = ["LIMIT_ATOL", "SelectCore"]
 
 #: A limited joint within this of a limit counts as at the limit.
 LIMIT_ATOL = 1e-9
@@ -64,7 +61,8 @@ class SelectCore:
         step_space: ``"task"`` (bound ``|xi u|``) or ``"joint"`` (bound ``|xi d|``).
         tolerance: Success threshold on ``|e|``.
         alpha: alpha of approx1/approx2 in the action set.
-        engine: ``"auto"``, ``"numba"`` or ``"numpy"`` (:data:`ENGINES`).
+        engine: ``"auto"``, ``"numpy"`` or ``"numba"``
+            (:data:`jacobian_ik.envs.common.engine.ENGINES`).
 
     State (arrays over the ``N`` tasks): ``q``, ``goal``, ``x``, ``e``, ``dist``, ``M`` and each
     method's direction ``d (N, k, n)``, predicted motion ``u (N, k, m)`` and coefficient
@@ -97,14 +95,13 @@ class SelectCore:
         self.ops = np.array([iteration_ops(name, robot.n, robot.m) for name in self.methods])
         #: Reference cost of one iteration (the cheapest method in the set).
         self.ops_ref = float(self.ops.min())
-        missing = supported(robot, self.methods) if engine != "numpy" else ["numpy"]
-        if engine == "numba" and missing:
-            raise InvalidInputError(f'`engine`="numba" cannot run: {"; ".join(missing)}')
+        missing = supported(robot, self.methods) if engine != "numpy" else []
+        refusal = f'`engine`="numba" cannot run: {"; ".join(missing)}'
         #: The compiled arithmetic, or None (the numpy reference runs).
         self.kernel = (
-            None
-            if missing
-            else SelectKernel(robot, self.methods, step, step_space, self.layout, LIMIT_ATOL)
+            SelectKernel(robot, self.methods, step, step_space, self.layout, LIMIT_ATOL)
+            if use_kernel(engine, missing, refusal)
+            else None
         )
         self.set_tasks(robot.home[None], robot.fk(robot.home[None]))
 

@@ -5,41 +5,28 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
-from gymnasium.vector import AutoresetMode, VectorEnv
-from gymnasium.vector.utils import batch_space
+from gymnasium.vector import AutoresetMode
 from numpy.typing import ArrayLike
 
-from ..models import InvalidInputError
-from .rewards import select_reward
-from .sampling import reseeded, rngs_rollback, sample_goals
-from .select_env import RESET_OPTIONS, MethodSelectEnv
-from .validation import (
-    check_indices,
-    check_int,
-    check_mask,
-    check_options,
-    check_seeds,
-    check_task_options,
-)
+from ...models import InvalidInputError
+from ..common.checks import check_indices
+from ..common.rewards import select_reward
+from ..common.sampling import rngs_rollback, sample_goals
+from ..common.vector import LockstepVectorEnv
+from .env import MethodSelectEnv
 
-__all__ = ["MAX_ENVS", "VECTOR_RESET_OPTIONS", "MethodSelectVectorEnv"]
-
-#: The keys ``reset(options=...)`` of the vector env accepts.
-VECTOR_RESET_OPTIONS = (*RESET_OPTIONS, "reset_mask")
-
-#: Largest accepted ``num_envs``.
-MAX_ENVS = 10_000_000
+__all__ = ["MethodSelectVectorEnv"]
 
 #: The step infos that only a step (not a reset) gives.
 _STEP_INFOS = ("method", "ascended", "predicted_ascent", "ops")
 
 
-class MethodSelectVectorEnv(VectorEnv):
+class MethodSelectVectorEnv(LockstepVectorEnv):
     """``num_envs`` selector envs stepped in lockstep, with the semantics of
     ``SyncVectorEnv([TimeLimit(MethodSelectEnv(...))] * num_envs)``.
 
     One :class:`SelectCore` holds every task, so a step is one compiled call for all of them
-    (``engine="auto"``, :mod:`jacobian_ik.envs.select_fast`) plus a few numpy operations over
+    (``engine="auto"``, :mod:`jacobian_ik.envs.select.kernel`) plus a few numpy operations over
     the batch. Autoreset is ``NEXT_STEP`` (Gymnasium's default): the step after an episode ends
     resets that sub-env and ignores its action (reward 0, not terminated or truncated).
     ``reset(seed=s)`` seeds sub-env ``i`` with ``s + i``, so sub-env ``i`` replays exactly the
@@ -73,23 +60,17 @@ class MethodSelectVectorEnv(VectorEnv):
     def __init__(
         self, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any
     ) -> None:
-        num_envs = check_int("num_envs", num_envs, 1, MAX_ENVS)
-        if max_episode_steps is not None:
-            max_episode_steps = check_int("max_episode_steps", max_episode_steps, 1)
+        super().__init__(num_envs, max_episode_steps)
+        num_envs = self.num_envs
         if kwargs.get("render_mode") is not None:
             raise InvalidInputError(
                 "`render_mode`: the selector's vector env does not render; render a single env"
             )
         self.template = t = MethodSelectEnv(**kwargs)
-        self.num_envs = num_envs
-        self.max_episode_steps = max_episode_steps
         self.render_mode = None
         self.robot, self.methods, self.tolerance = t.robot, t.methods, t.tolerance
         self.robot_name, self.backend, self.engine = t.robot_name, t.backend, t.engine
-        self.single_observation_space = t.observation_space
-        self.single_action_space = t.action_space
-        self.observation_space = batch_space(t.observation_space, num_envs)
-        self.action_space = batch_space(t.action_space, num_envs)
+        self._batch_spaces(t)
         self.core = t.core.like()
         self.layout = self.core.layout
         home = self.robot.home
@@ -98,9 +79,6 @@ class MethodSelectVectorEnv(VectorEnv):
         )
         self.step_costs, self.cost_weight = t.step_costs(), t.cost_weight
         self._names = np.array(self.methods, dtype=object)
-        self.elapsed = np.zeros(num_envs, dtype=int)
-        self._autoreset = np.zeros(num_envs, dtype=bool)
-        self._rngs: list[np.random.Generator] | None = None
 
     def _draw(
         self, rows: np.ndarray, rngs: list[np.random.Generator], q0: Any, goal: Any
@@ -142,42 +120,32 @@ class MethodSelectVectorEnv(VectorEnv):
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset all (or ``options["reset_mask"]``) sub-envs; a raise changes nothing."""
-        opts = check_options(options, VECTOR_RESET_OPTIONS)
-        mask = check_mask(opts.get("reset_mask"), self.num_envs)
-        seeds = check_seeds(seed, self.num_envs)
-        q0, goal = check_task_options(self.robot, self.template.task_high, opts, rows=self.num_envs)
-        rngs = reseeded(self._rngs, seeds, mask)
+        mask, seeds, q0, goal = self._check_reset(seed, options, self.template.task_high)
+        rngs = self._reseeded(seeds, mask)
         rows = np.flatnonzero(mask)
         with rngs_rollback(rngs):
             qs, goals = self._draw(rows, rngs, q0, goal)
         self._rngs = rngs
         self.core.reset_rows(rows, qs, goals)
-        self.elapsed[rows] = 0
-        self._autoreset[rows] = False
+        self._restarted(rows)
         return self.core.observe(), self._info()
 
     def step(
         self, actions: ArrayLike
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every sub-env (resetting those whose episode ended at the last step)."""
-        if self._rngs is None:
-            raise InvalidInputError("call reset() before step()")
+        resetting, moving = self._begin_step()
         a = check_indices(actions, self.core.k, (self.num_envs,))
-        resetting = self._autoreset.copy()
-        moving = ~resetting
         facts = self.core.step(a, moving)
         costs = self.step_costs[a]
         reward = np.where(moving, select_reward(facts["progress"], costs, self.cost_weight), 0.0)
-        self.elapsed[moving] += 1
+        self._count(moving)
         rows = np.flatnonzero(resetting)
         if rows.size:
+            assert self._rngs is not None
             qs, goals = self._draw(rows, self._rngs, None, None)
             self.core.reset_rows(rows, qs, goals)
-            self.elapsed[rows] = 0
+            self._restarted(rows)
         info = self._info(moving, facts, a)
-        terminated = info["is_success"] & moving
-        truncated = np.zeros(self.num_envs, dtype=bool)
-        if self.max_episode_steps is not None:
-            truncated = (self.elapsed >= self.max_episode_steps) & moving
-        self._autoreset = terminated | truncated
+        terminated, truncated = self._episode_ends(info["is_success"], moving)
         return self.core.observe(), reward, terminated, truncated, info

@@ -12,9 +12,9 @@ import os
 from collections.abc import Callable, Iterator, Mapping
 from typing import Any, Generic, TypeVar
 
-from ..models import DEFAULT_ROBOT, ROBOTS, InvalidInputError, Robot, RobotSpec, load
-from ..models import ReachDefaults as ReachDefaults
-from ..models import SelectDefaults as SelectDefaults
+from ...models import DEFAULT_ROBOT, ROBOTS, InvalidInputError, Robot, RobotSpec, load
+from ...models import ReachDefaults as ReachDefaults
+from ...models import SelectDefaults as SelectDefaults
 
 __all__ = [
     "DEFAULTS",
@@ -109,7 +109,7 @@ def robot_of(robot: str | RobotSpec, backend: str) -> Robot:
     if robot.package:  # a registered robot's spec (a task variant): its own backends
         return load(robot.name, backend=backend, task=robot.task_name or None)
     if backend == "chain":
-        from ..models.chain import ChainRobot
+        from ...models.chain import ChainRobot
 
         return ChainRobot(robot)
     if backend != "mujoco":
@@ -117,6 +117,6 @@ def robot_of(robot: str | RobotSpec, backend: str) -> Robot:
             f"a robot loaded from a model file needs backend='chain' (its default) or "
             f"'mujoco', got {backend!r}"
         )
-    from ..models.mujoco_backend import MujocoRobot
+    from ...models.mujoco_backend import MujocoRobot
 
     return MujocoRobot(robot)

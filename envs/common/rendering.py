@@ -9,7 +9,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from ..models import InvalidInputError, Robot
+from ...models import InvalidInputError, Robot
 
 __all__ = ["ReachRenderer", "has_display"]
 
@@ -40,7 +40,7 @@ def scene_model(robot: Robot) -> mujoco.MjModel:
         return mujoco.MjModel.from_xml_path(str(robot.spec.xml_path(scene=True)))
     if robot.spec.scene is not None:  # built when the arm was loaded: the file is not read again
         return copy.copy(robot.spec.scene)  # a copy: the renderer sets its offscreen size
-    from ..models.mjcf import scene_model as arm_scene
+    from ...models.mjcf import scene_model as arm_scene
 
     reach = robot.spec.reach.workspace / 1.2 if robot.spec.reach is not None else 1.0
     return arm_scene(mujoco.MjSpec.from_file(str(robot.spec.xml_path())), reach)

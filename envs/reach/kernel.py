@@ -1,9 +1,9 @@
 """Compiled (numba) step of the reach environments: joint update, kinematics and observation.
 
-One call does what :meth:`ReachEnv.step` and :meth:`ReachVectorEnv.step` do in numpy (clip the
-action to [-1, 1], ``q += step_size * a``, clip the limited joints, ``x = k(q)``, the flat
-observation of :class:`jacobian_ik.envs.core.ObsLayout` and the wrapped task distance), so a
-single env step costs one compiled call instead of ~40 numpy calls on arrays of 3-5 numbers.
+One call does what :meth:`jacobian_ik.envs.ReachCore.step` does in numpy (clip the action to
+[-1, 1], ``q += step_size * a``, clip the limited joints, ``x = k(q)``, the flat observation of
+:class:`jacobian_ik.envs.ObsLayout` and the wrapped task distance), so a single env step (the
+core at N = 1) costs one compiled call instead of ~40 numpy calls on arrays of 3-5 numbers.
 The numpy code stays the reference (``engine="numpy"``); the tests compare both step by step.
 
 It applies to compiled kinematics (the analytic robots and a file arm's chain), position and
@@ -17,15 +17,15 @@ from typing import Any
 
 import numpy as np
 
-from ..models.compiled import AVAILABLE, kernel_spec, nb
+from ...models.compiled import AVAILABLE, kernel_spec, nb
 
 __all__ = ["AVAILABLE", "StepKernel"]
 
 if nb is not None:
     from numba import types
 
-    from ..models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows, lazy_njit
-    from ..solvers.kernel_methods import rotation_residual
+    from ...models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows, lazy_njit
+    from ...solvers.kernel_methods import rotation_residual
 
     def _ro(dtype: types.Type) -> types.Array:  # read-only accepts writable arrays too
         return types.Array(dtype, 1, "C", readonly=True)
@@ -138,7 +138,7 @@ class StepKernel:
 
     Args:
         robot: The env's robot.
-        layout: The env's :class:`jacobian_ik.envs.core.ObsLayout`.
+        layout: The env's :class:`jacobian_ik.envs.ObsLayout`.
     """
 
     def __init__(self, robot: Any, layout: Any) -> None:

@@ -11,46 +11,36 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
 
-from ..models import BACKENDS, FILE_BACKENDS, InvalidInputError, RobotSpec
-from ..solvers import METHODS
-from . import rewards
-from .defaults import DEFAULT_ROBOT, any_robot, reach_defaults, robot_of
-from .fast import StepKernel
-from .layout import ObsLayout
-from .policy import jacobian_step
-from .rewards import REWARD_TYPES, step_reward
-from .sampling import GOAL_MODES, rng_rollback, sample_goal, task_distance
-from .trail import TRAIL_LENGTH, TrailRendering
-from .validation import (
-    check_action,
+from ...models import BACKENDS, FILE_BACKENDS, InvalidInputError, RobotSpec
+from ...solvers import METHODS
+from ..common.checks import (
     check_bool,
     check_choice,
     check_distance,
-    check_goal_pair,
     check_options,
     check_positive,
     check_reachable,
     check_render,
     check_seed,
     check_task_options,
-    real_array,
+    real_copy,
 )
+from ..common.defaults import DEFAULT_ROBOT, any_robot, reach_defaults, robot_of
+from ..common.engine import ENGINES, RESET_OPTIONS
+from ..common.rewards import REWARD_TYPES, step_reward
+from ..common.sampling import GOAL_MODES, rng_rollback
+from ..common.trail import TRAIL_LENGTH, TrailRendering
+from .core import ReachCore, ReachRules
+from .layout import ObsLayout
 
 __all__ = [
     "CONTROLS",
-    "ENGINES",
-    "RESET_OPTIONS",
     "TOLERANCES",
     "ReachEnv",
+    "make_reach",
     "render_modes",
     "resolve_tolerance",
 ]
-
-#: Implementations of the step: ``auto`` uses the compiled one where it applies.
-ENGINES = ("auto", "numpy", "numba")
-
-#: The keys ``reset(options=...)`` accepts.
-RESET_OPTIONS = ("q0", "goal")
 
 #: ``control`` values: the action is a joint step or a task-space displacement.
 CONTROLS = ("joint", "task")
@@ -113,7 +103,7 @@ class ReachEnv(TrailRendering, gym.Env):
     ``"dense"``: ``-|e|``; ``"sparse"``: ``-1`` per step until ``|e| <= tolerance``, then 0;
     ``"log"``: ``-log(max(|e|, tolerance) / tolerance)``, 0 within the tolerance, every halving of
     the distance worth the same (shaping for IK-precision tolerances)
-    (:mod:`jacobian_ik.envs.rewards`).
+    (:mod:`jacobian_ik.envs.common.rewards`).
 
     ## Starting state and goals
 
@@ -197,9 +187,10 @@ class ReachEnv(TrailRendering, gym.Env):
         render_mode: None, ``"rgb_array"`` or ``"human"``.
         width: Frame width [px].
         height: Frame height [px].
-        engine: ``"auto"`` (the compiled step of :mod:`jacobian_ik.envs.fast` where it applies:
-            numba, analytic kinematics, flat observations, joint control), ``"numpy"`` (the
-            reference) or ``"numba"`` (raise where the compiled step does not apply).
+        engine: ``"auto"`` (the compiled step of :mod:`jacobian_ik.envs.reach.kernel` where it
+            applies: numba, compiled kinematics, flat observations, joint control),
+            ``"numpy"`` (the reference) or ``"numba"`` (raise where the compiled step does not
+            apply).
         control: ``"joint"`` or ``"task"`` (the action space above).
         controller: ``control="task"``: the Jacobian method that maps ``dx`` to joint motion.
         task_step: ``control="task"``: ``dx`` of a full action, a number or one per task
@@ -255,8 +246,15 @@ class ReachEnv(TrailRendering, gym.Env):
         self.task_step = _task_step(defaults, self.robot.m, task_step, self.control)
         self.layout = ObsLayout(self.robot, defaults.workspace)
         check_reachable(self.goal_distance, self.robot, defaults.workspace)
+        rules = ReachRules(
+            self.control, self.controller, self.step_size, self.task_step, self.tolerance,
+            self.reward_type, self.goal_conditioned, self.goal_mode, self.goal_distance,
+            self.goal_spread,
+        )  # fmt: skip
+        #: The batch core at N = 1: the state ``q``, ``x``, ``goal`` and the step.
+        self.core = ReachCore(self.robot, self.layout, rules, engine)
         #: The compiled step, or None for the numpy path.
-        self.kernel = self._make_kernel(engine)
+        self.kernel = self.core.kernel
         self.observation_space = self.layout.space(self.goal_conditioned)
         #: Entries of an action: n (joint control) or m (task control).
         self.action_dim = self.robot.n if self.control == "joint" else self.robot.m
@@ -265,13 +263,26 @@ class ReachEnv(TrailRendering, gym.Env):
             # only goal-conditioned envs expose compute_reward: SB3 treats its presence as GoalEnv
             self.compute_reward = self.goal_reward
 
-        self.q = self.robot.home.copy()
-        self.x = self.robot.fk(self.q)
-        self.goal: np.ndarray | None = None
         #: True from a successful reset() until a reset() raises.
         self._started = False
         self.trail: deque[np.ndarray] = deque(maxlen=TRAIL_LENGTH)
         self._renderer: Any = None
+
+    @property
+    def q(self) -> np.ndarray:
+        """The joint configuration ``(n,)`` (unwrapped)."""
+        return self.core.q[0]
+
+    @property
+    def x(self) -> np.ndarray:
+        """The task position ``k(q)`` ``(goal_dim,)``."""
+        return self.core.x[0]
+
+    @property
+    def goal(self) -> np.ndarray | None:
+        """The episode's goal ``(goal_dim,)``, None before the first goal."""
+        goal = self.core.goal[0]
+        return None if np.isnan(goal[0]) else goal
 
     def _check_render(self, render_mode: str | None, width: int, height: int) -> tuple[int, int]:
         """Check the render arguments and set the instance's ``metadata`` to this machine's
@@ -286,26 +297,10 @@ class ReachEnv(TrailRendering, gym.Env):
             )
         return check_render(render_mode, width, height, tuple(modes))
 
-    def _make_kernel(self, engine: str) -> StepKernel | None:
-        """The compiled step where ``engine`` asks for it and it applies, else None."""
-        kernel = StepKernel(self.robot, self.layout)
-        use = engine != "numpy" and kernel.ok and not self.goal_conditioned
-        use = use and self.control == "joint"
-        if engine == "numba" and not use:
-            raise InvalidInputError(
-                "engine='numba' needs numba, the analytic backend, goal_conditioned=False and "
-                "control='joint'"
-            )
-        return kernel if use else None
-
     def move(self, q: np.ndarray, action: np.ndarray) -> np.ndarray:
         """The configurations ``(N, n)`` after the checked, clipped actions ``(N, n or m)`` from
-        ``q`` (``control``'s rule; limited joints clipped into their range)."""
-        if self.control == "joint":
-            return self.robot.clip(q + self.step_size * action)
-        dx = self.task_step * action
-        joint = jacobian_step(self.robot, q, dx, self.controller, self.step_size)
-        return self.robot.clip(q + self.step_size * joint)
+        ``q`` (:meth:`ReachCore.move`)."""
+        return self.core.move(q, action)
 
     # -- gymnasium API ------------------------------------------------------------------------
 
@@ -323,85 +318,50 @@ class ReachEnv(TrailRendering, gym.Env):
         seed = check_seed(seed)
         opts = check_options(options, RESET_OPTIONS)
         q0, goal = check_task_options(self.robot, self.layout.task_high, opts)
-        if goal is None and self.goal_mode == "fixed" and self.goal is None:
+        core = self.core
+        if goal is None and core.missing_goal(0):
             raise InvalidInputError('goal_mode="fixed" needs reset(options={"goal": ...})')
+        out = (core.q.copy(), core.x.copy(), core.goal.copy())
         with rng_rollback(self):
             super().reset(seed=seed)
-            q, x, goal = self._draw_task(q0, goal)
-        self.q, self.x, self.goal = q, x, goal
+            rows = (None if q0 is None else q0[None], None if goal is None else goal[None])
+            core.draw_row(0, self.np_random, *rows, out)
+        core.q, core.x, core.goal = out
         self._started = True
         self.trail.clear()
         self.trail.append(self.q.copy())
-        obs = self._get_obs()
-        _, info = self._get_reward(obs)
+        obs, dist = core.observe()
+        obs = self._single(obs)
+        _, info = self._reward_info(obs, float(dist[0]))
         if self.render_mode == "human":
             self.render()
         return obs, info
 
-    def _draw_task(
-        self, q0: np.ndarray | None, goal: np.ndarray | None
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The start ``q``, its ``k(q)`` and the goal of a new episode (nothing is assigned)."""
-        q = self.robot.random_q(self.np_random) if q0 is None else q0.copy()
-        fk = self.robot.fk if self.kernel is None else self.kernel.fk
-        x = fk(q)
-        if goal is None and self.goal_mode == "random":
-            goal = sample_goal(
-                self.robot, self.np_random, q, x, self.goal_distance, self.goal_spread, fk=fk
-            )
-        elif goal is None:
-            assert self.goal is not None  # checked by reset
-            goal = self.goal
-        return q, x, goal
-
     def step(self, action: ArrayLike) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        """Apply ``dq = step_size * action``; return obs, reward, terminated, False, info."""
+        """Apply the action (``control``'s rule); return obs, reward, terminated, False, info."""
         if not self._started:
             raise gym.error.ResetNeeded(
                 "call reset() before step() (and after a reset that raised)"
             )
-        if self.kernel is not None:
-            return self._fast_step(action)
-        a = check_action(action, (self.action_dim,))
-        self.q = self.move(self.q[None], a[None])[0]
-        self.x = self.robot.fk(self.q)
+        stepped = self.core.step(action, (self.action_dim,))
         if self.render_mode is not None:
             self.trail.append(self.q.copy())
-        obs = self._get_obs()
-        reward, info = self._get_reward(obs)
+        obs, dist = self.core.observe() if stepped is None else stepped
+        obs = self._single(obs)
+        reward, info = self._reward_info(obs, float(dist[0]))
         if self.render_mode == "human":
             self.render()
         return obs, reward, bool(info["is_success"]), False, info
 
-    def _fast_step(self, action: ArrayLike) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        """The compiled step: the same arithmetic as the numpy path in one call."""
-        assert self.kernel is not None and self.goal is not None
-        a = real_array("action", action)
-        if a.shape != (self.robot.n,):
-            check_action(action, (self.robot.n,))  # raises the numpy path's error
-        obs, x, dist = self.kernel.single(self.q, a, self.step_size, self.goal)
-        if dist < 0.0:  # non-finite: the same error (q untouched; x is not assigned)
-            check_action(action, (self.robot.n,))
-        self.x = x
-        if self.render_mode is not None:
-            self.trail.append(self.q.copy())
-        info = self._info(dist)
-        reward = step_reward(dist, self.tolerance, self.reward_type)
-        if self.render_mode == "human":
-            self.render()
-        return obs, reward, info["is_success"], False, info
+    def _single(self, obs: Any) -> Any:
+        """The observation of the core's one task (a row, or a dict of rows)."""
+        if self.goal_conditioned:
+            return {key: value[0] for key, value in obs.items()}
+        return obs[0]
 
-    def _get_obs(self) -> Any:
-        assert self.goal is not None
-        return self.layout.build(self.q, self.x, self.goal, self.goal_conditioned)
-
-    def _info(self, dist: float) -> dict[str, Any]:
-        return {"distance": dist, "is_success": dist <= self.tolerance, "q": self.q.copy()}
-
-    def _get_reward(self, obs: Any) -> tuple[float, dict[str, Any]]:
-        assert self.goal is not None
-        dist = float(task_distance(self.x, self.goal, self.robot))
-        info = self._info(dist)
+    def _reward_info(self, obs: Any, dist: float) -> tuple[float, dict[str, Any]]:
+        """The reward and info of the current state, with distance ``dist``."""
+        info = {"distance": dist, "is_success": dist <= self.tolerance, "q": self.q.copy()}
         if self.goal_conditioned:
             reward = float(self.goal_reward(obs["achieved_goal"], obs["desired_goal"], info))
         else:
@@ -416,8 +376,7 @@ class ReachEnv(TrailRendering, gym.Env):
         With ``goal_conditioned=True`` this is also ``compute_reward`` (what SB3's HER calls).
         The goals must be finite, within ``+-1e9`` and broadcast; ``info`` is not read.
         """
-        ach, des = check_goal_pair(achieved_goal, desired_goal, self.robot.goal_dim)
-        return rewards.goal_reward(ach, des, self.robot, self.tolerance, self.reward_type)
+        return self.core.goal_reward(achieved_goal, desired_goal)
 
     # -- rendering ----------------------------------------------------------------------------
 
@@ -477,7 +436,7 @@ def _task_step(defaults: Any, m: int, task_step: object, control: str) -> np.nda
                 raise InvalidInputError("this robot has no default task_step; pass task_step")
             return np.ones(m)
         return np.array(defaults.task_step, dtype=float)
-    arr = real_array("task_step", task_step)
+    arr = real_copy("task_step", task_step)
     if arr.ndim == 0:
         arr = np.full(m, float(arr))
     if arr.shape != (m,) or not np.all(np.isfinite(arr)) or not np.all(arr > 0):

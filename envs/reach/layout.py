@@ -6,36 +6,11 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike
 
-from ..models import InvalidInputError, Robot
-from .sampling import task_error, wrap_task
+from ...models import InvalidInputError, Robot
+from ..common.layout import error_bounds, float32_box, joint_indices, task_bounds
+from ..common.sampling import task_error, wrap_task
 
-__all__ = ["ObsLayout", "joint_indices", "task_bounds"]
-
-
-def joint_indices(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """Indices of the revolute and of the limited joints: the joints an observation encodes.
-
-    Raises:
-        InvalidInputError: an unlimited prismatic joint (no bounded observation of it exists).
-    """
-    if np.any(~robot.revolute & ~robot.limited):
-        raise InvalidInputError("unlimited prismatic joints have no bounded observation")
-    return np.flatnonzero(robot.revolute), np.flatnonzero(robot.limited)
-
-
-def task_bounds(robot: Robot, workspace: float) -> np.ndarray:
-    """Bound on ``|x_i|`` per task coordinate ``(goal_dim,)``: pi on angular rows, else
-    ``workspace`` (a pose: ``workspace`` on the position, 1 on the quaternion)."""
-    if robot.pose:
-        return np.concatenate([np.full(3, float(workspace)), np.ones(4)])
-    return np.where(robot.angular_task, np.pi, workspace)
-
-
-def error_bounds(robot: Robot, workspace: float) -> np.ndarray:
-    """Bound on ``|e_i|`` per task-error row ``(m,)``: pi on angular rows (and a pose's
-    rotation vector), else twice ``workspace``."""
-    angular = robot.angular_task | np.array([row.kind == "rotvec" for row in robot.spec.task])
-    return np.where(angular, np.pi, 2.0 * workspace)
+__all__ = ["ObsLayout"]
 
 
 class ObsLayout:
@@ -60,7 +35,7 @@ class ObsLayout:
     Args:
         robot: The env's robot.
         workspace: Bound on the positional task coordinates [m]
-            (:attr:`jacobian_ik.envs.defaults.ReachDefaults.workspace`).
+            (:attr:`jacobian_ik.envs.common.defaults.ReachDefaults.workspace`).
     """
 
     def __init__(self, robot: Robot, workspace: float) -> None:
@@ -70,12 +45,12 @@ class ObsLayout:
         self.task_high = task_bounds(robot, workspace)
         joint_low = np.concatenate([-np.ones(2 * self.rev.size), robot.lower[self.lim]])
         joint_high = np.concatenate([np.ones(2 * self.rev.size), robot.upper[self.lim]])
-        self.joint_space = _box(joint_low, joint_high)
-        self.task_space = _box(-self.task_high, self.task_high)
+        self.joint_space = float32_box(joint_low, joint_high)
+        self.task_space = float32_box(-self.task_high, self.task_high)
         err_high = error_bounds(robot, workspace)
         flat_high = np.concatenate([joint_high, self.task_high, self.task_high, err_high])
         flat_low = np.concatenate([joint_low, -self.task_high, -self.task_high, -err_high])
-        self.flat_space = _box(flat_low, flat_high)
+        self.flat_space = float32_box(flat_low, flat_high)
         self.size = self.n_joint + 2 * robot.goal_dim + robot.m
 
     def space(self, goal_conditioned: bool) -> spaces.Space:
@@ -139,8 +114,3 @@ class ObsLayout:
                 f"got {flat.shape}"
             )
         return flat[..., : self.n_joint], flat[..., self.size - self.robot.m :]
-
-
-def _box(low: np.ndarray, high: np.ndarray) -> spaces.Box:
-    """A float32 Box with the given float64 bounds."""
-    return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)

@@ -11,7 +11,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from ..models import Robot
+from ...models import Robot
 
 __all__ = ["TRAIL_LENGTH", "TrailRendering"]
 

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..models import Robot
+from ...models import Robot
 from .sampling import task_distance
 
 __all__ = [

@@ -9,9 +9,9 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..models import InvalidInputError, Robot
-from ..solvers import adaptive_damping, get_method, limited_direction, step_coefficient
-from .validation import (
+from ...models import InvalidInputError, Robot
+from ...solvers import adaptive_damping, get_method, limited_direction, step_coefficient
+from ..common.checks import (
     check_alpha,
     check_dict_observation,
     check_observation,

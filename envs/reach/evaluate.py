@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from ..models import RobotSpec
-from .defaults import DEFAULTS, reach_defaults
+from ...models import RobotSpec
+from ..common.defaults import DEFAULTS, reach_defaults
 from .policy import JacobianPolicy
 from .vector import ReachVectorEnv
 

@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from ..models import InvalidInputError
-from .select_layout import SelectLayout
-from .validation import check_methods, check_observation
+from ...models import InvalidInputError
+from ..common.checks import check_methods, check_observation
+from .layout import SelectLayout
 
 __all__ = ["GATES", "GatePolicy"]
 

@@ -4,8 +4,8 @@ The paper's conclusion (section 3) is that modified Levenberg-Marquardt (mLM, eq
 far better than the Jacobian transpose (eq 7) but occasionally loses convergence, and it advises
 one transpose step whenever that happens. :class:`MethodSelectEnv` turns the choice into an
 episodic decision problem that an agent (``jacobian-ik train``) or a hand-written gate
-(:mod:`jacobian_ik.envs.gates`) can solve. Its arithmetic and step rule are those of
-:class:`jacobian_ik.envs.select_core.SelectCore`.
+(:mod:`jacobian_ik.envs.select.gates`) can solve. Its arithmetic and step rule are those of
+:class:`jacobian_ik.envs.select.core.SelectCore`.
 """
 
 from __future__ import annotations
@@ -19,22 +19,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..models import BACKENDS, FILE_BACKENDS, RobotSpec
-from ..solvers.step import STEP_SPACES
-from .defaults import (
-    DEFAULT_METHODS,
-    DEFAULT_ROBOT,
-    any_robot,
-    reach_defaults,
-    robot_of,
-    select_defaults,
-)
-from .layout import task_bounds
-from .rewards import COSTS, action_costs, select_reward
-from .sampling import rng_rollback, sample_goal
-from .select_core import SelectCore
-from .trail import TRAIL_LENGTH, TrailRendering
-from .validation import (
+from ...models import BACKENDS, FILE_BACKENDS, RobotSpec
+from ...solvers.step import STEP_SPACES
+from ..common.checks import (
     check_alpha,
     check_choice,
     check_distance,
@@ -48,11 +35,22 @@ from .validation import (
     check_seed,
     check_task_options,
 )
+from ..common.defaults import (
+    DEFAULT_METHODS,
+    DEFAULT_ROBOT,
+    any_robot,
+    reach_defaults,
+    robot_of,
+    select_defaults,
+)
+from ..common.engine import RESET_OPTIONS
+from ..common.layout import task_bounds
+from ..common.rewards import COSTS, action_costs, select_reward
+from ..common.sampling import rng_rollback, sample_goal
+from ..common.trail import TRAIL_LENGTH, TrailRendering
+from .core import SelectCore
 
-__all__ = ["RESET_OPTIONS", "MethodSelectEnv"]
-
-#: The keys ``reset(options=...)`` accepts.
-RESET_OPTIONS = ("q0", "goal")
+__all__ = ["MethodSelectEnv", "make_select"]
 
 
 class MethodSelectEnv(TrailRendering, gym.Env):
@@ -60,7 +58,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
 
     An episode is one IK task drawn as in the reach env (start uniform within the joint limits,
     a reachable goal at the reach env's distances). Each step applies the chosen method's update
-    ``dq = xi J^T B e`` with the step rule of :mod:`jacobian_ik.envs.select_core` and measures
+    ``dq = xi J^T B e`` with the step rule of :mod:`jacobian_ik.envs.select.core` and measures
     the new error.
 
     ## Action space
@@ -78,7 +76,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
 
     ## Reward
 
-    ``progress - cost_weight * cost`` (:mod:`jacobian_ik.envs.rewards`): ``progress =
+    ``progress - cost_weight * cost`` (:mod:`jacobian_ik.envs.common.rewards`): ``progress =
     log(|e_prev| / |e|)`` (distances clamped at ``tolerance / 10``; a potential-based shaping
     term whose sum over a successful episode is nearly fixed, so it guides learning without
     changing which policy is best), ``cost = 1`` per step (``cost="iterations"``) or the step's
@@ -101,7 +99,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
     (v0 by the largest entry of ``fk()``, quaternion included, which inflated them on arms shorter
     than 1 m); ``task="pose"`` is accepted. The per-robot ids are unchanged.
 
-    * v1 (0.3.0): a compiled engine (``engine="auto"``: :mod:`jacobian_ik.envs.select_fast`
+    * v1 (0.3.0): a compiled engine (``engine="auto"``: :mod:`jacobian_ik.envs.select.kernel`
       for the transpose and mLM on the analytic kinematics, the numpy core otherwise) and a
       native vector entry point (:class:`jacobian_ik.envs.MethodSelectVectorEnv`). For both
       engines to agree bit for bit, every product is now summed in index order: observations

@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..models import InvalidInputError, Robot, checks
-from ..models.checks import MAX_ABS, check_bool, check_int, check_positive, check_real
-from ..solvers import ALPHAS, METHODS
+from ...models import InvalidInputError, Robot, checks
+from ...models.checks import MAX_ABS, check_bool, check_int, check_positive, check_real
+from ...solvers import ALPHAS, METHODS
 from .layout import error_bounds
 from .sampling import wrap_task
 
@@ -56,16 +56,18 @@ __all__ = [
     "check_seeds",
     "check_task_options",
     "finite_array",
-    "real_array",
+    "real_copy",
 ]
 
 #: Largest accepted frame width or height [px].
 MAX_PIXELS = 8192
 
 
-def real_array(name: str, value: Any) -> np.ndarray:
+def real_copy(name: str, value: Any) -> np.ndarray:
     """``value`` as a C-contiguous float64 copy if it holds real numbers
-    (:func:`jacobian_ik.models.checks.real_values`)."""
+    (:func:`jacobian_ik.models.checks.real_values`), finite or not: a compiled step finds a
+    non-finite action itself (:func:`finite_array` checks finiteness and the bound, as
+    :func:`jacobian_ik.models.checks.real_array` does)."""
     return np.array(checks.real_values(value, name), dtype=np.float64, order="C")
 
 
@@ -116,7 +118,7 @@ def check_methods(methods: Any) -> tuple[str, ...]:
 
 def check_action(action: Any, shape: tuple[int, ...]) -> np.ndarray:
     """A continuous ``action``: real, finite, exactly ``shape``; float64 clipped to [-1, 1]."""
-    arr = real_array("action", action)
+    arr = real_copy("action", action)
     if arr.shape != shape:
         raise InvalidInputError(f"`action` must have shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import seeding
 
-from ..models import InvalidInputError, Robot
+from ...models import InvalidInputError, Robot
 
 __all__ = [
     "GOAL_MODES",

@@ -37,24 +37,26 @@ from typing import Any
 
 import numpy as np
 
-from ..models import MAX_ABS, Robot
-from ..models.compiled import AVAILABLE, kernel_spec, nb
-from ..solvers.kernel_methods import METHOD_CODES
-from ..solvers.limits import blocking
-from ..solvers.methods import SINGULAR_RTOL, TINY_TRACE
-from ..solvers.rules import LOCK_PUSH_RTOL, TINY
+from ...models import MAX_ABS, Robot
+from ...models.compiled import AVAILABLE, kernel_spec, nb
+from ...solvers.kernel_methods import METHOD_CODES
+from ...solvers.limits import blocking
+from ...solvers.methods import SINGULAR_RTOL, TINY_TRACE
+from ...solvers.rules import LOCK_PUSH_RTOL, TINY
 
-__all__ = ["AVAILABLE", "KERNEL_METHODS", "SelectKernel"]
+__all__ = ["AVAILABLE", "GATED_METHODS", "SelectKernel"]
 
-#: The methods the kernel runs (passed by their code in
-#: :data:`jacobian_ik.solvers.kernel_methods.METHOD_CODES`).
-KERNEL_METHODS = ("transpose", "mlm")
+#: The methods the selector's kernel can offer as actions: the pair the paper gates between,
+#: the transpose and mLM (passed by their code in
+#: :data:`jacobian_ik.solvers.kernel_methods.METHOD_CODES`; not the solver kernel's seven
+#: ``KERNEL_METHODS``).
+GATED_METHODS = ("transpose", "mlm")
 
 if nb is not None:
     from numba import types
 
-    from ..models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows, lazy_njit
-    from ..solvers.kernel_methods import (
+    from ...models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows, lazy_njit
+    from ...solvers.kernel_methods import (
         direction,
         full_scale,
         gram,
@@ -237,9 +239,9 @@ def supported(robot: Robot, methods: tuple[str, ...]) -> list[str]:
         found.append("numba is not installed")
     elif kernel_spec(robot) is None:
         found.append(f"backend {robot.backend!r} (no compiled kinematics)")
-    unknown = [name for name in methods if name not in KERNEL_METHODS]
+    unknown = [name for name in methods if name not in GATED_METHODS]
     if unknown:
-        found.append(f"methods {unknown} (the kernel runs {', '.join(KERNEL_METHODS)})")
+        found.append(f"methods {unknown} (the kernel runs {', '.join(GATED_METHODS)})")
     return found
 
 
@@ -248,7 +250,7 @@ class SelectKernel:
 
     Args:
         robot: Kinematics with compiled ``fkj`` (:func:`supported` is empty).
-        methods: The action set (a subset of :data:`KERNEL_METHODS`).
+        methods: The action set (a subset of :data:`GATED_METHODS`).
         step: Bound ``h`` or None (full step).
         step_space: ``"task"`` or ``"joint"``.
         layout: The selector's :class:`jacobian_ik.envs.SelectLayout`.

@@ -7,8 +7,8 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from ..models import InvalidInputError, Robot
-from .layout import joint_indices
+from ...models import InvalidInputError, Robot
+from ..common.layout import joint_indices
 
 __all__ = ["SelectLayout"]
 
