@@ -159,7 +159,7 @@ def check_distance(value: Any) -> tuple[float, float]:
 def check_reachable(distance: tuple[float, float], robot: Robot, workspace: float) -> None:
     """Refuse a ``goal_distance`` whose low end no goal can reach: beyond the largest task
     distance of ``robot``, twice ``workspace`` on each position row and pi on each angular one
-    (:func:`jacobian_ik.envs.layout.error_bounds`, the bounds of the observed error)."""
+    (:func:`jacobian_ik.envs.common.layout.error_bounds`, the bounds of the observed error)."""
     largest = float(np.linalg.norm(error_bounds(robot, workspace)))
     if distance[0] > largest:
         raise InvalidInputError(
@@ -273,7 +273,7 @@ def check_task_options(
 
     Args:
         robot: The env's robot.
-        task_high: Bound on ``|goal_i|`` ``(m,)`` (:func:`jacobian_ik.envs.layout.task_bounds`).
+        task_high: Bound on ``|goal_i|`` ``(m,)`` (:func:`.layout.task_bounds`).
         options: Reset options already checked by :func:`check_options`.
         rows: The vector env's ``num_envs`` (values ``(n,)``/``(m,)`` or one row per sub-env,
             returned as ``(rows, n)``/``(rows, m)``); None for a single env.

@@ -141,7 +141,7 @@ class ReachEnv(TrailRendering, gym.Env):
 
     * v0: Initial version: joint-step actions, the flat (or goal-conditioned Dict) observation
       above, dense/sparse distance rewards, random reachable goals.
-      Since issue 11 (same behaviour for valid input, so still v0) these are rejected, each
+      Later in v0 (the same behaviour for valid input, so still v0) these are rejected, each
       with an InvalidInputError that leaves the env as it was: unknown reset option keys,
       complex, bool or string actions and options, ``q0``/``goal`` entries beyond
       ``|1e9|`` (:data:`jacobian_ik.models.robot.MAX_ABS`), negative or non-integer seeds,
@@ -149,7 +149,7 @@ class ReachEnv(TrailRendering, gym.Env):
       strings or bools. A ``q0`` within the accepted ``1e-12`` outside a joint limit is now
       clipped onto the limit (it was kept outside it). A reset that raises (also a goal range
       no candidate reaches) no longer reseeds or advances the generator.
-      Since issue 15 (opt-in options, the defaults unchanged, so still v0): ``control="task"``
+      Later in v0 (opt-in options, the defaults unchanged, so still v0): ``control="task"``
       with ``controller`` and ``task_step``, the ``tolerance`` presets ``"ik"``/``"rl"``, and
       ``reward_type="log"``.
       After 0.3.0 (error paths only, so still v0): a ``reset()`` that raises ends the episode

@@ -114,7 +114,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
       ``goal_distance`` (was RuntimeError).
     * v0: Initial version: the paper's methods as a ``Discrete`` action set, the task-space
       bounded step rule, the :class:`SelectLayout` observation and the progress-minus-cost reward.
-      Since issue 11 (same behaviour for valid input, so still v0) these are rejected with an
+      Later in v0 (the same behaviour for valid input, so still v0) these are rejected with an
       InvalidInputError that leaves the env as it was: float actions (they were truncated:
       ``1.7`` applied method 1), bool actions, actions of shape ``(1,)``, unknown reset option
       keys, complex/bool/string ``q0`` and ``goal``, entries beyond ``|1e9|``, bad seeds and

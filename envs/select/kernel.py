@@ -100,9 +100,9 @@ if nb is not None:
 
     @nb.njit(cache=True, inline="always")
     def _task_error(angular, goal, x, e):
-        """e = the env's task error (:func:`jacobian_ik.envs.sampling.task_error`): ``goal - x``
-        with the angular rows wrapped into [-pi, pi), or for a pose (``x`` and ``goal`` of 7
-        entries, ``e`` of 6) the position difference and the rotation vector, with
+        """e = the env's task error (:func:`jacobian_ik.envs.common.sampling.task_error`):
+        ``goal - x`` with the angular rows wrapped into [-pi, pi), or for a pose (``x`` and
+        ``goal`` of 7 entries, ``e`` of 6) the position difference and the rotation vector, with
         :func:`jacobian_ik.models.robot.rotation_error`'s arithmetic; returns ``|e|``."""
         m = e.shape[0]
         if goal.shape[0] != m:  # a pose: position and quaternion
