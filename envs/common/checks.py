@@ -68,6 +68,8 @@ def real_copy(name: str, value: Any) -> np.ndarray:
     (:func:`jacobian_ik.models.checks.real_values`), finite or not: a compiled step finds a
     non-finite action itself (:func:`finite_array` checks finiteness and the bound, as
     :func:`jacobian_ik.models.checks.real_array` does)."""
+    if isinstance(value, np.ndarray) and value.dtype.kind == "f":  # real already: one copy
+        return np.array(value, dtype=np.float64, order="C")
     return np.array(checks.real_values(value, name), dtype=np.float64, order="C")
 
 

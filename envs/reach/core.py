@@ -147,14 +147,22 @@ class ReachCore:
 
     def step(
         self, action: Any, shape: tuple[int, ...], moving: np.ndarray | None = None
-    ) -> tuple[np.ndarray, np.ndarray] | None:
-        """Apply the actions (``shape``: ``(n or m,)`` at ``N = 1``, else ``(N, n or m)``) to the
-        tasks (only where ``moving``; all if None) and update ``q`` and ``x``.
+    ) -> tuple[Any, Any] | None:
+        """Apply the actions to the tasks (only where ``moving``; all if None) and update ``q``
+        and ``x``.
+
+        Args:
+            action: ``(N, n or m)``, or ``(n or m,)`` for the one task of a core at ``N = 1``
+                (``shape`` says which; anything else raises).
+            shape: The shape the actions must have.
+            moving: ``(N,)`` bool, or None for every task.
 
         Returns:
-            The compiled step's observations ``(N, size)`` and distances ``(N,)``, or None on
-            the numpy path (then :meth:`observe`). A bad action raises
-            :class:`jacobian_ik.models.InvalidInputError` naming ``action`` before any task moves.
+            The compiled step's observations ``(N, size)`` float32 and distances ``(N,)``
+            (unbatched, ``(size,)`` and a float, for an unbatched action), or None on the numpy
+            path (then :meth:`observe`). A bad action raises
+            :class:`jacobian_ik.models.InvalidInputError` naming ``action`` before any task
+            moves.
         """
         if self.kernel is None:
             a = check_action(action, shape).reshape(self.n_tasks, -1)
@@ -169,15 +177,15 @@ class ReachCore:
         if a.shape != shape:
             check_action(action, shape)  # raises the numpy path's error
         step, goal = self.rules.step_size, self.goal
-        if moving is None and self.n_tasks == 1:  # one task: the kernel's single-row entry
-            obs, x, dist = self.kernel.single(self.q[0], a.reshape(-1), step, goal[0])
-            bad = dist < 0.0
-            obs, x, dists = obs[None], x[None], np.array([dist])
-        else:
-            on = np.ones(self.n_tasks, dtype=bool) if moving is None else moving
-            obs, x, dists, row = self.kernel.batch(self.q, a, on, step, goal)
-            bad = row >= 0
-        if bad:  # non-finite: the same error (no task moved; x is not assigned)
+        if len(shape) == 1:  # the one task of a core at N = 1: the kernel's serial entry
+            obs, x, dist = self.kernel.single(self.q[0], a, step, goal[0])
+            if dist < 0.0:  # non-finite: the same error (q untouched; x is not assigned)
+                check_action(action, shape)
+            self.x = x[None]
+            return obs, dist
+        on = np.ones(self.n_tasks, dtype=bool) if moving is None else moving
+        obs, x, dists, bad = self.kernel.batch(self.q, a, on, step, goal)
+        if bad >= 0:  # non-finite: the same error (no task moved; x is not assigned)
             check_action(action, shape)
         self.x = x
         return obs, dists

@@ -259,6 +259,7 @@ class ReachEnv(TrailRendering, gym.Env):
         #: Entries of an action: n (joint control) or m (task control).
         self.action_dim = self.robot.n if self.control == "joint" else self.robot.m
         self.action_space = spaces.Box(-1.0, 1.0, (self.action_dim,), dtype=np.float32)
+        self._action_shape = (self.action_dim,)
         if self.goal_conditioned:
             # only goal-conditioned envs expose compute_reward: SB3 treats its presence as GoalEnv
             self.compute_reward = self.goal_reward
@@ -343,12 +344,16 @@ class ReachEnv(TrailRendering, gym.Env):
             raise gym.error.ResetNeeded(
                 "call reset() before step() (and after a reset that raised)"
             )
-        stepped = self.core.step(action, (self.action_dim,))
+        core = self.core
+        stepped = core.step(action, self._action_shape)
         if self.render_mode is not None:
-            self.trail.append(self.q.copy())
-        obs, dist = self.core.observe() if stepped is None else stepped
-        obs = self._single(obs)
-        reward, info = self._reward_info(obs, float(dist[0]))
+            self.trail.append(core.q[0].copy())
+        if stepped is None:
+            obs, dists = core.observe()
+            obs, dist = self._single(obs), float(dists[0])
+        else:
+            obs, dist = stepped
+        reward, info = self._reward_info(obs, dist)
         if self.render_mode == "human":
             self.render()
         return obs, reward, bool(info["is_success"]), False, info
@@ -361,7 +366,7 @@ class ReachEnv(TrailRendering, gym.Env):
 
     def _reward_info(self, obs: Any, dist: float) -> tuple[float, dict[str, Any]]:
         """The reward and info of the current state, with distance ``dist``."""
-        info = {"distance": dist, "is_success": dist <= self.tolerance, "q": self.q.copy()}
+        info = {"distance": dist, "is_success": dist <= self.tolerance, "q": self.core.q[0].copy()}
         if self.goal_conditioned:
             reward = float(self.goal_reward(obs["achieved_goal"], obs["desired_goal"], info))
         else:

@@ -181,7 +181,9 @@ class StepKernel:
     def single(
         self, q: np.ndarray, a: np.ndarray, step: float, goal: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, float]:
-        """One env: updates ``q (n,)`` in place; returns obs float32, x and the distance."""
+        """One task (the core at N = 1, serial: no thread pool for one row): updates ``q (n,)``
+        in place; returns obs float32 ``(size,)``, x and the distance (-1: a non-finite action,
+        q untouched)."""
         return _step_single(self.consts, q, a, step, goal, self.size)
 
     def batch(
