@@ -9,6 +9,7 @@ hold both to the same numbers.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from typing import Any
 
@@ -89,19 +90,20 @@ class ReachCore:
         )
         #: The compiled step, or None for the numpy path.
         self.kernel = kernel if use_kernel(engine, missing, refusal) else None
+        self._start(n_tasks)
+
+    def _start(self, n_tasks: int) -> None:
+        """``n_tasks`` tasks at the home configuration, without goals."""
         self.n_tasks = n_tasks
-        self.q = np.tile(robot.home, (n_tasks, 1))
-        self.x = robot.fk(self.q)
-        self.goal = np.full((n_tasks, robot.goal_dim), np.nan)
+        self.q = np.tile(self.robot.home, (n_tasks, 1))
+        self.x = self.robot.fk(self.q)
+        self.goal = np.full((n_tasks, self.robot.goal_dim), np.nan)
 
     def like(self, n_tasks: int) -> ReachCore:
-        """A core of ``n_tasks`` tasks with this one's robot, layout, rules and kernel."""
-        core = ReachCore.__new__(ReachCore)
-        core.robot, core.layout, core.rules = self.robot, self.layout, self.rules
-        core.engine, core.kernel, core.n_tasks = self.engine, self.kernel, n_tasks
-        core.q = np.tile(self.robot.home, (n_tasks, 1))
-        core.x = self.robot.fk(core.q)
-        core.goal = np.full((n_tasks, self.robot.goal_dim), np.nan)
+        """A core of ``n_tasks`` tasks with this one's robot, layout, rules and kernel (its own
+        state)."""
+        core = copy.copy(self)
+        core._start(n_tasks)
         return core
 
     def fk(self, q: np.ndarray) -> np.ndarray:
