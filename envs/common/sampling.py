@@ -81,7 +81,7 @@ def sample_goal(
     time from ``rng``; the first whose task distance (angular rows wrapped) lies in
     ``[low, high]`` is returned, angles wrapped.
 
-    ``fk`` replaces ``robot.fk`` (the compiled kinematics of the env's fast path).
+    ``fk`` replaces ``robot.fk`` (the compiled kinematics of the env's kernel).
 
     Raises:
         InvalidInputError: no candidate in ``batch * max_batches`` draws (a range that is too
