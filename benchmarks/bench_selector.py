@@ -89,7 +89,7 @@ def ppo_rate(robot: str, steps: int, native: bool) -> float:
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
 
-    from jacobian_ik.train.training import PPO_KWARGS
+    from jacobian_ik.train.algos import PPO_KWARGS
     from jacobian_ik.train.vec_env import make_vec
 
     torch.set_num_threads(1)

@@ -22,7 +22,7 @@ import numpy as np
 
 from jacobian_ik.envs import SELECT_DEFAULTS, MethodSelectEnv
 from jacobian_ik.train.search import beam_search
-from jacobian_ik.train.selector import held_out_tasks
+from jacobian_ik.train.rollout import held_out_tasks
 
 ROBOTS = ("planar3", "planar4", "scara", "puma")
 BEAMS = (3, 4, 16, 64)

@@ -291,7 +291,7 @@ def test_sweep_refuses_an_address_where_no_cluster_answers(tmp_path) -> None:
 
 def test_check_address_accepts_a_listening_port() -> None:
     """check_address passes where a server listens (and for auto / no address)."""
-    from jacobian_ik.train.sweep import check_address
+    from jacobian_ik.train.grid import check_address
 
     with socket.socket() as server:
         server.bind(("127.0.0.1", 0))
@@ -362,7 +362,7 @@ def test_train_reach_prints_the_kept_snapshots_validation(tmp_path) -> None:
 
 def test_train_reach_help_states_the_registry_episode_lengths(capsys) -> None:
     """`train-reach --help` gives every robot's RL episode length as the registry has it."""
-    from jacobian_ik.train.reach_training import episode_steps
+    from jacobian_ik.train.configs import episode_steps
 
     assert main(["train-reach", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())

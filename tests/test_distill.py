@@ -14,7 +14,8 @@ from jacobian_ik.models import InvalidInputError
 from jacobian_ik.solvers.complexity import iteration_ops
 from jacobian_ik.train import distill as D
 from jacobian_ik.train.cli import main
-from jacobian_ik.train.selector import evaluate_selector, held_out_tasks, rollout, shipped_model
+from jacobian_ik.train.rollout import held_out_tasks, rollout
+from jacobian_ik.train.selector import evaluate_selector, shipped_model
 
 pytest.importorskip("sklearn")
 
@@ -84,7 +85,7 @@ def test_feature_costs_follow_the_layout() -> None:
 def test_distill_keeps_the_budget_and_its_row() -> None:
     """A distilled gate of the shipped planar3 agent costs at most 10 % of a transpose
     iteration, acts in the action space on every visited state, and gets its row."""
-    from jacobian_ik.train.selector import load_model
+    from jacobian_ik.train.rollout import load_model
 
     robot = "planar3"
     env = MethodSelectEnv(robot=robot)

@@ -7,7 +7,8 @@ import pytest
 
 from jacobian_ik.envs import SELECT_DEFAULTS, GatePolicy, MethodSelectEnv
 from jacobian_ik.train.search import beam_search
-from jacobian_ik.train.selector import _oracle, held_out_tasks, rollout
+from jacobian_ik.train.rollout import held_out_tasks, rollout
+from jacobian_ik.train.selector import _oracle
 
 
 @pytest.mark.parametrize("robot", ["planar3", "scara"])

@@ -18,15 +18,10 @@ from jacobian_ik.models import InvalidInputError
 from jacobian_ik.solvers.complexity import iteration_ops
 from jacobian_ik.solvers.paper.paper_data import TABLE1
 from jacobian_ik.train.cli import main
-from jacobian_ik.train.selector import (
-    BASELINES,
-    evaluate_selector,
-    held_out_tasks,
-    load_model,
-    rollout,
-    shipped_model,
-)
-from jacobian_ik.train.training import TrainConfig, train
+from jacobian_ik.train.rollout import held_out_tasks, load_model, rollout
+from jacobian_ik.train.selector import BASELINES, evaluate_selector, shipped_model
+from jacobian_ik.train.configs import TrainConfig
+from jacobian_ik.train.training import train
 
 
 def test_checkers_pass(robot_name: str):
@@ -390,7 +385,7 @@ def test_paired_success_difference_and_its_interval():
 
 def test_a_single_task_has_no_interval():
     """With one task there is nothing to resample: no interval (None), not an error."""
-    from jacobian_ik.train.selector import _interval
+    from jacobian_ik.train.rollout import bootstrap_interval as _interval
 
     assert _interval(np.array([[1.0], [0.0]])) is None
     assert _interval(np.array([[1.0, 0.0, 1.0]])) is not None

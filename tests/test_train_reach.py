@@ -11,7 +11,7 @@ import pytest
 import jacobian_ik.envs
 from jacobian_ik.envs import DEFAULTS, ENV_IDS
 from jacobian_ik.train.cli import main
-from jacobian_ik.train.reach_training import reach_env_kwargs
+from jacobian_ik.train.configs import reach_env_kwargs
 
 gym.register_envs(jacobian_ik.envs)
 
@@ -169,7 +169,7 @@ def test_her_defaults_to_on_for_joint_control_with_an_off_policy_algorithm(
 ):
     """``her=None`` resolves by control and algorithm; an explicit choice wins; the env of the
     run is goal-conditioned exactly when it uses HER."""
-    from jacobian_ik.train.reach_training import ReachTrainConfig, uses_her
+    from jacobian_ik.train.configs import ReachTrainConfig, uses_her
 
     config = ReachTrainConfig(robot="scara", control=control, algo=algo, her=her)
     assert uses_her(config) is expected
@@ -179,7 +179,8 @@ def test_her_defaults_to_on_for_joint_control_with_an_off_policy_algorithm(
 def test_a_her_that_is_not_a_bool_is_refused_before_any_work(tmp_path):
     """``her="no"`` (truthy as a string) raises, naming ``her``, and writes nothing."""
     from jacobian_ik.models import InvalidInputError
-    from jacobian_ik.train.reach_training import ReachTrainConfig, train_reach
+    from jacobian_ik.train.configs import ReachTrainConfig
+    from jacobian_ik.train.reach_training import train_reach
 
     with pytest.raises(InvalidInputError, match="her must be"):
         train_reach(ReachTrainConfig(robot="puma", her="no"), tmp_path / "run")  # type: ignore[arg-type]
@@ -210,7 +211,7 @@ def test_the_grid_retrains_a_run_whose_algorithm_settings_changed(tmp_path):
     from dataclasses import asdict
 
     from jacobian_ik.train.reach_grid import _finished, _resolved_kwargs
-    from jacobian_ik.train.reach_training import ReachTrainConfig
+    from jacobian_ik.train.configs import ReachTrainConfig
 
     config = ReachTrainConfig(robot="planar4", control="joint", timesteps=100)
     run = tmp_path / "run"

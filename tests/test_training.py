@@ -8,8 +8,9 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from jacobian_ik.envs import MethodSelectEnv
-from jacobian_ik.train.selector import load_model
-from jacobian_ik.train.training import TrainConfig, train
+from jacobian_ik.train.rollout import load_model
+from jacobian_ik.train.configs import TrainConfig
+from jacobian_ik.train.training import train
 
 
 def _train(tmp_path, name: str, seed: int):
@@ -73,8 +74,7 @@ def test_learning_rate_per_robot_and_the_command_repeats_the_run() -> None:
     rate)."""
     from jacobian_ik.envs import SELECT_DEFAULTS
     from jacobian_ik.train.cli import build_parser
-    from jacobian_ik.train.commands.train import command_line, config_from_args
-    from jacobian_ik.train.training import PPO_KWARGS, algo_kwargs
+    from jacobian_ik.train.algos import PPO_KWARGS, algo_kwargs
 
     own = SELECT_DEFAULTS["puma"].learning_rate
     assert own is not None and own != PPO_KWARGS["learning_rate"]
@@ -88,8 +88,8 @@ def test_learning_rate_per_robot_and_the_command_repeats_the_run() -> None:
         TrainConfig(robot="puma", seed=3, algo_kwargs={"learning_rate": 2.5e-4}),
         TrainConfig(robot="planar3", algo="dqn", eval_episodes=50),
     ):
-        line = command_line(config, "runs/x")
-        again = config_from_args(build_parser().parse_args(line.split()[1:]))
+        line = config.command_line("runs/x")
+        again = TrainConfig.from_args(build_parser().parse_args(line.split()[1:]))
         assert algo_kwargs(again) == algo_kwargs(config), line
         assert (again.robot, again.seed, again.timesteps, again.eval_episodes) == (
             config.robot,
@@ -105,7 +105,7 @@ def test_copy_portable_drops_the_log_path_and_keeps_the_weights(tmp_path) -> Non
     import shutil
     import zipfile
 
-    from jacobian_ik.train.training import copy_portable
+    from jacobian_ik.train.runs import copy_portable
 
     _train(tmp_path, "run", seed=1)
     src, dst = tmp_path / "run" / "model.zip", tmp_path / "shipped.zip"

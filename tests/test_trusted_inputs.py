@@ -26,7 +26,8 @@ from jacobian_ik.models import InvalidInputError
 from jacobian_ik.train import distill as D
 from jacobian_ik.train import reach_training as R
 from jacobian_ik.train.cli import main
-from jacobian_ik.train.selector import REBUILT_ENTRIES, load_model, pickled_entries, shipped_model
+from jacobian_ik.train.rollout import REBUILT_ENTRIES, load_model, pickled_entries
+from jacobian_ik.train.selector import shipped_model
 
 MODELS = Path(__file__).resolve().parents[1] / "train" / "models"
 
@@ -77,7 +78,7 @@ CASES = [
 def test_a_pickled_entry_of_a_model_zip_is_not_unpickled(tmp_path: Path, run: str, key: str):
     """A model.zip whose pickled entry runs code when unpickled (it does: SB3's own load
     creates the marker) loads without running it, and acts as the untouched model."""
-    from jacobian_ik.train.training import algo_class
+    from jacobian_ik.train.algos import algo_class
 
     model = _copy_run(MODELS / run, tmp_path / run)
     marker = tmp_path / "ran"
@@ -112,7 +113,7 @@ def test_an_unknown_pickled_entry_is_refused(tmp_path: Path):
 def test_every_pickled_entry_of_the_shipped_models_is_rebuilt():
     """Each shipped model.zip's pickled entries are all among those rebuilt (so loading one
     unpickles nothing), and each rebuilt space equals the one SB3 would unpickle."""
-    from jacobian_ik.train.training import algo_class
+    from jacobian_ik.train.algos import algo_class
 
     runs = sorted(p.parent for p in MODELS.glob("*/model.zip"))
     assert len(runs) == 8
@@ -489,7 +490,8 @@ def _planar3_tree() -> dict[str, Any]:
 def test_training_into_a_directory_removes_its_stale_gate(tmp_path: Path):
     """A distilled.json left in --out by an earlier run is gone after a new training run
     there (it described the model the run replaced)."""
-    from jacobian_ik.train.training import TrainConfig, train
+    from jacobian_ik.train.configs import TrainConfig
+from jacobian_ik.train.training import train
 
     out = tmp_path / "run"
     _copy_run(MODELS / "planar3", out)

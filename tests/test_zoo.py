@@ -12,7 +12,8 @@ import pytest
 import yaml
 
 from jacobian_ik.envs import DEFAULTS, ENV_IDS
-from jacobian_ik.train.reach_training import N_ENVS, OFF_POLICY_KWARGS, episode_steps
+from jacobian_ik.train.configs import episode_steps
+from jacobian_ik.train.reach_training import N_ENVS, OFF_POLICY_KWARGS
 
 ZOO = Path(__file__).resolve().parents[1] / "train" / "zoo"
 

@@ -1,9 +1,5 @@
-"""Training of the method selector and the command line."""
+"""Training of the method selector and the reach agents, and the command line.
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    #: The installed distribution's version (``jacobian-ik --version`` prints it).
-    __version__ = version("jacobian-ik")
-except PackageNotFoundError:  # imported from a source tree that was never installed
-    __version__ = "0+unknown"
+The package's version is :func:`jacobian_ik.train.runs.package_version` (the installed
+distribution's metadata; ``jacobian-ik --version`` prints it).
+"""

@@ -2,8 +2,10 @@
 
 It lives in ``train/`` because that folder sits at the top of the dependency chain
 (models -> solvers -> envs -> train). Each subcommand is a module of
-:mod:`jacobian_ik.train.commands`, imported only when it runs, so ``jacobian-ik models`` works
-without the ``train`` extra. Robot choices come from the registry :data:`jacobian_ik.models.ROBOTS`.
+:mod:`jacobian_ik.train.commands`, imported only when it runs, so ``jacobian-ik robots`` works
+without the ``train`` extra. The training options come from their configs
+(:mod:`jacobian_ik.train.configs`), the seeds from :mod:`jacobian_ik.train.splits`. Robot
+choices come from the registry :data:`jacobian_ik.models.ROBOTS`.
 """
 
 from __future__ import annotations
@@ -18,15 +20,11 @@ from collections.abc import Callable, Sequence
 from typing import NoReturn
 
 from ..models import BACKENDS, DEFAULT_ROBOT, ROBOTS
-from . import __version__
 from .arguments import (
-    MAX_EVAL_EPISODES,
-    MAX_N_ENVS,
     MAX_TASK_DIM,
     bounded_int,
     existing_file,
     finite_float,
-    method_names,
     model_file,
     model_path,
     nonnegative_int,
@@ -34,10 +32,12 @@ from .arguments import (
     positive_float,
     positive_int,
     seed,
-    tolerance_arg,
     writable_dir,
     writable_file,
 )
+from .configs import SWEEP_SHARED, ReachTrainConfig, TrainConfig
+from .runs import package_version
+from .splits import DISTILL, SELECTOR_TEST, VALIDATION, Split
 
 __all__ = ["DEFAULT_ROBOT", "REPRODUCE_OUT", "build_parser", "main"]
 
@@ -152,14 +152,9 @@ def _add_robot_q(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _rl_episode_steps() -> str:
-    """The RL episode length of every robot that has one (``ReachDefaults.rl_episode_steps``)."""
-    steps = {
-        name: spec.reach.rl_episode_steps
-        for name, spec in ROBOTS.items()
-        if spec.reach is not None and spec.reach.rl_episode_steps is not None
-    }
-    return ", ".join(f"{name} {value}" for name, value in steps.items())
+def _from(split: Split) -> str:
+    """``seed 500 000 on``: where a split's tasks start, for a help text."""
+    return f"seed {split.start:,} on".replace(",", " ")
 
 
 def _add_robot_option(p: argparse.ArgumentParser) -> None:
@@ -171,8 +166,10 @@ def _add_seed(p: argparse.ArgumentParser, default: int, what: str) -> None:
 
 
 def _add_kinematics(sub) -> None:
-    p = _add_parser(sub, "models", help="list the robots")
-    p.set_defaults(func=_lazy("models", "run_models"))
+    p = _add_parser(sub, "robots", help="list the robots")
+    p.set_defaults(func=_lazy("robots", "run_robots"))
+    p = _add_parser(sub, "models", help="the same as robots (its former name, kept as an alias)")
+    p.set_defaults(func=_lazy("robots", "run_robots"))
     p = _add_parser(
         sub, "methods", help="list the Jacobian methods (solve()'s names, Table 1 cost)"
     )
@@ -185,10 +182,10 @@ def _add_kinematics(sub) -> None:
     p.set_defaults(func=_lazy("methods"))
     p = _add_parser(sub, "fk", help="forward kinematics at a configuration")
     _add_robot_q(p)
-    p.set_defaults(func=_lazy("models", "run_fk"))
+    p.set_defaults(func=_lazy("robots", "run_fk"))
     p = _add_parser(sub, "jacobian", help="Jacobian and manipulability at a configuration")
     _add_robot_q(p)
-    p.set_defaults(func=_lazy("models", "run_jacobian"))
+    p.set_defaults(func=_lazy("robots", "run_jacobian"))
 
 
 def _add_reproduce(sub) -> None:
@@ -283,55 +280,13 @@ def _add_train(sub) -> None:
     p = _add_parser(
         sub, "train", help="train a method selector (SB3) on jacobian_ik/MethodSelect-*"
     )
-    _add_robot_option(p)
-    p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"), help="SB3 algorithm")
-    p.add_argument("--timesteps", type=positive_int, default=300_000, help="training steps (>= 1)")
-    _add_seed(p, 0, "seed of the agent and the training tasks")
+    TrainConfig.add_arguments(p)
     p.add_argument(
         "--out",
         type=writable_dir,
         default="runs/selector",
         metavar="DIR",
         help=f"model, config, logs (default runs/selector){_DIR}",
-    )
-    p.add_argument(
-        "--n-envs",
-        type=bounded_int(1, MAX_N_ENVS),
-        default=8,
-        help=f"parallel envs, 1 .. {MAX_N_ENVS}",
-    )
-    _add_learning_rate(p)
-    p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
-    p.add_argument(
-        "--eval-episodes",
-        type=bounded_int(1, MAX_EVAL_EPISODES),
-        default=1000,
-        help=f"validation tasks, 1 .. {MAX_EVAL_EPISODES} (seed + 10 000 on; the snapshot "
-        "solving most is kept)",
-    )
-    p.add_argument(
-        "--cost",
-        default="iterations",
-        choices=("iterations", "flops"),
-        help="the reward's cost per decision",
-    )
-    p.add_argument(
-        "--methods",
-        type=method_names,
-        default=None,
-        help="action set: distinct method names, e.g. transpose,mlm (default)",
-    )
-    p.add_argument(
-        "--step",
-        type=positive_float,
-        default=None,
-        help="task-space step bound h (default: the robot's SelectDefaults.step)",
-    )
-    p.add_argument(
-        "--vec-env",
-        default="native",
-        choices=("native", "dummy"),
-        help="native: the compiled vector env (default); dummy: SB3's DummyVecEnv, same episodes",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_lazy("train"))
@@ -343,60 +298,12 @@ def _add_train_reach(sub) -> None:
         "train-reach",
         help="train an RL agent (SB3/sb3-contrib) on jacobian_ik/Reach-*",
     )
-    _add_robot_option(p)
-    p.add_argument(
-        "--algo", default="sac", choices=("sac", "td3", "tqc", "ppo"), help="SB3 / sb3-contrib"
-    )
-    p.add_argument(
-        "--her",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="goal-conditioned observation with HER's replay buffer (default: on for --control "
-        "joint with sac, td3 or tqc; off otherwise)",
-    )
-    p.add_argument("--control", default="task", choices=("task", "joint"), help="action space")
-    p.add_argument(
-        "--controller",
-        default="levenberg",
-        help="the Jacobian method of task control (a name of jacobian_ik.solvers.METHODS)",
-    )
-    p.add_argument(
-        "--tolerance",
-        type=tolerance_arg,
-        default="rl",
-        help="success threshold: rl (about one action's reach), ik (IK precision) or a number",
-    )
-    p.add_argument(
-        "--reward",
-        default=None,
-        choices=("dense", "sparse", "log"),
-        help="reward type (default: log with --control joint; else dense, sparse with --her)",
-    )
-    p.add_argument(
-        "--episode-steps",
-        type=positive_int,
-        default=None,
-        help=f"episode length (default: the robot's RL preset: {_rl_episode_steps()})",
-    )
-    p.add_argument("--timesteps", type=positive_int, default=50_000, help="training steps")
-    _add_seed(p, 0, "seed of the agent and the training goals")
+    ReachTrainConfig.add_arguments(p)
     p.add_argument(
         "--out", type=writable_dir, default="runs/reach", metavar="DIR", help=f"model, config{_DIR}"
     )
-    p.add_argument("--eval-freq", type=positive_int, default=5_000, help="validate every N steps")
-    p.add_argument("--eval-episodes", type=positive_int, default=50, help="validation episodes")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_lazy("train_reach"))
-
-
-def _add_learning_rate(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--learning-rate",
-        type=positive_float,
-        default=None,
-        help="the optimiser's step (default: the algorithm's; PPO 1e-4 unless the robot's "
-        "SelectDefaults has its own)",
-    )
 
 
 def _add_robot_and_models(p: argparse.ArgumentParser) -> None:
@@ -419,7 +326,7 @@ def _add_evaluate_selector(sub) -> None:
     )
     _add_robot_and_models(p)
     p.add_argument("--episodes", type=positive_int, default=500, help="held-out tasks (>= 1)")
-    _add_seed(p, 1_000_000, "first held-out task seed")
+    _add_seed(p, SELECTOR_TEST.start, "first held-out task seed")
     p.add_argument(
         "--beam",
         type=nonnegative_int,
@@ -438,13 +345,13 @@ def _add_distill(sub) -> None:
     )
     _add_robot_and_models(p)
     p.add_argument(
-        "--tasks", type=positive_int, default=1000, help="tasks to distil on (seed 200 000 on)"
+        "--tasks", type=positive_int, default=1000, help=f"tasks to distil on ({_from(DISTILL)})"
     )
     p.add_argument(
         "--validation-episodes",
         type=positive_int,
         default=500,
-        help="validation tasks that choose the tree (seed 500 000 on)",
+        help=f"validation tasks that choose the tree ({_from(VALIDATION)})",
     )
     p.add_argument("--rounds", type=positive_int, default=3, help="DAgger rounds per tree")
     p.set_defaults(func=_lazy("distill"))
@@ -480,29 +387,37 @@ def _add_sweep(sub) -> None:
     p.add_argument(
         "--cpus-per-trial", type=positive_float, default=1.0, help="CPUs per trial (default 1)"
     )
-    p.add_argument("--algo", default="ppo", choices=("ppo", "dqn"), help="SB3 algorithm")
-    p.add_argument(
-        "--n-envs",
-        type=bounded_int(1, MAX_N_ENVS),
-        default=8,
-        help=f"parallel envs per trial, 1 .. {MAX_N_ENVS}",
-    )
-    _add_learning_rate(p)
-    p.add_argument("--eval-freq", type=positive_int, default=25_000, help="validate every N steps")
-    p.add_argument(
-        "--eval-episodes",
-        type=bounded_int(1, MAX_EVAL_EPISODES),
-        default=1000,
-        help=f"each trial's own validation tasks, 1 .. {MAX_EVAL_EPISODES} (seed + 10 000 on; "
-        "keeps the best snapshot)",
-    )
+    TrainConfig.add_arguments(p, only=SWEEP_SHARED)  # the trials' shared settings
     p.add_argument(
         "--validation-episodes",
         type=positive_int,
         default=200,
-        help="common validation tasks each trial's model is scored on (seed 500 000 on)",
+        help=f"common validation tasks each trial's model is scored on ({_from(VALIDATION)})",
     )
     p.set_defaults(func=_lazy("sweep"))
+
+
+def _add_ship(sub) -> None:
+    p = _add_parser(
+        sub,
+        "ship",
+        help="copy a sweep's chosen agents (the best seed on validation tasks) into a directory",
+    )
+    p.add_argument(
+        "sweep",
+        metavar="SWEEP",
+        help="a selector sweep's --out (its sweep.json) or a reach grid's (its grid.json)",
+    )
+    p.add_argument(
+        "--out",
+        type=writable_dir,
+        default=None,
+        metavar="DIR",
+        help=f"where the agents go: DIR/<robot>/ (selectors), DIR/reach-<robot>/ (reach agents); "
+        f"train/agents updates the shipped ones{_DIR}",
+    )
+    p.add_argument("--dry-run", action="store_true", help="print the choice, write nothing")
+    p.set_defaults(func=_lazy("ship"))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -512,11 +427,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="Jacobian-based IK methods of Duleba & Opalka: models, solvers, envs.",
         epilog=_EPILOG,
     )
-    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     parser.add_argument("--debug", action="store_true", help=_DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     adders = (_add_kinematics, _add_reproduce, _add_evaluate, _add_train, _add_evaluate_selector)
-    for add in (*adders, _add_train_reach, _add_distill, _add_sweep):
+    for add in (*adders, _add_train_reach, _add_distill, _add_sweep, _add_ship):
         add(sub)
     return parser
 

@@ -36,6 +36,7 @@ import numpy as np
 from ..envs import MethodSelectEnv, SelectLayout
 from ..models import InvalidInputError
 from ..models.atomic import atomic_write_text
+from .splits import DISTILL, VALIDATION
 
 __all__ = [
     "DISTILL_SEED",
@@ -380,7 +381,7 @@ def collect(
     env: MethodSelectEnv, policy: Any, tasks: tuple[np.ndarray, np.ndarray], max_steps: int
 ) -> np.ndarray:
     """The observations ``policy`` meets on ``tasks`` (before each of its steps), ``(N, size)``."""
-    from .selector import rollout
+    from .rollout import rollout
 
     seen: list[np.ndarray] = []
     rollout(env, policy, tasks, max_steps, seen=seen)
@@ -470,7 +471,7 @@ def _scored(
     env: MethodSelectEnv, gate: DistilledGate, tasks: Any, max_steps: int, record: dict[str, Any]
 ) -> tuple[tuple[float, float, int], DistilledGate, dict[str, Any]]:
     """(ranking key, gate, record with its validation outcome)."""
-    from .selector import rollout
+    from .rollout import rollout
 
     out = rollout(env, gate, tasks, max_steps, "all")
     success, its = float(out["success"].mean()), float(out["iterations"].mean())
@@ -497,7 +498,7 @@ def _refine(
     and the task outcome disagree (a flat split that the agent's labels leave undetermined),
     the outcome decides. The result is a tree of the same shape or, simplified, a smaller one
     (never a costlier one)."""
-    from .selector import rollout
+    from .rollout import rollout
 
     def score(g: DistilledGate) -> float:
         return float(rollout(env, g, tasks, max_steps, "all")["iterations"].mean())
@@ -529,9 +530,8 @@ def _simplified(
                    action=action, ops=ops)  # fmt: skip
 
 
-#: First seed of the tasks a gate is distilled on (far from the validation seed, 500 000, and
-#: the held-out seeds of ``evaluate-selector``, from 1 000 000).
-DISTILL_SEED = 200_000
+#: First seed of the tasks a gate is distilled on (:data:`jacobian_ik.train.splits.DISTILL`).
+DISTILL_SEED = DISTILL.start
 
 
 def decision_budget(env: MethodSelectEnv) -> int:
@@ -556,13 +556,12 @@ def distill_model(
 
     torch.set_num_threads(1)
     from ..envs import SELECT_DEFAULTS
-    from .selector import held_out_tasks
-    from .sweep import VALIDATION_SEED
+    from .rollout import held_out_tasks
 
     env = MethodSelectEnv(**dict(env_kwargs or {}, robot=robot))
     limit = int(SELECT_DEFAULTS[robot].max_episode_steps)
     train_tasks = held_out_tasks(env, tasks, DISTILL_SEED)
-    val_tasks = held_out_tasks(env, validation, VALIDATION_SEED)
+    val_tasks = held_out_tasks(env, validation, VALIDATION.start)
     return distill(env, agent, train_tasks, val_tasks, limit, decision_budget(env), rounds=rounds)
 
 
@@ -575,7 +574,7 @@ MAX_WEIGHTS_BYTES = 256 << 20
 
 def model_fingerprint(path: str | Path) -> str:
     """The sha256 of a saved SB3 model's weights (the ``policy.pth`` member of its zip, which
-    shipping with :func:`jacobian_ik.train.training.copy_portable` keeps byte for byte): what
+    shipping with :func:`jacobian_ik.train.runs.copy_portable` keeps byte for byte): what
     ties a ``distilled.json`` to the model it was distilled from. Read without unpickling."""
     import hashlib
     import zipfile

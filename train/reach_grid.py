@@ -1,5 +1,7 @@
-"""The reach baselines' grid (issue 15): ``train-reach`` runs as Ray Tune trials, their curves and
-their held-out results (``benchmarks/reach_grid.py`` runs it; the README and ``docs/`` show it).
+"""The reach baselines' grid: ``train-reach`` runs as trials of the grid runner
+(:mod:`jacobian_ik.train.grid`), their curves and their held-out results
+(``benchmarks/reach_report.py`` runs it and draws the report; the README and ``docs/`` show it;
+``jacobian-ik ship`` copies the chosen agents).
 
 Per robot the grid holds
 
@@ -18,8 +20,9 @@ Per robot the grid holds
   seed 0).
 
 Every run is validated during training on its own validation goals (SB3's ``EvalCallback``,
-``seed + 10_000``; the best checkpoint is kept); after training it is tested once on
-:data:`TEST_EPISODES` held-out goals from :data:`TEST_SEED` (never used for any choice). The
+:data:`jacobian_ik.train.splits.OWN_VALIDATION`; the best checkpoint is kept); after training it
+is tested once on :data:`TEST_EPISODES` held-out goals from :data:`TEST_SEED`
+(:data:`jacobian_ik.train.splits.REACH_TEST`, never used for any choice). The
 shipped agent of a robot is the ``task-rl`` seed with the best validation success (then the
 earliest seed), chosen without looking at the test goals.
 
@@ -37,7 +40,11 @@ from typing import Any
 import numpy as np
 
 from ..models.atomic import atomic_path, atomic_write_json
-from .reach_training import ReachTrainConfig, reach_env_kwargs, resolved_kwargs
+from .configs import ReachTrainConfig, reach_env_kwargs
+from .grid import run_trials
+from .reach_training import resolved_kwargs
+from .runs import RunDir
+from .splits import REACH_TEST
 
 __all__ = [
     "GRID",
@@ -45,13 +52,15 @@ __all__ = [
     "TEST_SEED",
     "GridRecord",
     "grid_runs",
+    "held_out_test",
     "run_reach_grid",
     "shipped_choice",
+    "train_trial",
     "validation_curve",
 ]
 
 #: First seed of the held-out test goals (goal ``i`` from ``TEST_SEED + i``).
-TEST_SEED = 2_000_000
+TEST_SEED = REACH_TEST.start
 #: Held-out test goals per run.
 TEST_EPISODES = 200
 
@@ -141,10 +150,9 @@ _SAME = ("timesteps", "seed", "algo", "eval_episodes")
 
 def _finished(run: Path, config: ReachTrainConfig) -> bool:
     """Whether the run finished with these settings and was tested."""
-    path = run / "config.json"
-    if not (path.is_file() and (run / "model.zip").is_file() and (run / "test.json").is_file()):
+    saved = RunDir(run).finished("test.json")
+    if saved is None:
         return False
-    saved = json.loads(path.read_text())
     same = all(saved.get(key) == getattr(config, key) for key in _SAME)
     # the env as trained and as it would be now: control, controller, tolerance, and the
     # reward, HER and episode length as resolved
@@ -158,20 +166,17 @@ def _resolved_kwargs(config: ReachTrainConfig) -> Any:
     return json.loads(json.dumps(resolved_kwargs(config), default=str))
 
 
-def _trainable(params: dict[str, Any]) -> None:
-    """One Ray Tune trial: train, test on the held-out goals, report."""
-    from ray import tune
-
-    from .commands.train_reach import command_line
+def train_trial(trial: dict[str, Any]) -> dict[str, Any]:
+    """One trial (a job of :func:`jacobian_ik.train.grid.run_trials`): train, test on the
+    held-out goals; its metrics."""
     from .reach_training import train_reach
 
-    trial = params["trial"]
     config = ReachTrainConfig(**trial["config"])
     out = Path(trial["out"])
-    config.command = command_line(config, str(out))
+    config.command = config.command_line(str(out))
     train_reach(config, out, progress_bar=False)
     test = held_out_test(out)
-    tune.report({"seconds": config.seconds, "test_success": test["success"]})
+    return {"seconds": config.seconds, "test_success": test["success"]}
 
 
 def _record(
@@ -220,18 +225,10 @@ def run_reach_grid(
 
 
 def _fit(todo: list[dict[str, Any]], out: Path, cpus_per_trial: float) -> dict[str, str]:
-    """Run the trials on Ray Tune (:func:`jacobian_ik.train.sweep.fit_grid`); the errors by
-    run directory."""
-    from .sweep import fit_grid
-
-    results = fit_grid(_trainable, todo, out / "ray", "reach-grid", cpus_per_trial)
-    errors = {}
-    for index in range(len(results)):
-        result = results[index]
-        if result.error:
-            run = (result.config or {})["trial"]["out"]
-            errors[run] = f"{type(result.error).__name__}: {result.error}"
-    return errors
+    """Run the trials (:func:`jacobian_ik.train.grid.run_trials`); the errors by run
+    directory."""
+    results = run_trials(train_trial, todo, out / "ray", "reach-grid", cpus_per_trial)
+    return {run: result.error for run, result in results.items() if result.error}
 
 
 def shipped_choice(records: list[GridRecord], robot: str) -> GridRecord:

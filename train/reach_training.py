@@ -24,30 +24,26 @@ from __future__ import annotations
 
 import copy
 import json
-import shutil
-import time
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..envs import DEFAULTS, ENV_IDS
+from ..envs import ENV_IDS
 from ..models import InvalidInputError
-from ..models.atomic import atomic_copy, atomic_path, atomic_write_text
+from ..models.atomic import atomic_copy, atomic_write_text
 from ..models.checks import check_int
-from .training import _tensorboard_dir, _versions, algo_class
+from .algos import algo_class
+from .configs import REACH_ALGOS, ReachTrainConfig, episode_steps, reach_env_kwargs, uses_her
+from .runs import AGENTS_DIR, RunDir, learn, single_threaded, tensorboard_dir, versions
+from .splits import OWN_VALIDATION
 
 __all__ = [
     "JOINT_OFF_POLICY_KWARGS",
     "NORMALIZER_FILE",
     "N_ENVS",
-    "REACH_ALGOS",
     "ReachAgent",
-    "ReachTrainConfig",
     "convert_normalizer",
-    "default_reward",
-    "episode_steps",
     "load_normalizer",
     "load_pickled_normalizer",
     "load_reach_agent",
@@ -55,17 +51,12 @@ __all__ = [
     "normalizer_json",
     "normalizer_path",
     "reach_env",
-    "reach_env_kwargs",
     "read_reach_config",
     "resolved_kwargs",
     "save_normalizer",
     "shipped_reach_agent",
     "train_reach",
-    "uses_her",
 ]
-
-#: The algorithms of ``train-reach`` (TQC from sb3-contrib).
-REACH_ALGOS = ("sac", "td3", "tqc", "ppo")
 
 #: Off-policy settings (SAC, TD3, TQC), chosen on validation goals of training seed 0 (README,
 #: "Reach baselines"): rl-zoo3's FetchReach settings (learning rate 1e-3, batch 256, a 64 x 64
@@ -97,112 +88,6 @@ N_ENVS = {"sac": 4, "td3": 4, "tqc": 4, "ppo": 8}
 PPO_KWARGS: dict[str, Any] = {"n_steps": 256, "batch_size": 256, "policy_kwargs": {}}
 
 
-@dataclass
-class ReachTrainConfig:
-    """A ``train-reach`` run (written to ``config.json``).
-
-    Attributes:
-        robot: A reach robot of :data:`jacobian_ik.envs.ENV_IDS`.
-        algo: One of :data:`REACH_ALGOS`.
-        her: Goal-conditioned observations with HER (off-policy algorithms only); None:
-            :func:`uses_her` (on for joint control with an off-policy algorithm, else off).
-        control: ``"task"`` (default) or ``"joint"``.
-        controller: The Jacobian method of task control.
-        tolerance: ``"rl"`` (default), ``"ik"`` or a number.
-        max_episode_steps: Episode length (TimeLimit); None: the robot's
-            ``rl_episode_steps`` (:func:`episode_steps`).
-        reward_type: ``"dense"``, ``"sparse"`` or ``"log"``; None: :func:`default_reward` (log
-            for joint control, else sparse with HER and dense without).
-        timesteps: Environment steps of training.
-        seed: Seed of the agent and of the training goals (validation: ``seed + 10_000``).
-        eval_freq: Validate every this many steps.
-        eval_episodes: Validation episodes.
-        normalize: Normalise observations (and the dense reward) with SB3's ``VecNormalize``,
-            as rl-zoo3 does for the Fetch and Panda reach tasks; its statistics are saved as
-            ``vecnormalize.json`` beside ``model.zip`` (``final_vecnormalize.json`` beside
-            ``final_model.zip``) and :func:`load_reach_agent` applies them.
-        n_envs: Training envs (None: :data:`N_ENVS` of the algorithm).
-    """
-
-    robot: str
-    algo: str = "sac"
-    her: bool | None = None
-    control: str = "task"
-    controller: str = "levenberg"
-    tolerance: str | float = "rl"
-    max_episode_steps: int | None = None
-    reward_type: str | None = None
-    timesteps: int = 50_000
-    seed: int = 0
-    eval_freq: int = 5_000
-    eval_episodes: int = 50
-    normalize: bool = True
-    n_envs: int | None = None
-    algo_kwargs: dict[str, Any] = field(default_factory=dict)
-    command: str = ""
-    seconds: float = 0.0
-    versions: dict[str, str] = field(default_factory=dict)
-
-
-def episode_steps(robot: str, value: int | None) -> int:
-    """``value``, or the robot's RL episode length (``DEFAULTS[robot].rl_episode_steps``;
-    50 where it has none)."""
-    if value is not None:
-        return int(value)
-    preset = DEFAULTS[robot].rl_episode_steps if robot in DEFAULTS else None
-    return 50 if preset is None else int(preset)
-
-
-def uses_her(config: ReachTrainConfig | dict[str, Any]) -> bool:
-    """Whether a run (a config or its ``config.json``) trains with HER: its ``her`` where set,
-    else on for joint control with an off-policy algorithm (sac, td3, tqc) and off otherwise.
-
-    Chosen on validation goals (planar4, joint control, RL tolerance, SAC, log reward,
-    256 x 256 x 256): HER's relabelled goals learn the joint policy faster, a mean validation
-    success over the first 50 k steps of 40 % against 25 % (seed 0) and 40 % against 23 %
-    (seed 1); by 100 k steps the two are close (87.5 % each on 200 further goals).
-    Task control learns its straight line without it (>= 95 % in 50 k steps), so keeps the
-    flat observation.
-    """
-    c = vars(config) if isinstance(config, ReachTrainConfig) else config  # (no copy)
-    if c.get("her") is not None:
-        return bool(c["her"])
-    return c.get("control") == "joint" and c.get("algo", "sac") != "ppo"
-
-
-def default_reward(control: str, her: bool) -> str:
-    """The reward of a run that names none: ``"log"`` for joint control, else ``"sparse"``
-    with HER and ``"dense"`` without.
-
-    Chosen on validation goals of training seed 0 (planar4, joint control, RL tolerance, 100 k
-    steps, SAC): with the same 256 x 256 x 256 network the log reward (every halving of the
-    distance worth the same) reached 96 % at best and 92 % at the end, the dense one 88 % and
-    86 %; the joint policy's
-    failures were episodes hovering at one to two tolerances from the goal, which the dense
-    reward hardly distinguishes from success. Joint control keeps the log reward with HER
-    (:func:`uses_her`; the sparse one gave 28 % with task control's small network). Task control
-    keeps the dense reward its settings were chosen with.
-    """
-    if control == "joint":
-        return "log"
-    return "sparse" if her else "dense"
-
-
-def reach_env_kwargs(config: ReachTrainConfig | dict[str, Any]) -> dict[str, Any]:
-    """The ``gym.make`` options of the run's env (from a config or its ``config.json``)."""
-    c = asdict(config) if isinstance(config, ReachTrainConfig) else dict(config)
-    her = uses_her(c)
-    reward = c.get("reward_type") or default_reward(c["control"], her)
-    return {
-        "control": c["control"],
-        "controller": c["controller"],
-        "tolerance": c["tolerance"],
-        "reward_type": reward,
-        "goal_conditioned": her,
-        "max_episode_steps": episode_steps(c["robot"], c.get("max_episode_steps")),
-    }
-
-
 def _check(config: ReachTrainConfig) -> None:
     """Raise InvalidInputError for a bad robot, algo, HER with PPO or a bad number."""
     if config.robot not in ENV_IDS:
@@ -218,7 +103,7 @@ def _check(config: ReachTrainConfig) -> None:
         check_int(name, getattr(config, name), 1)
     if config.max_episode_steps is not None:
         check_int("max_episode_steps", config.max_episode_steps, 1)
-    check_int("seed", config.seed, 0, 2**32 - 1 - 10_000 - 64)
+    check_int("seed", config.seed, 0, 2**32 - 1 - OWN_VALIDATION.start - 64)
     if config.n_envs is not None:
         check_int("n_envs", config.n_envs, 1, 64)
 
@@ -251,7 +136,8 @@ def resolved_kwargs(config: ReachTrainConfig) -> dict[str, Any]:
 
 
 def _envs(config: ReachTrainConfig, gamma: float) -> tuple[Any, Any]:
-    """The training envs (:data:`N_ENVS`) and the validation env (seeded ``seed + 10_000``),
+    """The training envs (:data:`N_ENVS`) and the validation env (seeded ``seed + 10_000``,
+    :data:`~jacobian_ik.train.splits.OWN_VALIDATION`),
     both behind ``VecNormalize`` when ``config.normalize`` (validation: frozen statistics,
     synchronised from training by ``EvalCallback``, raw rewards)."""
     from stable_baselines3.common.env_util import make_vec_env
@@ -260,7 +146,9 @@ def _envs(config: ReachTrainConfig, gamma: float) -> tuple[Any, Any]:
     env_id, kwargs = ENV_IDS[config.robot], reach_env_kwargs(config)
     n_envs = config.n_envs or N_ENVS[config.algo]
     env = make_vec_env(env_id, n_envs=n_envs, seed=config.seed, env_kwargs=kwargs)
-    eval_env = make_vec_env(env_id, n_envs=1, seed=config.seed + 10_000, env_kwargs=kwargs)
+    eval_env = make_vec_env(
+        env_id, n_envs=1, seed=OWN_VALIDATION.first(config.seed), env_kwargs=kwargs
+    )
     if config.normalize:  # HER's rewards stay as they are (relabelled rewards are raw)
         env = VecNormalize(env, norm_reward=not uses_her(config), gamma=gamma)
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
@@ -470,13 +358,14 @@ def _save_normalizer_callback(path: Path) -> Any:
 
 
 def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = True) -> Path:
-    """Train an agent on a reach env; returns the path of ``model.zip`` in ``out``.
+    """Train an agent on a reach env; returns the path of ``model.zip`` in ``out`` (a
+    :class:`jacobian_ik.train.runs.RunDir`).
 
-    Validation goals come from seeds ``seed + 10_000`` on; ``jacobian-ik evaluate`` draws its
+    Validation goals come from seeds ``seed + 10_000`` on
+    (:data:`~jacobian_ik.train.splits.OWN_VALIDATION`); ``jacobian-ik evaluate`` draws its
     held-out goals from its own ``--seed`` (default 0 there, so pass a seed you did not train or
     validate on).
     """
-    import torch
     from stable_baselines3.common.callbacks import EvalCallback
 
     _check(config)
@@ -484,9 +373,8 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
     config.her = uses_her(config)  # recorded as trained, as the reward below
     # recorded as trained (config.json then names the reward even if the defaults change)
     config.reward_type = reach_env_kwargs(config)["reward_type"]
-    torch.set_num_threads(1)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    single_threaded()
+    run = RunDir(out).prepare()
     cls, algo_kwargs = _algo(config)
     env, eval_env = _envs(config, float(algo_kwargs.get("gamma", 0.99)))
     config.algo_kwargs = _recorded(algo_kwargs)
@@ -497,53 +385,48 @@ def train_reach(config: ReachTrainConfig, out: str | Path, progress_bar: bool = 
         seed=config.seed,
         device="cpu",
         verbose=0,
-        tensorboard_log=_tensorboard_dir(out),
+        tensorboard_log=tensorboard_dir(run.path),
         **algo_kwargs,
     )
-    on_best = _save_normalizer_callback(out / NORMALIZER_FILE) if config.normalize else None
+    on_best = _save_normalizer_callback(run.path / NORMALIZER_FILE) if config.normalize else None
     callback = EvalCallback(
         eval_env,
         n_eval_episodes=config.eval_episodes,
         eval_freq=max(config.eval_freq // env.num_envs, 1),
-        best_model_save_path=str(out),
-        log_path=str(out),
+        best_model_save_path=str(run.path),
+        log_path=str(run.path),
         deterministic=True,
         verbose=0,
         callback_on_new_best=on_best,
     )
-    start = time.perf_counter()
-    model.learn(config.timesteps, callback=callback, progress_bar=progress_bar)
-    config.seconds = round(time.perf_counter() - start, 1)
-    config.versions = _versions()
-    _save(model, out, config.normalize)
-    atomic_write_text(out / "config.json", json.dumps(asdict(config), indent=2, default=str) + "\n")
+    config.seconds = learn(model, config.timesteps, callback, progress_bar)
+    config.versions = versions()
+    _save(model, run, config.normalize)
+    run.write_config(config)
     env.close()
     eval_env.close()
-    return out / "model.zip"
+    return run.model_path
 
 
-def _save(model: Any, out: Path, normalize: bool) -> None:
+def _save(model: Any, run: RunDir, normalize: bool) -> None:
     """``final_model.zip`` (and its normalizer); the best model becomes ``model.zip`` (the final
-    one when no validation ran)."""
-    with atomic_path(out / "final_model.zip") as tmp:
-        model.save(str(tmp))
+    one, with its normalizer, when no validation ran)."""
+    final_stats = normalizer_path(run.final_path)
     if normalize:
-        save_normalizer(model.get_vec_normalize_env(), normalizer_path(out / "final_model.zip"))
-    best = out / "best_model.zip"
-    if best.is_file():
-        shutil.move(str(best), str(out / "model.zip"))
-        return
-    atomic_copy(out / "final_model.zip", out / "model.zip")
-    if normalize:
-        atomic_copy(normalizer_path(out / "final_model.zip"), out / NORMALIZER_FILE)
+        save_normalizer(model.get_vec_normalize_env(), final_stats)
+
+    def normalizer_beside(final: Path, kept: Path) -> None:
+        atomic_copy(final_stats, normalizer_path(kept))
+
+    run.save_models(model, normalizer_beside if normalize else None)
 
 
 def shipped_reach_agent(robot: str) -> Path:
-    """Path of the reach agent shipped for ``robot`` (``train/models/reach-<robot>/model.zip``)."""
+    """Path of the reach agent shipped for ``robot`` (``train/agents/reach-<robot>/model.zip``)."""
     from importlib import resources
 
     root = resources.files("jacobian_ik.train")
-    path = Path(str(root.joinpath("models").joinpath(f"reach-{robot}").joinpath("model.zip")))
+    path = Path(str(root.joinpath(AGENTS_DIR).joinpath(f"reach-{robot}").joinpath("model.zip")))
     if not path.is_file():
         raise InvalidInputError(
             f"no shipped reach agent for {robot!r} yet (looked at {path}); train one with "
@@ -587,7 +470,7 @@ _CONFIG_FIELDS: dict[str, tuple[type, ...]] = {
 def read_reach_config(path: Path) -> dict[str, Any]:
     """The ``train-reach`` config.json beside ``path``, checked: robot, algo and the env
     options' types (InvalidInputError naming the field)."""
-    from .selector import is_reach_config, read_config
+    from .rollout import is_reach_config, read_config
 
     config = read_config(path)
     where = path.with_name("config.json")
@@ -643,7 +526,7 @@ def load_reach_agent(
         InvalidInputError: a missing or malformed config.json or normaliser, a model that is
             not a reach agent or does not match its config's env.
     """
-    from .selector import load_model
+    from .rollout import load_model
 
     path = Path(path)
     config = read_reach_config(path)

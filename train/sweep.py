@@ -1,33 +1,26 @@
 """Training sweeps over robots and seeds on Ray Tune (``jacobian-ik sweep``).
 
-Every (robot, seed) training run of :func:`jacobian_ik.train.training.train` is one Ray Tune
-trial. Without an address Ray starts on this machine with its cores; with ``address`` it joins an
-existing cluster (``ray start --head`` on one machine, ``ray start --address=...`` on the others),
-so the same command runs on many machines. Ray is the engine: this module only builds the grid,
-skips what is finished and writes the records.
+Every (robot, seed) training run of :func:`jacobian_ik.train.training.train` is one trial of the
+grid runner (:func:`jacobian_ik.train.grid.run_trials`; Ray starts here, or joins a cluster at
+``address``). This module only builds the grid, skips what is finished and writes the records.
 
 Layout of ``out``: ``<robot>/seed<k>/`` exactly as ``jacobian-ik train --out`` writes it
-(``model.zip``, ``config.json``, ``evaluations.npz``, ...), ``sweep.json`` (one record per
-trial) and ``ray/`` (Tune's own experiment state and logs). A trial whose ``config.json`` and
-``model.zip`` exist with the requested budget is finished: rerunning the same command skips it
-(and so resumes an interrupted sweep). A failed trial is recorded with its error, never dropped.
+(a :class:`jacobian_ik.train.runs.RunDir`: ``model.zip``, ``config.json``, ``evaluations.npz``,
+...), ``sweep.json`` (one record per trial) and ``ray/`` (Tune's own experiment state and logs).
+A trial whose ``config.json`` and ``model.zip`` exist with the requested budget is finished:
+rerunning the same command skips it (and so resumes an interrupted sweep). A failed trial is
+recorded with its error, never dropped.
 
-Each trial also evaluates its model on the same validation tasks (:data:`VALIDATION_SEED`,
-``validation_episodes`` of them; the test tasks of ``evaluate-selector`` start at 1 000 000,
-training's validation env at ``seed + 10 000``): ``validation_success`` and
-``validation_mean_iterations`` compare the seeds on equal terms, which is how the shipped seed
-is chosen (the most successful, then the fewest iterations), never on test tasks.
-
-A local Ray (no ``address``) runs its trials at normal priority (``RAY_worker_niceness=0``
-unless set): Ray's default, nice 15, starves them behind any other CPU-bound process.
+Each trial also evaluates its model on the same validation tasks
+(:data:`jacobian_ik.train.splits.VALIDATION`, ``validation_episodes`` of them; the test tasks of
+``evaluate-selector`` and training's own validation tasks are other splits):
+``validation_success`` and ``validation_mean_iterations`` compare the seeds on equal terms, which
+is how ``jacobian-ik ship`` chooses the shipped seed (the most successful, then the fewest
+iterations), never on test tasks.
 """
 
 from __future__ import annotations
 
-import json
-import os
-import socket
-import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -36,20 +29,23 @@ import numpy as np
 
 from ..models import InvalidInputError
 from ..models.atomic import atomic_write_json
-from .training import TrainConfig
+from .configs import TrainConfig
+from .grid import TrialResult, run_trials
+from .runs import RunDir
+from .splits import VALIDATION
 
 __all__ = [
     "VALIDATION_SEED",
     "SweepRecord",
     "best_validation_score",
-    "check_address",
-    "fit_grid",
     "run_sweep",
+    "train_trial",
     "trial_dir",
 ]
 
-#: First seed of the validation tasks every trial is evaluated on.
-VALIDATION_SEED = 500_000
+#: First seed of the validation tasks every trial is evaluated on
+#: (:data:`jacobian_ik.train.splits.VALIDATION`).
+VALIDATION_SEED = VALIDATION.start
 
 
 @dataclass
@@ -75,7 +71,7 @@ def trial_dir(out: Path, robot: str, seed: int) -> Path:
 
 def best_validation_score(run: Path) -> float | None:
     """The kept snapshot's success on the run's own validation tasks (``evaluations.npz`` of
-    :class:`~jacobian_ik.train.validation.SelectionCallback`); for a run made before it, the best
+    :class:`~jacobian_ik.train.checkpoints.SelectionCallback`); for a run made before it, the best
     mean validation return of SB3's ``EvalCallback``."""
     path = run / "evaluations.npz"
     if not path.is_file():
@@ -90,16 +86,14 @@ def best_validation_score(run: Path) -> float | None:
 
 def _finished(run: Path, timesteps: int) -> dict[str, Any] | None:
     """The run's config if it finished with this budget, else None."""
-    config_path = run / "config.json"
-    if not (config_path.is_file() and (run / "model.zip").is_file()):
-        return None
-    config = json.loads(config_path.read_text())
-    return config if config.get("timesteps") == timesteps else None
+    config = RunDir(run).finished()
+    return config if config is not None and config.get("timesteps") == timesteps else None
 
 
 def validate(run: Path, episodes: int) -> dict[str, float]:
     """The run's ``model.zip`` on the common validation tasks: success and mean iterations."""
-    from .selector import evaluate_selector, load_model
+    from .rollout import load_model
+    from .selector import evaluate_selector
 
     model, config = load_model(run / "model.zip")
     env_kwargs = config.get("env_kwargs", {})
@@ -111,21 +105,18 @@ def validate(run: Path, episodes: int) -> dict[str, float]:
     }
 
 
-def _trainable(params: dict[str, Any]) -> None:
-    """One Ray Tune trial: train, validate and report (runs in a Ray worker process)."""
-    from ray import tune
-
-    from .commands.train import command_line
+def train_trial(trial: dict[str, Any]) -> dict[str, Any]:
+    """One trial (a job of :func:`jacobian_ik.train.grid.run_trials`): train, validate on the
+    common validation tasks; its metrics."""
     from .training import train
 
-    trial = params["trial"]
     config = TrainConfig(**trial["config"])
     out = Path(trial["out"])
-    config.command = command_line(config, out)
+    config.command = config.command_line(out)
     train(config, out, progress_bar=False)
     score = best_validation_score(out)
     metrics = {"best_score": np.nan if score is None else score, "seconds": config.seconds}
-    tune.report({**metrics, **validate(out, int(trial["validation_episodes"]))})
+    return {**metrics, **validate(out, int(trial["validation_episodes"]))}
 
 
 def run_sweep(
@@ -188,89 +179,34 @@ def run_sweep(
     return ordered
 
 
-def check_address(address: str | None, timeout: float = 3.0) -> None:
-    """Check, before Ray starts, that a cluster answers at ``address`` (``host:port`` of its GCS,
-    as ``ray start --head`` prints it; ``ray://host:port`` for Ray Client): a TCP connection
-    within ``timeout`` seconds. ``None`` (start Ray here) and ``"auto"`` (Ray looks up the
-    cluster of this machine and says at once when there is none) are not tried.
-
-    Raises:
-        InvalidInputError: naming the address, if it is malformed or nothing answers there
-            (``ray.init`` would otherwise retry for minutes).
-    """
-    if address is None or address == "auto":
-        return
-    host, sep, port = address.removeprefix("ray://").rpartition(":")
-    host = host.strip("[]")
-    if not (sep and host and port.isdigit() and 0 < int(port) < 65536):
-        raise InvalidInputError(
-            f"`address` must be auto or host:port (e.g. 127.0.0.1:6379), got {address!r}"
-        )
-    try:
-        socket.create_connection((host, int(port)), timeout=timeout).close()
-    except OSError as exc:
-        raise InvalidInputError(
-            f"no Ray cluster answers at {address!r} ({exc.strerror or exc}); start one with "
-            "`ray start --head`, or leave the address out to start Ray on this machine"
-        ) from None
-
-
-def fit_grid(
-    trainable: Any,
-    todo: list[dict[str, Any]],
-    storage: Path,
-    name: str,
-    cpus_per_trial: float = 1.0,
-    address: str | None = None,
-) -> Any:
-    """Run ``trainable`` once per entry of ``todo`` (its ``params["trial"]``) as Ray Tune trials
-    (a grid search; no retries) and return Tune's ``ResultGrid``. Without ``address`` Ray starts
-    here at normal priority (see the module docstring); its records go to ``storage/<name>-<time>``.
-    """
-    import ray
-    from ray import tune
-
-    if not ray.is_initialized():
-        check_address(address)
-        if address is None:
-            os.environ.setdefault("RAY_worker_niceness", "0")
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
-    tuner = tune.Tuner(
-        tune.with_resources(trainable, {"cpu": cpus_per_trial}),
-        param_space={"trial": tune.grid_search(todo)},
-        run_config=tune.RunConfig(
-            name=f"{name}-{time.strftime('%Y%m%d-%H%M%S')}",
-            storage_path=str(storage),
-            failure_config=tune.FailureConfig(max_failures=0),
-            verbose=0,
-        ),
-    )
-    return tuner.fit()
-
-
 def _fit(
     todo: list[dict[str, Any]], out: Path, address: str | None, cpus_per_trial: float
 ) -> dict[tuple[str, int], SweepRecord]:
-    """Run the trials on Ray Tune; one record per trial, failures included."""
-    results = fit_grid(_trainable, todo, out / "ray", "sweep", cpus_per_trial, address)
+    """Run the trials (:func:`jacobian_ik.train.grid.run_trials`); one record per trial,
+    failures included."""
+    results = run_trials(train_trial, todo, out / "ray", "sweep", cpus_per_trial, address)
     records = {}
-    for index in range(len(results)):
-        result = results[index]
-        params = (result.config or {})["trial"]
-        config = params["config"]
+    for trial in todo:
+        config = trial["config"]
         key = (config["robot"], int(config["seed"]))
-        metrics = result.metrics or {}
-        score = metrics.get("best_score")
-        records[key] = SweepRecord(
-            robot=key[0],
-            seed=key[1],
-            timesteps=int(config["timesteps"]),
-            seconds=float(metrics.get("seconds", 0.0)),
-            best_score=None if score is None or not np.isfinite(score) else float(score),
-            status="error" if result.error else "done",
-            error="" if not result.error else f"{type(result.error).__name__}: {result.error}",
-            path=params["out"],
-            validation_success=metrics.get("validation_success"),
-            validation_mean_iterations=metrics.get("validation_mean_iterations"),
-        )
+        result = results.get(trial["out"], TrialResult(error="RuntimeError: no result"))
+        records[key] = _record(config, trial["out"], result)
     return records
+
+
+def _record(config: dict[str, Any], out: str, result: TrialResult) -> SweepRecord:
+    """The record of a trial that ran."""
+    metrics = result.metrics
+    score = metrics.get("best_score")
+    return SweepRecord(
+        robot=config["robot"],
+        seed=int(config["seed"]),
+        timesteps=int(config["timesteps"]),
+        seconds=float(metrics.get("seconds", 0.0)),
+        best_score=None if score is None or not np.isfinite(score) else float(score),
+        status="error" if result.error else "done",
+        error=result.error,
+        path=out,
+        validation_success=metrics.get("validation_success"),
+        validation_mean_iterations=metrics.get("validation_mean_iterations"),
+    )

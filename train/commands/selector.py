@@ -11,7 +11,8 @@ from ...envs import SELECT_DEFAULTS
 from ...models import InvalidInputError, JacobianIKError
 from ...models.atomic import atomic_write_json
 from ..arguments import before_work
-from ..selector import COMPARED, SelectorRow, evaluate_selector, load_model, shipped_model
+from ..rollout import load_model
+from ..selector import COMPARED, SelectorRow, evaluate_selector, shipped_model
 from ..tables import format_table, save_figure
 
 __all__ = ["distilled_gates", "model_paths", "run", "selected_models", "selector_table"]

@@ -8,12 +8,13 @@ from typing import Any
 
 from ...models import ROBOTS, InvalidInputError
 from ..arguments import before_work, prepare_dir, require
+from ..configs import SWEEP_SHARED, TrainConfig
+from ..grid import check_address
 from ..selector import shipped_model
-from ..sweep import SweepRecord, check_address, run_sweep
+from ..sweep import SweepRecord, run_sweep
 from ..tables import format_table
-from ..training import TrainConfig
 
-__all__ = ["run", "shipped_budget"]
+__all__ = ["run", "shipped_budget", "sweep_table"]
 
 
 def shipped_budget(robot: str) -> int | None:
@@ -58,15 +59,7 @@ def run(args: argparse.Namespace) -> int:
     robots: list[str] = list(dict.fromkeys(args.robot or ROBOTS))
     require("ray", "sweep", "sweep")
     with before_work():
-        template = TrainConfig(
-            robot=robots[0],
-            algo=args.algo,
-            n_envs=int(args.n_envs),
-            eval_freq=int(args.eval_freq),
-            eval_episodes=int(args.eval_episodes),
-        )
-        if args.learning_rate is not None:
-            template.algo_kwargs["learning_rate"] = float(args.learning_rate)
+        template = TrainConfig.from_args(args, only=SWEEP_SHARED, robot=robots[0])
         try:
             check_address(args.address)
         except InvalidInputError as exc:

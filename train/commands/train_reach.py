@@ -6,31 +6,10 @@ import argparse
 from pathlib import Path
 
 from ..arguments import before_work, prepare_dir
-from ..reach_training import ReachTrainConfig, episode_steps, train_reach, uses_her
+from ..configs import ReachTrainConfig, reach_env_kwargs
+from ..reach_training import train_reach
 
-__all__ = ["command_line", "run"]
-
-
-def command_line(config: ReachTrainConfig, out: str) -> str:
-    """The ``jacobian-ik train-reach`` command that repeats ``config``, every setting spelled
-    out."""
-    parts = [
-        "jacobian-ik train-reach",
-        f"--robot {config.robot}",
-        f"--algo {config.algo}",
-        "--her" if uses_her(config) else "--no-her",
-        f"--control {config.control}",
-        f"--controller {config.controller}",
-        f"--tolerance {config.tolerance}",
-        *([f"--reward {config.reward_type}"] if config.reward_type else []),
-        f"--episode-steps {episode_steps(config.robot, config.max_episode_steps)}",
-        f"--timesteps {config.timesteps}",
-        f"--seed {config.seed}",
-        f"--eval-freq {config.eval_freq}",
-        f"--eval-episodes {config.eval_episodes}",
-        f"--out {out}",
-    ]
-    return " ".join(parts)
+__all__ = ["kept_line", "run"]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -38,13 +17,12 @@ def run(args: argparse.Namespace) -> int:
     import gymnasium as gym
 
     from ...envs import ENV_IDS
-    from ..reach_training import reach_env_kwargs
 
     with before_work():
-        config = _config(args)
+        config = ReachTrainConfig.from_args(args)
         gym.make(ENV_IDS[config.robot], **reach_env_kwargs(config)).close()  # the options
         prepare_dir("--out", args.out)
-    config.command = command_line(config, args.out)
+    config.command = config.command_line(args.out)
     path = train_reach(config, args.out, progress_bar=not args.no_progress)
     print(
         f"trained {config.algo} on {config.robot} ({config.control} control, tolerance "
@@ -64,22 +42,4 @@ def kept_line(out: Path) -> str:
     return (
         f"kept the snapshot with the best mean validation return: validation success "
         f"{100 * kept:.1f} % (evaluated {len(steps)} times)"
-    )
-
-
-def _config(args: argparse.Namespace) -> ReachTrainConfig:
-    """The training run of these arguments."""
-    return ReachTrainConfig(
-        robot=args.robot,
-        algo=args.algo,
-        her=args.her,
-        control=args.control,
-        controller=args.controller,
-        tolerance=args.tolerance,
-        max_episode_steps=episode_steps(args.robot, args.episode_steps),
-        reward_type=args.reward,
-        timesteps=int(args.timesteps),
-        seed=int(args.seed),
-        eval_freq=int(args.eval_freq),
-        eval_episodes=int(args.eval_episodes),
     )

@@ -25,7 +25,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from ..envs import SELECT_DEFAULTS, MethodSelectEnv
 from ..models.atomic import atomic_path
-from .selector import held_out_tasks, rollout
+from .rollout import held_out_tasks, rollout
 
 __all__ = ["RULE", "SelectionCallback"]
 

@@ -1,4 +1,5 @@
-"""``jacobian-ik models``, ``fk`` and ``jacobian``: the robots and their kinematics."""
+"""``jacobian-ik robots`` (alias ``models``), ``fk`` and ``jacobian``: the robots and their
+kinematics."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import numpy as np
 from ...models import ROBOTS, InvalidInputError, Robot, load
 from ..tables import format_table
 
-__all__ = ["run_fk", "run_jacobian", "run_models"]
+__all__ = ["run_fk", "run_jacobian", "run_robots"]
 
 
 def _limits_text(robot: Robot) -> str:
@@ -25,8 +26,8 @@ def _limits_text(robot: Robot) -> str:
     return "; ".join(parts)
 
 
-def run_models(args: argparse.Namespace) -> int:
-    """The ``models`` subcommand: one row per registered robot. Returns 0."""
+def run_robots(args: argparse.Namespace) -> int:
+    """The ``robots`` subcommand (alias ``models``): one row per registered robot. Returns 0."""
     rows = []
     for name, spec in ROBOTS.items():
         robot = load(name)

@@ -1,0 +1,92 @@
+"""The seed protocol: which task seeds train, which validate and which test, in one table.
+
+Every seeded task of the package is ``env.reset(seed=first + i)`` for ``i`` in ``0 .. count - 1``,
+and every ``first`` comes from :data:`SPLITS`. A range is either absolute (its seeds are
+``start .. stop - 1``) or relative to a run's training seed (``relative=True``: its first seed is
+``training seed + start``). ``tests/test_splits.py`` checks that the ranges, filled with the task
+counts the commands use by default, never share a seed, so no choice is made on a test task and
+no test task was seen in training.
+
+========================  ===================  ==============================================
+split                     seeds                used by
+========================  ===================  ==============================================
+``training``              0 .. 9 999           the agent's seed and its training envs (``--seed``)
+``own_validation``        seed + 10 000 on     a run's validation during training (kept snapshot)
+``distill``               200 000 on           the tasks a distilled gate is fitted on
+``validation``            500 000 on           the common validation tasks (sweep's seed choice,
+                                               the distilled tree's choice)
+``selector_test``         1 000 000 on         ``evaluate-selector``'s held-out tasks
+``reach_test``            2 000 000 on         the reach grid's held-out goals
+``ceiling_test``          4 000 000 on         ``benchmarks/selector_ceiling.py``'s tasks
+========================  ===================  ==============================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = [
+    "CEILING_TEST",
+    "DISTILL",
+    "OWN_VALIDATION",
+    "REACH_TEST",
+    "SELECTOR_TEST",
+    "SPLITS",
+    "TRAINING",
+    "VALIDATION",
+    "Split",
+]
+
+
+@dataclass(frozen=True)
+class Split:
+    """A named range of task seeds.
+
+    Attributes:
+        name: The split's name (a key of :data:`SPLITS`).
+        start: Its first seed; with ``relative``, the offset from a run's training seed.
+        stop: One past the last seed it may use (absolute; for a relative split, the bound of
+            ``training seed + start + count`` over the training seeds of :data:`TRAINING`).
+        relative: Whether the seeds count from a run's training seed.
+        purpose: What the tasks are for.
+    """
+
+    name: str
+    start: int
+    stop: int
+    relative: bool = False
+    purpose: str = ""
+
+    def first(self, training_seed: int = 0) -> int:
+        """The first seed of the split (of a run trained with ``training_seed`` if relative)."""
+        return self.start + training_seed if self.relative else self.start
+
+    def seeds(self, count: int, training_seed: int = 0) -> range:
+        """The ``count`` seeds the split's tasks use (of a run of ``training_seed``)."""
+        first = self.first(training_seed)
+        return range(first, first + count)
+
+
+TRAINING = Split("training", 0, 10_000, purpose="agent seeds and their training envs")
+OWN_VALIDATION = Split(
+    "own_validation", 10_000, 200_000, relative=True, purpose="validation during training"
+)
+DISTILL = Split("distill", 200_000, 500_000, purpose="tasks a distilled gate is fitted on")
+VALIDATION = Split("validation", 500_000, 1_000_000, purpose="common validation tasks")
+SELECTOR_TEST = Split("selector_test", 1_000_000, 2_000_000, purpose="evaluate-selector's tasks")
+REACH_TEST = Split("reach_test", 2_000_000, 4_000_000, purpose="the reach grid's test goals")
+CEILING_TEST = Split("ceiling_test", 4_000_000, 5_000_000, purpose="the ceiling benchmark's tasks")
+
+#: Every split, by name.
+SPLITS: dict[str, Split] = {
+    s.name: s
+    for s in (
+        TRAINING,
+        OWN_VALIDATION,
+        DISTILL,
+        VALIDATION,
+        SELECTOR_TEST,
+        REACH_TEST,
+        CEILING_TEST,
+    )
+}
