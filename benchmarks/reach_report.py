@@ -1,42 +1,31 @@
-"""The reach baselines of issue 15: the grid of ``train-reach`` runs on Ray Tune, its curves, its
-table, and the shipped agents.
+"""The reach baselines: the grid of ``train-reach`` runs on Ray Tune, its curves and its table.
 
-    python benchmarks/reach_grid.py --out runs/reach-grid            # train what is missing
-    python benchmarks/reach_grid.py --out runs/reach-grid --report   # figure, table, JSON only
-    python benchmarks/reach_grid.py --out runs/reach-grid --ship     # copy the chosen agents
+    python benchmarks/reach_report.py --out runs/reach-grid            # train what is missing
+    python benchmarks/reach_report.py --out runs/reach-grid --report   # figure, table, JSON only
+    jacobian-ik ship runs/reach-grid --out train/agents                # ship the chosen agents
 
 The grid is :data:`jacobian_ik.train.reach_grid.GRID` per robot (see that module). The report
 writes ``docs/reach_curves.png`` (validation success vs environment steps, per robot; task-rl's
 three seeds as their median with a min-max band) and ``docs/reach_grid.json``, and prints the
-README's tables: the held-out success of every run (200 goals from seed 2 000 000, never used for
-a choice), task-rl as the median seed with a 95 % bootstrap interval over seeds and goals.
-``--ship`` copies, per robot, the task-rl seed with the best *validation* success into
-``train/models/reach-<robot>/`` (model.zip, vecnormalize.json, config.json).
+README's tables: the held-out success of every run (200 goals from
+:data:`jacobian_ik.train.splits.REACH_TEST`, never used for a choice), task-rl as the median seed
+with a 95 % bootstrap interval over seeds and goals. ``jacobian-ik ship`` copies, per robot, the
+task-rl seed with the best *validation* success (``--out train/agents`` updates the shipped
+ones).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-from jacobian_ik.models.atomic import atomic_copy, atomic_path, atomic_write_text
-from jacobian_ik.train.commands.train_reach import command_line
-from jacobian_ik.train.reach_grid import (
-    GRID,
-    TEST_EPISODES,
-    TEST_SEED,
-    GridRecord,
-    run_reach_grid,
-    shipped_choice,
-)
-from jacobian_ik.train.reach_training import ReachTrainConfig
-from jacobian_ik.train.selector import _interval as seed_task_interval
-from jacobian_ik.train.training import copy_portable
+from jacobian_ik.models.atomic import atomic_path, atomic_write_text
+from jacobian_ik.train.reach_grid import GRID, GridRecord, run_reach_grid
+from jacobian_ik.train.rollout import bootstrap_interval
 
 ROBOTS = ["planar3", "planar4", "scara", "puma"]
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,7 +57,7 @@ def table(records: list[GridRecord]) -> str:
         ci = ""
         if len(goals) == len(seeds) and seeds:
             # the selector's 95 % bootstrap: seeds and goals resampled independently
-            low, high = seed_task_interval(np.array(goals, dtype=float))
+            low, high = bootstrap_interval(np.array(goals, dtype=float))
             ci = f" [{100 * low:.1f}, {100 * high:.1f}]"
         each = ", ".join(f"{100 * s:.1f}" for s in success)
         cells = [f"**{100 * float(np.median(success)):.1f} %** ({each}){ci}"]
@@ -116,48 +105,14 @@ def figure(records: list[GridRecord], path: Path) -> None:
         fig.savefig(tmp, dpi=110)
 
 
-def ship(records: list[GridRecord]) -> None:
-    """Copy each robot's chosen task-rl run into ``train/models/reach-<robot>/``: the model and
-    its normalisation as trained; its ``config.json`` with the command rewritten from the
-    settings (every setting spelled out as today's ``train-reach`` spells it) and a
-    ``shipped`` entry saying how the run was chosen."""
-    fields = {f.name for f in dataclasses.fields(ReachTrainConfig)}
-    seeds = ", ".join(
-        str(seed) for name, (seed, _, _) in GRID.items() if name.startswith("task-rl")
-    )
-    for robot in ROBOTS:
-        chosen = shipped_choice(records, robot)
-        dest = ROOT / "train" / "models" / f"reach-{robot}"
-        dest.mkdir(parents=True, exist_ok=True)
-        copy_portable(Path(chosen.path) / "model.zip", dest / "model.zip")
-        atomic_copy(Path(chosen.path) / "vecnormalize.json", dest / "vecnormalize.json")
-        config = json.loads((Path(chosen.path) / "config.json").read_text())
-        settings = ReachTrainConfig(**{k: v for k, v in config.items() if k in fields})
-        # the output directory as the docs write it, not this machine's path
-        config["command"] = command_line(settings, f"DIR/{robot}/{Path(chosen.path).name}")
-        config["shipped"] = {
-            "grid": "python benchmarks/reach_grid.py --out DIR (jacobian_ik.train.reach_grid.GRID)",
-            "chosen_from": f"task-rl seeds {seeds} (task control, RL tolerance, "
-            f"{settings.timesteps // 1000} k steps)",
-            "chosen_by": "the best validation success of the kept checkpoint "
-            f"({settings.eval_episodes} goals from seed + 10 000), then the lowest seed; test "
-            "goals not used",
-            "validation_success": chosen.validation_success,
-            f"test_success_{TEST_EPISODES}_goals_from_seed_{TEST_SEED}": chosen.test_success,
-        }
-        atomic_write_text(dest / "config.json", json.dumps(config, indent=2) + "\n")
-        print(f"{robot}: shipped {chosen.run} (validation success {chosen.validation_success})")
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", type=Path, default=Path("runs/reach-grid"))
     parser.add_argument("--robots", nargs="+", default=ROBOTS, choices=ROBOTS)
     parser.add_argument("--timesteps", type=int, default=50_000)
     parser.add_argument("--report", action="store_true", help="report only, train nothing")
-    parser.add_argument("--ship", action="store_true", help="copy the chosen agents")
     args = parser.parse_args()
-    if not args.report and not args.ship:
+    if not args.report:
         run_reach_grid(args.robots, args.timesteps, args.out)
     records = _load(args.out)
     figure(records, ROOT / "docs" / "reach_curves.png")
@@ -172,8 +127,6 @@ def main() -> None:
             f"{r.robot:8s} {r.run:15s} {r.status:6s} {r.seconds:6.0f} s  val {r.validation_success}"
             f"  test {r.test_success}"
         )
-    if args.ship:
-        ship(records)
 
 
 if __name__ == "__main__":

@@ -21,8 +21,9 @@ import argparse
 import numpy as np
 
 from jacobian_ik.envs import SELECT_DEFAULTS, MethodSelectEnv
-from jacobian_ik.train.search import beam_search
 from jacobian_ik.train.rollout import held_out_tasks
+from jacobian_ik.train.search import beam_search
+from jacobian_ik.train.splits import REPORT_TEST
 
 ROBOTS = ("planar3", "planar4", "scara", "puma")
 BEAMS = (3, 4, 16, 64)
@@ -58,7 +59,9 @@ def summary(out: dict, budget: int) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=1000, help="held-out tasks per robot")
-    parser.add_argument("--seed", type=int, default=4_000_000, help="seed of the first task")
+    parser.add_argument(
+        "--seed", type=int, default=REPORT_TEST.start, help="seed of the first task"
+    )
     args = parser.parse_args()
     print("robot    " + "  ".join(["lookahead     "] + [f"search {b:<7}" for b in BEAMS]))
     for robot in ROBOTS:

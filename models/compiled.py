@@ -22,6 +22,7 @@ import importlib
 import os
 import sys
 import threading
+import weakref
 from typing import Any
 
 import numpy as np
@@ -229,13 +230,20 @@ def dispatcher(fn: Any) -> Any:
     return fn.dispatcher if isinstance(fn, LazyKernel) else fn
 
 
+#: :func:`kernel_spec` of every robot asked so far (by identity; entries go with their robot).
+_KERNEL_SPECS: weakref.WeakKeyDictionary[Robot, tuple[Any, np.ndarray] | None] = (
+    weakref.WeakKeyDictionary()
+)
+
+
 def kernel_spec(robot: Robot) -> tuple[Any, np.ndarray] | None:
     """``(fkj, params)`` of the compiled kinematics for ``robot``, or None if there is none.
 
     None for the MuJoCo backend, for a robot whose spec names no compiled module, and when
-    numba is off (:data:`AVAILABLE`). The result is cached on the robot.
+    numba is off (:data:`AVAILABLE`). The result is cached per robot object (a weak
+    reference: the cache does not keep a robot alive).
     """
-    cached = robot.__dict__.get("_kernel_spec", False)
+    cached = _KERNEL_SPECS.get(robot, False)
     if cached is not False:
         return cached
     module = robot.spec.compiled
@@ -243,7 +251,7 @@ def kernel_spec(robot: Robot) -> tuple[Any, np.ndarray] | None:
     if AVAILABLE and robot.backend in COMPILED_BACKENDS and module is not None:
         fkj, params = importlib.import_module(module).kernel(robot)
         spec = fkj, np.ascontiguousarray(params, dtype=np.float64)
-    robot.__dict__["_kernel_spec"] = spec
+    _KERNEL_SPECS[robot] = spec
     return spec
 
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from jacobian_ik.envs import SELECT_DEFAULTS, GatePolicy, MethodSelectEnv
-from jacobian_ik.train.search import beam_search
 from jacobian_ik.train.rollout import held_out_tasks, rollout
+from jacobian_ik.train.search import beam_search
 from jacobian_ik.train.selector import _oracle
 
 

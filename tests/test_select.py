@@ -18,9 +18,9 @@ from jacobian_ik.models import InvalidInputError
 from jacobian_ik.solvers.complexity import iteration_ops
 from jacobian_ik.solvers.paper.paper_data import TABLE1
 from jacobian_ik.train.cli import main
+from jacobian_ik.train.configs import TrainConfig
 from jacobian_ik.train.rollout import held_out_tasks, load_model, rollout
 from jacobian_ik.train.selector import BASELINES, evaluate_selector, shipped_model
-from jacobian_ik.train.configs import TrainConfig
 from jacobian_ik.train.training import train
 
 

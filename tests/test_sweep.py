@@ -12,10 +12,10 @@ import pytest
 pytest.importorskip("ray")
 pytest.importorskip("stable_baselines3")
 
+from jacobian_ik.train.configs import TrainConfig
 from jacobian_ik.train.rollout import bootstrap_interval as _interval
 from jacobian_ik.train.selector import _oracle
 from jacobian_ik.train.sweep import run_sweep
-from jacobian_ik.train.configs import TrainConfig
 
 TINY = ["--timesteps", "2048", "--n-envs", "4", "--eval-freq", "1024", "--eval-episodes", "4"]
 TINY += ["--validation-episodes", "10"]

@@ -72,7 +72,7 @@ def test_the_agent_applies_the_saved_observation_normalizer(tmp_path):
 
 @pytest.mark.parametrize("robot", list(ENV_IDS))
 def test_the_shipped_reach_agent_of_every_robot_solves_held_out_goals(tmp_path, robot: str):
-    """``evaluate --agent`` runs the shipped agent of each robot (train/models/reach-<robot>/)
+    """``evaluate --agent`` runs the shipped agent of each robot (train/agents/reach-<robot>/)
     at the settings of its config.json and writes its row; on 40 goals from a seed no run was
     trained, validated or tested on, it solves nearly all (the README's >= 95 % comes from 200
     goals; 40 keep the test short, so the bar here is 85 %)."""
@@ -210,8 +210,8 @@ def test_the_grid_retrains_a_run_whose_algorithm_settings_changed(tmp_path):
     retrains instead of reporting an old run."""
     from dataclasses import asdict
 
-    from jacobian_ik.train.reach_grid import _finished, _resolved_kwargs
     from jacobian_ik.train.configs import ReachTrainConfig
+    from jacobian_ik.train.reach_grid import _finished, _resolved_kwargs
 
     config = ReachTrainConfig(robot="planar4", control="joint", timesteps=100)
     run = tmp_path / "run"

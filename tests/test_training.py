@@ -8,8 +8,8 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from jacobian_ik.envs import MethodSelectEnv
-from jacobian_ik.train.rollout import load_model
 from jacobian_ik.train.configs import TrainConfig
+from jacobian_ik.train.rollout import load_model
 from jacobian_ik.train.training import train
 
 
@@ -73,8 +73,8 @@ def test_learning_rate_per_robot_and_the_command_repeats_the_run() -> None:
     makes a run with the same algorithm settings (so a shipped model's command repeats its
     rate)."""
     from jacobian_ik.envs import SELECT_DEFAULTS
-    from jacobian_ik.train.cli import build_parser
     from jacobian_ik.train.algos import PPO_KWARGS, algo_kwargs
+    from jacobian_ik.train.cli import build_parser
 
     own = SELECT_DEFAULTS["puma"].learning_rate
     assert own is not None and own != PPO_KWARGS["learning_rate"]
@@ -128,7 +128,7 @@ def test_shipped_models_name_no_path_of_the_training_machine() -> None:
     import zipfile
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1] / "train" / "models"
+    root = Path(__file__).resolve().parents[1] / "train" / "agents"
     shipped = sorted(p for p in root.iterdir() if (p / "model.zip").is_file())
     assert len(shipped) >= 8
 

@@ -29,7 +29,7 @@ from jacobian_ik.train.cli import main
 from jacobian_ik.train.rollout import REBUILT_ENTRIES, load_model, pickled_entries
 from jacobian_ik.train.selector import shipped_model
 
-MODELS = Path(__file__).resolve().parents[1] / "train" / "models"
+MODELS = Path(__file__).resolve().parents[1] / "train" / "agents"
 
 
 class _Payload:
@@ -491,7 +491,7 @@ def test_training_into_a_directory_removes_its_stale_gate(tmp_path: Path):
     """A distilled.json left in --out by an earlier run is gone after a new training run
     there (it described the model the run replaced)."""
     from jacobian_ik.train.configs import TrainConfig
-from jacobian_ik.train.training import train
+    from jacobian_ik.train.training import train
 
     out = tmp_path / "run"
     _copy_run(MODELS / "planar3", out)

@@ -16,8 +16,10 @@ split                     seeds                used by
 ``validation``            500 000 on           the common validation tasks (sweep's seed choice,
                                                the distilled tree's choice)
 ``selector_test``         1 000 000 on         ``evaluate-selector``'s held-out tasks
-``reach_test``            2 000 000 on         the reach grid's held-out goals
-``ceiling_test``          4 000 000 on         ``benchmarks/selector_ceiling.py``'s tasks
+``reach_test``            2 000 000 on         the reach grid's held-out goals (the second test
+                                               set of docs/environments.md: 3 000 000 on)
+``report_test``           4 000 000 on         the reported selector tables (docs/selector.md)
+                                               and ``benchmarks/selector_ceiling.py``
 ========================  ===================  ==============================================
 """
 
@@ -26,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = [
-    "CEILING_TEST",
+    "REPORT_TEST",
     "DISTILL",
     "OWN_VALIDATION",
     "REACH_TEST",
@@ -75,7 +77,7 @@ DISTILL = Split("distill", 200_000, 500_000, purpose="tasks a distilled gate is 
 VALIDATION = Split("validation", 500_000, 1_000_000, purpose="common validation tasks")
 SELECTOR_TEST = Split("selector_test", 1_000_000, 2_000_000, purpose="evaluate-selector's tasks")
 REACH_TEST = Split("reach_test", 2_000_000, 4_000_000, purpose="the reach grid's test goals")
-CEILING_TEST = Split("ceiling_test", 4_000_000, 5_000_000, purpose="the ceiling benchmark's tasks")
+REPORT_TEST = Split("report_test", 4_000_000, 5_000_000, purpose="the reported selector tables")
 
 #: Every split, by name.
 SPLITS: dict[str, Split] = {
@@ -87,6 +89,6 @@ SPLITS: dict[str, Split] = {
         VALIDATION,
         SELECTOR_TEST,
         REACH_TEST,
-        CEILING_TEST,
+        REPORT_TEST,
     )
 }
