@@ -243,9 +243,8 @@ def kernel_spec(robot: Robot) -> tuple[Any, np.ndarray] | None:
     numba is off (:data:`AVAILABLE`). The result is cached per robot object (a weak
     reference: the cache does not keep a robot alive).
     """
-    cached = _KERNEL_SPECS.get(robot, False)
-    if cached is not False:
-        return cached
+    if robot in _KERNEL_SPECS:
+        return _KERNEL_SPECS[robot]
     module = robot.spec.compiled
     spec = None
     if AVAILABLE and robot.backend in COMPILED_BACKENDS and module is not None:

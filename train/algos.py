@@ -6,14 +6,19 @@ and the configs' command lines (:mod:`jacobian_ik.train.configs`); it imports no
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from ..models import InvalidInputError
 
-if TYPE_CHECKING:
-    from .configs import TrainConfig
-
-__all__ = ["ALGOS", "DQN_KWARGS", "PPO_KWARGS", "VEC_ENVS", "algo_class", "algo_kwargs"]
+__all__ = [
+    "ALGOS",
+    "DQN_KWARGS",
+    "PPO_KWARGS",
+    "VEC_ENVS",
+    "SelectorRun",
+    "algo_class",
+    "algo_kwargs",
+]
 
 #: The algorithms of ``train``.
 ALGOS = ("ppo", "dqn")
@@ -60,7 +65,16 @@ def algo_class(algo: str) -> Any:
     return classes[algo]
 
 
-def algo_kwargs(config: TrainConfig) -> dict[str, Any]:
+class SelectorRun(Protocol):
+    """What :func:`algo_kwargs` reads of a run (a ``TrainConfig``)."""
+
+    robot: str
+    algo: str
+    n_envs: int
+    algo_kwargs: dict[str, Any]
+
+
+def algo_kwargs(config: SelectorRun) -> dict[str, Any]:
     """The algorithm's settings for ``config``: its defaults (PPO's with the robot's own learning
     rate, ``SelectDefaults.learning_rate``, where it has one) updated by ``config.algo_kwargs``;
     PPO's batch <= one rollout."""

@@ -28,10 +28,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = [
-    "REPORT_TEST",
     "DISTILL",
     "OWN_VALIDATION",
     "REACH_TEST",
+    "REPORT_TEST",
     "SELECTOR_TEST",
     "SPLITS",
     "TRAINING",
