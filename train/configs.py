@@ -151,6 +151,94 @@ def _env_text(key: str, join: bool = False) -> Callable[[Any], Any]:
     return render
 
 
+def _train_run_options() -> tuple[Option, ...]:
+    """``train``'s robot, algorithm, budget, seed, envs and validation."""
+    return (
+        _robot_option(),
+        Option("algo", "--algo", {"choices": ALGOS, "help": "SB3 algorithm"}),
+        Option("timesteps", "--timesteps", {"type": positive_int, "help": "training steps (>= 1)"}),
+        _seed_option("seed of the agent and the training tasks"),
+        Option(
+            "n_envs",
+            "--n-envs",
+            {"type": bounded_int(1, MAX_N_ENVS), "help": f"parallel envs, 1 .. {MAX_N_ENVS}"},
+        ),
+        Option(
+            "eval_freq", "--eval-freq", {"type": positive_int, "help": "validate every N steps"}
+        ),
+        Option(
+            "eval_episodes",
+            "--eval-episodes",
+            {
+                "type": bounded_int(1, MAX_EVAL_EPISODES),
+                "help": f"validation tasks, 1 .. {MAX_EVAL_EPISODES} ({_VALIDATION}; the "
+                "snapshot solving most is kept)",
+            },
+        ),
+    )
+
+
+def _train_algo_env_options() -> tuple[Option, ...]:
+    """``train``'s learning rate, vector env and env options."""
+    return (
+        Option(
+            "learning_rate",
+            "--learning-rate",
+            {
+                "type": positive_float,
+                "default": None,
+                "help": "the optimiser's step (default: the algorithm's; PPO 1e-4 unless the "
+                "robot's SelectDefaults has its own)",
+            },
+            render=_learning_rate,
+            store=_set_learning_rate,
+        ),
+        Option(
+            "vec_env",
+            "--vec-env",
+            {
+                "choices": VEC_ENVS,
+                "help": "native: the compiled vector env (default); dummy: SB3's DummyVecEnv, "
+                "same episodes",
+            },
+            render=lambda c: None if c.vec_env == "native" else c.vec_env,
+        ),
+        Option(
+            "cost",
+            "--cost",
+            {
+                "default": "iterations",
+                "choices": ("iterations", "flops"),
+                "help": "the reward's cost per decision",
+            },
+            render=_env_text("cost"),
+            store=_set_env("cost", skip="iterations"),
+        ),
+        Option(
+            "methods",
+            "--methods",
+            {
+                "type": method_names,
+                "default": None,
+                "help": "action set: distinct method names, e.g. transpose,mlm (default)",
+            },
+            render=_env_text("methods", join=True),
+            store=_set_env("methods", lambda v: list(v.split(","))),
+        ),
+        Option(
+            "step",
+            "--step",
+            {
+                "type": positive_float,
+                "default": None,
+                "help": "task-space step bound h (default: the robot's SelectDefaults.step)",
+            },
+            render=_env_text("step"),
+            store=_set_env("step"),
+        ),
+    )
+
+
 @dataclass
 class TrainConfig:
     """A training run (written to ``config.json``)."""
@@ -173,86 +261,7 @@ class TrainConfig:
     @staticmethod
     def options() -> tuple[Option, ...]:
         """The options of ``jacobian-ik train``, in the order its command line spells them."""
-        return (
-            _robot_option(),
-            Option("algo", "--algo", {"choices": ALGOS, "help": "SB3 algorithm"}),
-            Option(
-                "timesteps", "--timesteps", {"type": positive_int, "help": "training steps (>= 1)"}
-            ),
-            _seed_option("seed of the agent and the training tasks"),
-            Option(
-                "n_envs",
-                "--n-envs",
-                {"type": bounded_int(1, MAX_N_ENVS), "help": f"parallel envs, 1 .. {MAX_N_ENVS}"},
-            ),
-            Option(
-                "eval_freq", "--eval-freq", {"type": positive_int, "help": "validate every N steps"}
-            ),
-            Option(
-                "eval_episodes",
-                "--eval-episodes",
-                {
-                    "type": bounded_int(1, MAX_EVAL_EPISODES),
-                    "help": f"validation tasks, 1 .. {MAX_EVAL_EPISODES} ({_VALIDATION}; the "
-                    "snapshot solving most is kept)",
-                },
-            ),
-            Option(
-                "learning_rate",
-                "--learning-rate",
-                {
-                    "type": positive_float,
-                    "default": None,
-                    "help": "the optimiser's step (default: the algorithm's; PPO 1e-4 unless the "
-                    "robot's SelectDefaults has its own)",
-                },
-                render=_learning_rate,
-                store=_set_learning_rate,
-            ),
-            Option(
-                "vec_env",
-                "--vec-env",
-                {
-                    "choices": VEC_ENVS,
-                    "help": "native: the compiled vector env (default); dummy: SB3's DummyVecEnv, "
-                    "same episodes",
-                },
-                render=lambda c: None if c.vec_env == "native" else c.vec_env,
-            ),
-            Option(
-                "cost",
-                "--cost",
-                {
-                    "default": "iterations",
-                    "choices": ("iterations", "flops"),
-                    "help": "the reward's cost per decision",
-                },
-                render=_env_text("cost"),
-                store=_set_env("cost", skip="iterations"),
-            ),
-            Option(
-                "methods",
-                "--methods",
-                {
-                    "type": method_names,
-                    "default": None,
-                    "help": "action set: distinct method names, e.g. transpose,mlm (default)",
-                },
-                render=_env_text("methods", join=True),
-                store=_set_env("methods", lambda v: list(v.split(","))),
-            ),
-            Option(
-                "step",
-                "--step",
-                {
-                    "type": positive_float,
-                    "default": None,
-                    "help": "task-space step bound h (default: the robot's SelectDefaults.step)",
-                },
-                render=_env_text("step"),
-                store=_set_env("step"),
-            ),
-        )
+        return (*_train_run_options(), *_train_algo_env_options())
 
     @classmethod
     def add_arguments(
@@ -355,6 +364,78 @@ def _set_field(name: str) -> Callable[[Any, Any], None]:
     return store
 
 
+def _reach_control_options() -> tuple[Option, ...]:
+    """``train-reach``'s robot, algorithm, HER and control."""
+    return (
+        _robot_option(),
+        Option("algo", "--algo", {"choices": REACH_ALGOS, "help": "SB3 / sb3-contrib"}),
+        Option(
+            "her",
+            "--her",
+            {
+                "action": argparse.BooleanOptionalAction,
+                "help": "goal-conditioned observation with HER's replay buffer (default: on "
+                "for --control joint with sac, td3 or tqc; off otherwise)",
+            },
+            render=uses_her,
+        ),
+        Option("control", "--control", {"choices": ("task", "joint"), "help": "action space"}),
+        Option(
+            "controller",
+            "--controller",
+            {"help": "the Jacobian method of task control (a name of jacobian_ik.solvers.METHODS)"},
+        ),
+        Option(
+            "tolerance",
+            "--tolerance",
+            {
+                "type": tolerance_arg,
+                "help": "success threshold: rl (about one action's reach), ik (IK precision) "
+                "or a number",
+            },
+        ),
+    )
+
+
+def _reach_run_options() -> tuple[Option, ...]:
+    """``train-reach``'s reward, episode length, budget, seed and validation."""
+    return (
+        Option(
+            "reward",
+            "--reward",
+            {
+                "choices": ("dense", "sparse", "log"),
+                "default": None,
+                "help": "reward type (default: log with --control joint; else dense, sparse "
+                "with --her)",
+            },
+            render=lambda c: c.reward_type or None,
+            store=_set_field("reward_type"),
+        ),
+        Option(
+            "episode_steps",
+            "--episode-steps",
+            {
+                "type": positive_int,
+                "default": None,
+                "help": f"episode length (default: the robot's RL preset: {_rl_episode_steps()})",
+            },
+            render=lambda c: episode_steps(c.robot, c.max_episode_steps),
+            store=_set_episode_steps,
+        ),
+        Option("timesteps", "--timesteps", {"type": positive_int, "help": "training steps"}),
+        _seed_option("seed of the agent and the training goals"),
+        Option(
+            "eval_freq", "--eval-freq", {"type": positive_int, "help": "validate every N steps"}
+        ),
+        Option(
+            "eval_episodes",
+            "--eval-episodes",
+            {"type": positive_int, "help": "validation episodes"},
+        ),
+    )
+
+
 @dataclass
 class ReachTrainConfig:
     """A ``train-reach`` run (written to ``config.json``).
@@ -406,72 +487,7 @@ class ReachTrainConfig:
     @staticmethod
     def options() -> tuple[Option, ...]:
         """The options of ``jacobian-ik train-reach``, in the order its command line spells them."""
-        return (
-            _robot_option(),
-            Option("algo", "--algo", {"choices": REACH_ALGOS, "help": "SB3 / sb3-contrib"}),
-            Option(
-                "her",
-                "--her",
-                {
-                    "action": argparse.BooleanOptionalAction,
-                    "help": "goal-conditioned observation with HER's replay buffer (default: on "
-                    "for --control joint with sac, td3 or tqc; off otherwise)",
-                },
-                render=uses_her,
-            ),
-            Option("control", "--control", {"choices": ("task", "joint"), "help": "action space"}),
-            Option(
-                "controller",
-                "--controller",
-                {
-                    "help": "the Jacobian method of task control (a name of "
-                    "jacobian_ik.solvers.METHODS)"
-                },
-            ),
-            Option(
-                "tolerance",
-                "--tolerance",
-                {
-                    "type": tolerance_arg,
-                    "help": "success threshold: rl (about one action's reach), ik (IK precision) "
-                    "or a number",
-                },
-            ),
-            Option(
-                "reward",
-                "--reward",
-                {
-                    "choices": ("dense", "sparse", "log"),
-                    "default": None,
-                    "help": "reward type (default: log with --control joint; else dense, sparse "
-                    "with --her)",
-                },
-                render=lambda c: c.reward_type or None,
-                store=_set_field("reward_type"),
-            ),
-            Option(
-                "episode_steps",
-                "--episode-steps",
-                {
-                    "type": positive_int,
-                    "default": None,
-                    "help": f"episode length (default: the robot's RL preset: "
-                    f"{_rl_episode_steps()})",
-                },
-                render=lambda c: episode_steps(c.robot, c.max_episode_steps),
-                store=_set_episode_steps,
-            ),
-            Option("timesteps", "--timesteps", {"type": positive_int, "help": "training steps"}),
-            _seed_option("seed of the agent and the training goals"),
-            Option(
-                "eval_freq", "--eval-freq", {"type": positive_int, "help": "validate every N steps"}
-            ),
-            Option(
-                "eval_episodes",
-                "--eval-episodes",
-                {"type": positive_int, "help": "validation episodes"},
-            ),
-        )
+        return (*_reach_control_options(), *_reach_run_options())
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
