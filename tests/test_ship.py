@@ -78,10 +78,13 @@ def test_ship_removes_a_stale_gate_and_a_dry_run_writes_nothing(tmp_path: Path, 
 
 
 def test_ship_refuses_a_directory_that_is_no_sweep(tmp_path: Path, capsys) -> None:
-    """A directory with neither sweep.json nor grid.json is a usage error (exit 2), nothing
-    written."""
+    """A directory with neither sweep.json nor grid.json, or no ``--out`` without ``--dry-run``,
+    is a usage error (exit 2); nothing is written but the (empty) output directory."""
     assert main(["ship", str(tmp_path), "--out", str(tmp_path / "out")]) == 2
     assert "neither a sweep.json" in capsys.readouterr().err
+    assert main(["ship", str(_sweep(tmp_path / "sweep"))]) == 2  # no --out, no --dry-run
+    assert "argument --out: required" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "sweep"]
 
 
 def test_ship_of_a_reach_grid_copies_the_best_task_rl_seed(tmp_path: Path) -> None:
