@@ -58,11 +58,19 @@ def test_copy_portable_drops_only_the_log_path(tmp_path: Path) -> None:
         assert z.read("policy.pth") == b"\x00\x01weights"
 
 
-def test_the_version_is_the_installed_metadata() -> None:
-    """``--version`` prints :func:`package_version`, the distribution's metadata."""
+def test_the_version_is_the_installed_metadata(capsys) -> None:
+    """``--version`` and a run's recorded versions say :func:`package_version`, the
+    distribution's metadata."""
     from importlib.metadata import version
 
-    assert package_version() == version("jacobian-ik")
+    pytest.importorskip("stable_baselines3")
+    from jacobian_ik.train.runs import versions
+
+    assert package_version() == version("jacobian-ik") == versions()["jacobian_ik"]
+    from jacobian_ik.train.cli import main
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"jacobian-ik {version('jacobian-ik')}"
 
 
 def _again(config, command: str):

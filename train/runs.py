@@ -68,13 +68,15 @@ def package_version() -> str:
 
 
 def versions() -> dict[str, str]:
-    """The versions a run records: Python, NumPy, Gymnasium, Stable-Baselines3, PyTorch."""
+    """The versions a run records: this package (:func:`package_version`), Python, NumPy,
+    Gymnasium, Stable-Baselines3, PyTorch."""
     import gymnasium
     import numpy
     import stable_baselines3
     import torch
 
     return {
+        "jacobian_ik": package_version(),
         "python": sys.version.split()[0],
         "numpy": numpy.__version__,
         "gymnasium": gymnasium.__version__,
