@@ -5,7 +5,7 @@ Not a test. Run: ``python benchmarks/bench_envs.py [--seconds 1.0] [--part all|b
 Random actions; single env through ``gym.make`` (TimeLimit and checker wrappers included, as
 users see it), the native vector env through ``gym.make_vec(...,
 vectorization_mode="vector_entry_point")``.
-The ``arms`` part (issue 30 item 7) reports each example arm's single-env steps/s, position and
+The ``arms`` part reports each example arm's single-env steps/s, position and
 full-pose tasks, as a ratio to the built-in PUMA's env of the same family (target: >= 0.5).
 """
 

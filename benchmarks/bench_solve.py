@@ -2,7 +2,7 @@
 
 Not a test. Run: ``python benchmarks/bench_solve.py [--rounds 5] [--tasks 1000] [--load 0|1]
 [--json FILE]`` (rtb comes with the ``bench`` extra); ``benchmarks/peers.py`` runs it quiet and
-with one competing process and prints issue 14's targets.
+with one competing process and prints the speed targets.
 
 The tasks and the success check are ``benchmarks/peers.py``'s (PUMA positional, 1000 seeded
 tasks, ``|e| <= 1e-6`` m and the joints within their limits, checked with our FK). One round
@@ -10,8 +10,8 @@ times, on the same tasks and in this order: ours with one thread (``numba.set_nu
 the median of 15 calls), ours with two threads (median of 15), rtb (median of 3 runs over all
 tasks). Before the first round each thread setting is warmed up with 16 calls, so that the
 thread policy (:class:`jacobian_ik.solvers.kernel.Pace`) has seen both drivers. Reported: per
-round the ratios to rtb, and over the rounds their median and minimum, next to the targets of
-issue 14. ``--load 1`` runs one competing CPU-bound process (a busy loop) throughout.
+round the ratios to rtb, and over the rounds their median and minimum, next to the speed
+targets. ``--load 1`` runs one competing CPU-bound process (a busy loop) throughout.
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ def _summary(rounds: list[dict[str, Any]]) -> dict[str, Any]:
 def targets(
     quiet: dict[str, Any] | None, loaded: dict[str, Any] | None, reproduce_s: float | None
 ) -> list[str]:
-    """Issue 14's targets from a quiet and a loaded :func:`run` (either may be None) and the
+    """The speed targets from a quiet and a loaded :func:`run` (either may be None) and the
     warm ``reproduce`` wall time, each line ending ``-> met`` or ``-> no``."""
     lines = []
     if quiet is not None:
@@ -174,7 +174,7 @@ def main() -> None:
     q0, goal = peers.make_tasks(robot, args.tasks, args.seed)
     result = run(robot, q0, goal, args.rounds, args.load)
     print_run(result, args.tasks)
-    print("Targets (issue 14)")
+    print("Targets (speed against rtb)")
     quiet, loaded = (None, result) if args.load else (result, None)
     for line in targets(quiet, loaded, None):
         print("  " + line)

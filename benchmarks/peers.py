@@ -39,11 +39,11 @@ Protocol
 * Envs: steps/s of ``jacobian_ik/Reach-Puma-v0`` (single env through ``gym.make``, and the native
   vector env at 1, 64 and 1024 envs) next to Gymnasium's ``Reacher-v5``, using the functions of
   ``benchmarks/bench_envs.py``.
-* Issue 14's protocol (``benchmarks/bench_solve.py``; ``--rounds``, 0 skips it): ``--rounds``
+* The alternating protocol (``benchmarks/bench_solve.py``; ``--rounds``, 0 skips it): ``--rounds``
   alternating rounds of ours with one thread (median of 15 batched calls with
   ``restarts=20``), ours with two (median of 15) and rtb's default ``ik_LM`` (median of 3 runs
   over all tasks), quiet and then next to one competing busy loop; the ratios' median and
-  minimum over the rounds, and whether each of issue 14's targets is met.
+  minimum over the rounds, and whether each speed target is met.
 * ``reproduce`` (``--no-reproduce`` skips it): wall time of ``jacobian-ik reproduce`` (all
   tables and figures) in a subprocess, run twice (the second is the warm time), and the Table 5
   ratios it measured.
@@ -321,7 +321,7 @@ def env_rows(seconds: float) -> list[dict[str, Any]]:
 def reproduce_timing(seed: int) -> dict[str, Any]:
     """Wall time of ``jacobian-ik reproduce`` (all tables and figures) in a subprocess, run
     twice: the first run fills numba's cache if it is cold, the second is the warm time
-    (issue 14's target); its Table 5 ratios."""
+    (the first-run target); its Table 5 ratios."""
     exe = Path(sys.executable).with_name("jacobian-ik")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "jacobian_ik.train.cli"]
     result: dict[str, Any] = {"command": " ".join([*cmd, "reproduce"]), "runs_s": []}
@@ -491,7 +491,7 @@ def main() -> None:
         "--rounds",
         type=int,
         default=5,
-        help="alternating rounds of issue 14's protocol (benchmarks/bench_solve.py), quiet and "
+        help="alternating rounds of the speed protocol (benchmarks/bench_solve.py), quiet and "
         "with one competing process; 0 skips it",
     )
     args = parser.parse_args()
@@ -523,7 +523,7 @@ def main() -> None:
 
     targets = target_lines(rows)
     if targets:
-        print("\nTargets (issue 6)")
+        print("\nTargets (against the peers)")
         for line in targets:
             print("  " + line)
 
@@ -543,7 +543,7 @@ def main() -> None:
         import bench_solve
 
         warm = repro["seconds"] if repro is not None and repro["returncode"] == 0 else None
-        print("\nTargets (issue 14)")
+        print("\nTargets (speed against rtb)")
         for line in bench_solve.targets(alternating.get(0), alternating.get(1), warm):
             print("  " + line)
 

@@ -1,6 +1,6 @@
 """The TRAC-IK protocol on every example arm: ours next to roboticstoolbox, mink and pinocchio.
 
-Not a test (issue 30, item 8). Run in a venv with the ``bench`` extra (roboticstoolbox-python,
+Not a test. Run in a venv with the ``bench`` extra (roboticstoolbox-python,
 mink with daqp, pin)::
 
     python benchmarks/real_arms.py [--tasks 10000] [--rounds 5] [--arms arm6,ur5e,...]
@@ -43,7 +43,7 @@ Protocol
   tasks of ours ``restarts=20`` with one thread (``numba.set_num_threads(1)``; median of
   ``--calls`` calls), with two threads (median of ``--calls``) and rtb (one run over all tasks);
   each thread setting warmed up first (16 calls or 10 s); the per-round ratio's median and
-  minimum. Then each target of issue 30 with its verdict.
+  minimum. Then each target of the real-arms protocol with its verdict.
 
 Absolute numbers depend on the machine and its load (printed); compare rows of one run.
 """
@@ -595,7 +595,7 @@ def _mark(met: bool | None) -> str:
 
 
 def solve_rate_verdict(result: dict[str, Any]) -> tuple[str, bool | None]:
-    """Issue 30's first target on one arm, as a line and its verdict."""
+    """The solve-rate target on one arm, as a line and its verdict."""
     name = f"ours, restarts={RESTARTS}"
     pose, pos = _row(result, "pose", name), _row(result, "position", name)
     ours = [r for r in result["rows"] if r.solver.startswith("ours") and r.status == "ok"]
@@ -613,7 +613,7 @@ def solve_rate_verdict(result: dict[str, Any]) -> tuple[str, bool | None]:
 
 
 def speed_verdicts(result: dict[str, Any]) -> list[tuple[str, bool | None]]:
-    """Issue 30's speed targets on one arm (per task kind), as lines and verdicts."""
+    """The speed targets on one arm (per task kind), as lines and verdicts."""
     out: list[tuple[str, bool | None]] = []
     for kind in KINDS:
         run = result["rounds"].get(kind)

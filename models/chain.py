@@ -19,7 +19,7 @@ stay at ``qpos0``, where they displace nothing.
 Parameters are one flat float64 vector (:data:`LAYOUT`): ``n``, then per joint
 ``(P_k rotation 3x3 row-major, P_k offset 3, kind, qpos0)``, then ``S`` (rotation, offset).
 The compiled ``fkj(par, q, x, J)`` has the package's one kinematics signature
-(:data:`jacobian_ik.models.compiled.FKJ_SIG`): ``x`` has 3 entries (the site's position) or 7
+(:data:`jacobian_ik.models.jit.FKJ_SIG`): ``x`` has 3 entries (the site's position) or 7
 (position and the unit quaternion w, x, y, z of :func:`mujoco.mju_mat2Quat`, same branch rule,
 so the same bits up to rounding), ``J`` 3 or 6 rows. :func:`fk_jacobian_numpy` is its numpy
 twin: the same arithmetic in the same order, batch-first (tested equal to ``mj_kinematics`` +
@@ -33,8 +33,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from .compiled import nb
 from .errors import InvalidInputError
+from .jit import nb
 from .robot import Robot
 from .robot_spec import RobotSpec
 
@@ -250,7 +250,7 @@ def fk_jacobian_numpy(par: np.ndarray, q: np.ndarray, pose: bool) -> tuple[np.nd
 
 
 if nb is not None:
-    from .compiled import FKJ_SIG, lazy_njit
+    from .jit import FKJ_SIG, lazy_njit
 
     _quat_compiled = nb.njit(cache=True, inline="always")(_quat_from)
 
@@ -380,7 +380,7 @@ class ChainRobot(Robot):
         return self.spec.joints
 
     def _fk_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        from .compiled import AVAILABLE, address, fkj_rows
+        from .jit import AVAILABLE, address, fkj_rows
 
         if not AVAILABLE:
             return fk_jacobian_numpy(self.chain_params, q, self.pose)

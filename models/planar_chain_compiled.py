@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .compiled import FKJ_SIG, lazy_njit, nb
+from .jit import FKJ_SIG, lazy_njit, nb
 from .planar_chain import chain_lengths
 from .robot import Robot
 

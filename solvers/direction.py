@@ -14,7 +14,7 @@ __all__ = ["dot", "gram", "limited_direction", "matvec", "method_direction", "tm
 
 # Products summed in index order (an elementwise product reduced over its contiguous last axis,
 # which numpy sums left to right for these short axes, measured bit for bit): the compiled
-# kernels (:mod:`.fast`, :mod:`jacobian_ik.envs.select_fast`) repeat exactly these sums, whereas
+# kernels (:mod:`.kernel`, :mod:`jacobian_ik.envs.select.kernel`) repeat exactly these sums, whereas
 # ``@`` and ``einsum`` reorder them (BLAS, FMA, SIMD), which changes the last bits.
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``sum_i a_i b_i`` over the last axis, in index order."""

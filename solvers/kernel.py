@@ -4,7 +4,7 @@ The numpy loop in :mod:`.loop` is the reference: this module repeats its algorit
 (every method of :data:`.kernel_methods.METHOD_CODES` through :mod:`.kernel_methods`,
 error-scaled or fixed damping, the full step ``xi = min(scale, xi*)`` or a step bounded in joint
 or task space, backtracking, joint-limit clipping with the active set, patience, the same
-statuses, recorded paths) for a robot's compiled kinematics (:mod:`jacobian_ik.models.compiled`),
+statuses, recorded paths) for a robot's compiled kinematics (:mod:`jacobian_ik.models.jit`),
 one task per loop iteration. Its settings arrive in one :class:`KernelOptions` per attempt (each
 settings object writes its own fields, :meth:`Solver.kernel_options`), the rules (tolerances,
 halvings, guards) among them; the status codes are :mod:`.rules`'. The tests compare both
@@ -29,7 +29,7 @@ import numpy as np
 
 from ..models import InvalidInputError, Robot
 from ..models.checks import MAX_ABS
-from ..models.compiled import AVAILABLE, kernel_spec, nb
+from ..models.jit import AVAILABLE, kernel_spec, nb
 from .kernel_methods import METHOD_CODES
 from .limits import TWO_PI, blocking
 from .restarts import keeps_compiled, uniform_compiled
@@ -151,7 +151,7 @@ def choose_engine(solver: Solver, robot: Robot, n_tasks: int) -> Engine:
 if nb is not None:
     from numba import types
 
-    from ..models.compiled import FKJ_ADDRESS, as_fkj, lazy_njit
+    from ..models.jit import FKJ_ADDRESS, as_fkj, lazy_njit
     from .kernel_methods import (
         LEVENBERG,
         LM,
@@ -729,7 +729,7 @@ def _kernel_args(
     robot: Robot, q: np.ndarray, goal: np.ndarray, options: KernelOptions
 ) -> tuple[tuple, np.ndarray]:
     """The driver arguments ``(fk, par, q, goal, limits, options)`` (contiguous copies)."""
-    from ..models.compiled import address
+    from ..models.jit import address
 
     spec = kernel_spec(robot)
     assert AVAILABLE and spec is not None, "no compiled kernel for this robot"

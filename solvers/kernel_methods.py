@@ -10,7 +10,7 @@ task rows a lock leaves without joints. Every sum runs in index order, as the nu
 
 The active set's lock (:func:`lock_columns`) and the step coefficient (:func:`step_xi`) are
 here too: the solver's kernel (:mod:`.fast`) and the selector's
-(:mod:`jacobian_ik.envs.select_fast`) call these one set of compiled functions.
+(:mod:`jacobian_ik.envs.select.kernel`) call these one set of compiled functions.
 
 Methods are passed by code (their index in :data:`METHOD_CODES`); ``adjoint`` (an eigen-
 decomposition) and ``alpha="a5"`` (the largest eigenvalue) are left to numpy.
@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..models.compiled import nb
+from ..models.jit import nb
 
 __all__ = ["METHOD_CODES", "alpha_spec"]
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..models import Robot
 from ..models.checks import check_int
-from ..models.compiled import nb
+from ..models.jit import nb
 from . import rules
 from .loop import Attempt
 

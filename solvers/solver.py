@@ -14,6 +14,7 @@ resolves the defaults that depend on them (``max_iter``, ``patience``, ``backtra
 from __future__ import annotations
 
 import time
+import weakref
 from dataclasses import dataclass, field
 from functools import lru_cache, partial
 from typing import Any, cast
@@ -386,13 +387,19 @@ def _check_start(robot: Robot, q: np.ndarray, joint_limits: bool) -> np.ndarray:
     return robot.clip(q)
 
 
+#: :func:`_limit_bounds` by robot (a robot's limits never change once loaded).
+_LIMIT_BOUNDS: weakref.WeakKeyDictionary[Robot, tuple[np.ndarray, np.ndarray]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
 def _limit_bounds(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     """The joint limits with ``rules.LOCK_ATOL`` slack, +-inf for unlimited joints (cached)."""
-    cached = robot.__dict__.get("_limit_bounds")
+    cached = _LIMIT_BOUNDS.get(robot)
     if cached is None:
         lo = np.where(robot.limited, robot.lower - rules.LOCK_ATOL, -np.inf)
         hi = np.where(robot.limited, robot.upper + rules.LOCK_ATOL, np.inf)
-        cached = robot.__dict__["_limit_bounds"] = (lo, hi)
+        cached = _LIMIT_BOUNDS[robot] = (lo, hi)
     return cached
 
 

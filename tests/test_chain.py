@@ -15,7 +15,7 @@ import pytest
 
 from jacobian_ik.models import InvalidInputError, load
 from jacobian_ik.models.chain import ChainRobot, fk_jacobian_numpy
-from jacobian_ik.models.compiled import kernel_spec
+from jacobian_ik.models.jit import kernel_spec
 from jacobian_ik.solvers import solve
 from jacobian_ik.solvers.limits import into_limits, wrapping
 

@@ -20,7 +20,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from jacobian_ik.models.compiled import NOTICE
+from jacobian_ik.models.jit import NOTICE
 from jacobian_ik.train.arguments import (
     MAX_EVAL_EPISODES,
     MAX_N_ENVS,

@@ -366,7 +366,7 @@ def test_log_reward_in_every_env_path():
         np.testing.assert_allclose(rv, -np.log(np.maximum(vinfo["distance"], tol) / tol))
 
 
-# ------------------------------------------------------------------ task-space control (issue 15)
+# ------------------------------------------------------------------ task-space control
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("goal_conditioned", [False, True])
 def test_task_control_passes_both_checkers(robot_name: str, backend: str, goal_conditioned: bool):

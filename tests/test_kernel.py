@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from jacobian_ik.models import ROBOTS, InvalidInputError, load
-from jacobian_ik.models.compiled import kernel_spec
+from jacobian_ik.models.jit import kernel_spec
 from jacobian_ik.solvers import Restarts, Solver, Tolerance, kernel, rules, solve
 from jacobian_ik.solvers.loop import iterate
 from jacobian_ik.solvers.rules import RESTART_PATIENCE

@@ -9,10 +9,10 @@ import sys
 import numba
 import pytest
 
-from jacobian_ik.models import compiled
+from jacobian_ik.models import jit
 
 SOURCE = """
-from jacobian_ik.models.compiled import lazy_njit
+from jacobian_ik.models.jit import lazy_njit
 import numba
 
 @lazy_njit((numba.float64,), cache=True)
@@ -32,12 +32,12 @@ def test_a_lazy_kernel_compiles_on_first_use_and_announces_a_cold_cache(
 ):
     """Importing compiles nothing; the first call compiles the one signature, prints the notice
     once on stderr (nothing cached yet) and caches it; a later process loads it silently."""
-    monkeypatch.setattr(compiled, "_NOTICED", [False])
+    monkeypatch.setattr(jit, "_NOTICED", [False])
     module = _module(tmp_path, monkeypatch, "lazy_probe")
     assert module.twice._dispatcher is None  # nothing compiled at import
     assert module.twice(3.0) == 6.0
     assert module.twice(4.0) == 8.0
-    assert capsys.readouterr().err.count(compiled.NOTICE) == 1
+    assert capsys.readouterr().err.count(jit.NOTICE) == 1
     assert list(module.twice.signatures) == [(numba.float64,)]
     with pytest.raises(TypeError):  # the explicit signature only, as an eager njit
         module.twice("x")
@@ -47,7 +47,7 @@ def test_a_lazy_kernel_compiles_on_first_use_and_announces_a_cold_cache(
     )
     again = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert again.returncode == 0 and again.stdout.strip() == "10.0"
-    assert compiled.NOTICE not in again.stderr  # a cache hit says nothing
+    assert jit.NOTICE not in again.stderr  # a cache hit says nothing
 
 
 def test_importing_the_solvers_and_envs_compiles_no_driver():
@@ -55,7 +55,7 @@ def test_importing_the_solvers_and_envs_compiles_no_driver():
     from jacobian_ik.solvers import kernel
 
     for name in ("_solve_serial", "_solve_parallel", "_restarts_serial", "_restarts_parallel"):
-        assert isinstance(getattr(kernel, name), compiled.LazyKernel), name
+        assert isinstance(getattr(kernel, name), jit.LazyKernel), name
 
 
 def test_a_change_to_any_kernel_source_invalidates_every_cached_kernel(tmp_path, monkeypatch):
@@ -67,19 +67,19 @@ def test_a_change_to_any_kernel_source_invalidates_every_cached_kernel(tmp_path,
     from jacobian_ik.models import chain
 
     # the stamp follows any source of the three folders (a copy of the tree, one file changed)
-    root = compiled._kernel_roots()[0].rstrip("/").rsplit("/", 1)[0]
-    for name in compiled.KERNEL_FOLDERS:
+    root = jit._kernel_roots()[0].rstrip("/").rsplit("/", 1)[0]
+    for name in jit.KERNEL_FOLDERS:
         shutil.copytree(f"{root}/{name}", tmp_path / name, ignore=shutil.ignore_patterns("*.nb*"))
-    roots = tuple(f"{tmp_path / name}/" for name in compiled.KERNEL_FOLDERS)
-    before = compiled.stamp_of(roots)
-    assert compiled.stamp_of(roots) == before
+    roots = tuple(f"{tmp_path / name}/" for name in jit.KERNEL_FOLDERS)
+    before = jit.stamp_of(roots)
+    assert jit.stamp_of(roots) == before
     path = tmp_path / "solvers" / "kernel_methods.py"
     path.write_text(path.read_text() + "\n# changed\n")
-    assert compiled.stamp_of(roots) != before
+    assert jit.stamp_of(roots) != before
     # ... and a package kernel's cache entry carries it: another stamp is a cache miss
-    kernel = compiled.dispatcher(chain.fkj)
+    kernel = jit.dispatcher(chain.fkj)
     locator = kernel._cache._impl._locator
-    assert locator.get_source_stamp()[1] == compiled.sources_stamp()
-    assert compiled._cached(kernel)
-    monkeypatch.setattr(compiled, "_SOURCES_STAMP", [b"another tree"])
-    assert not compiled._cached(numba.njit(cache=True)(chain.fkj.py_func))  # (a new process)
+    assert locator.get_source_stamp()[1] == jit.sources_stamp()
+    assert jit._cached(kernel)
+    monkeypatch.setattr(jit, "_SOURCES_STAMP", [b"another tree"])
+    assert not jit._cached(numba.njit(cache=True)(chain.fkj.py_func))  # (a new process)

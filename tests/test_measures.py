@@ -105,7 +105,7 @@ def test_compiled_eq15_grid_is_the_numpy_grid_bit_for_bit(robot_name: str, rng) 
     numbers do not depend on which path ran. (A numpy whose einsum sums in another order would
     fail here, not change the tables silently.) With numba off (``JACOBIAN_IK_DISABLE_NUMBA``)
     the numpy path is the default and the compiled one is refused."""
-    from jacobian_ik.models.compiled import AVAILABLE
+    from jacobian_ik.models.jit import AVAILABLE
     from jacobian_ik.solvers.paper.paper_data import STATS_ROWS
 
     robot = load(robot_name)

@@ -248,8 +248,8 @@ def _add_evaluate(sub) -> None:
         type=existing_file,
         default=None,
         metavar="PATH",
-        help="evaluate an arm of an MJCF file instead of --robot (MuJoCo kinematics; with "
-        "--site, --task)",
+        help="evaluate an arm of an MJCF file instead of --robot (its compiled chain, or "
+        "MuJoCo with --backend mujoco; with --site, --task)",
     )
     p.add_argument(
         "--site", default=None, help="--mjcf: the end-effector site (default: its only one)"

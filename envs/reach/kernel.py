@@ -17,14 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from ...models.compiled import AVAILABLE, kernel_spec, nb
+from ...models.jit import AVAILABLE, kernel_spec, nb
 
 __all__ = ["AVAILABLE", "StepKernel"]
 
 if nb is not None:
     from numba import types
 
-    from ...models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows, lazy_njit
+    from ...models.jit import FKJ_ADDRESS, address, as_fkj, fk_rows, lazy_njit
     from ...solvers.kernel_methods import rotation_residual
 
     def _ro(dtype: types.Type) -> types.Array:  # read-only accepts writable arrays too
@@ -149,7 +149,7 @@ class StepKernel:
             return
         self.fkj, self.par = spec
         #: The kernels' constant arguments: kinematics (the two addresses of the robot's
-        #: compiled ``fkj``, see :mod:`jacobian_ik.models.compiled`, and its parameters),
+        #: compiled ``fkj``, see :mod:`jacobian_ik.models.jit`, and its parameters),
         #: limits, angular rows, observation slots.
         self.consts = (
             *address(self.fkj),

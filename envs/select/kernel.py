@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ...models import MAX_ABS, Robot
-from ...models.compiled import AVAILABLE, kernel_spec, nb
+from ...models.jit import AVAILABLE, kernel_spec, nb
 from ...solvers.kernel_methods import METHOD_CODES
 from ...solvers.limits import blocking
 from ...solvers.methods import SINGULAR_RTOL, TINY_TRACE
@@ -55,7 +55,7 @@ GATED_METHODS = ("transpose", "mlm")
 if nb is not None:
     from numba import types
 
-    from ...models.compiled import FKJ_ADDRESS, address, as_fkj, fk_rows, lazy_njit
+    from ...models.jit import FKJ_ADDRESS, address, as_fkj, fk_rows, lazy_njit
     from ...solvers.kernel_methods import (
         direction,
         full_scale,

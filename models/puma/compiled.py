@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from ..compiled import FKJ_SIG, lazy_njit
+from ..jit import FKJ_SIG, lazy_njit
 from ..robot import Robot
 
 __all__ = ["fkj", "kernel"]

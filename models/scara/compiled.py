@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..compiled import FKJ_SIG, lazy_njit, nb
+from ..jit import FKJ_SIG, lazy_njit, nb
 from ..robot import Robot
 
 __all__ = ["fkj_xyphi", "fkj_xzphi", "kernel"]

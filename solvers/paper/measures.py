@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...models import ROBOTS, InvalidInputError, Robot, spec
-from ...models.compiled import AVAILABLE, fast_fk, nb
+from ...models.jit import AVAILABLE, fast_fk, nb
 
 __all__ = [
     "AngleStats",

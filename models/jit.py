@@ -1,4 +1,5 @@
-"""The compiled (numba) kinematics: one function signature, and how a robot's kernel is found.
+"""The numba machinery: lazy compilation (:func:`lazy_njit`), numba's cache kept in step with the
+sources, the compiled kinematics' one signature, and how a robot's compiled kinematics are found.
 
 Each robot with closed-form kinematics has a ``compiled.py`` next to its numpy
 ``kinematics.py`` (the reference; the tests compare both) holding ``fkj(par, q, x, J)``, which
