@@ -323,7 +323,7 @@ def reproduce_timing(seed: int) -> dict[str, Any]:
     twice: the first run fills numba's cache if it is cold, the second is the warm time
     (the first-run target); its Table 5 ratios."""
     exe = Path(sys.executable).with_name("jacobian-ik")
-    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "jacobian_ik.train.cli"]
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "jacobian_ik"]
     result: dict[str, Any] = {"command": " ".join([*cmd, "reproduce"]), "runs_s": []}
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "reproduce.json"

@@ -26,7 +26,7 @@ import gymnasium as gym
 
 from ..models import RobotSpec, on_register
 from .common.defaults import DEFAULTS, SELECT_DEFAULTS, ReachDefaults, SelectDefaults
-from .reach.core import ReachCore
+from .reach.core import ReachCore, ReachRules
 from .reach.env import ReachEnv
 from .reach.layout import ObsLayout
 from .reach.policy import JacobianPolicy, jacobian_step
@@ -55,6 +55,7 @@ __all__ = [
     "ReachCore",
     "ReachDefaults",
     "ReachEnv",
+    "ReachRules",
     "ReachVectorEnv",
     "RecordMethod",
     "SelectCore",

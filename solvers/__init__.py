@@ -17,7 +17,7 @@
 """
 
 from .direction import limited_direction, method_direction
-from .kernel import pin_driver
+from .kernel import Engine, KernelOptions, choose_engine, pin_driver
 from .limits import Limits
 from .methods import (
     ALPHAS,
@@ -39,18 +39,22 @@ from .methods import (
 )
 from .restarts import Restarts
 from .solve import solve
-from .solver import DEFAULT_METHOD, STATUSES, Solver, SolveResult
+from .solver import DEFAULT_METHOD, ENGINES, STATUSES, Solver, SolveResult
 from .step import STEP_SPACES, Step, step_coefficient
-from .tolerance import Tolerance
+from .tolerance import DEFAULT_TOL, Tolerance
 
 __all__ = [
     "ALPHAS",
     "DEFAULT_METHOD",
+    "DEFAULT_TOL",
+    "ENGINES",
     "METHODS",
     "STATUSES",
     "STEP_SPACES",
     "Adjoint",
+    "Engine",
     "FirstApprox",
+    "KernelOptions",
     "Levenberg",
     "LevenbergMarquardt",
     "Limits",
@@ -67,6 +71,7 @@ __all__ = [
     "Transpose",
     "adaptive_damping",
     "alpha_value",
+    "choose_engine",
     "get_method",
     "limited_direction",
     "method_direction",

@@ -13,6 +13,7 @@ resolves the defaults that depend on them (``max_iter``, ``patience``, ``backtra
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import weakref
 from dataclasses import dataclass, field
@@ -121,12 +122,34 @@ def as_method(name: str, value: Any) -> Method:
 
 
 def _setting(name: str, value: Any, kind: type) -> Any:
-    """``value`` if it is a ``kind`` (None: the shared ``kind()``), else InvalidInputError."""
+    """``value`` if it is a ``kind`` (None: the shared ``kind()``); a plain value ``solve``
+    takes for it (``step=0.05``, ``tolerance=1e-6``, ``restarts=5``, ``limits=False``) is
+    wrapped as ``kind(value)``; anything else is an InvalidInputError."""
     if value is None:
         return _DEFAULTS[kind]
-    if not isinstance(value, kind):
-        raise InvalidInputError(f"`{name}` must be a {kind.__name__}, got {value!r}")
-    return value
+    if isinstance(value, kind):
+        return value
+    plain = (bool,) if kind is Limits else (int, float, np.integer, np.floating)
+    if isinstance(value, plain) and (kind is Limits or not isinstance(value, bool)):
+        return kind(value)
+    what = "True or False" if kind is Limits else "a number"
+    raise InvalidInputError(f"`{name}` must be a {kind.__name__} or {what}, got {value!r}")
+
+
+#: The settings a :class:`Solver` holds, in its repr's order.
+_FIELDS = (
+    "method",
+    "step",
+    "tolerance",
+    "restarts",
+    "limits",
+    "max_iter",
+    "patience",
+    "backtrack",
+    "fallback",
+    "record",
+    "engine",
+)
 
 
 def _patience(patience: Any, bounded: int, restarts: int) -> int:
@@ -139,7 +162,6 @@ def _patience(patience: Any, bounded: int, restarts: int) -> int:
     return DEFAULT_PATIENCE[bounded]
 
 
-@dataclass(frozen=True, init=False)
 class Solver:
     """One solve's settings, validated when made; :meth:`solve` runs them.
 
@@ -147,11 +169,14 @@ class Solver:
         method: A :class:`~.methods.Method` carrying its parameters (``Levenberg(damping=0.01)``,
             ``FirstApprox(alpha="a2")``), or a name of :data:`~jacobian_ik.solvers.METHODS`
             (its default instance); None: ``levenberg`` with the error-scaled damping.
-        step: The step rule (:class:`~.step.Step`; default the full step).
-        tolerance: The convergence test (:class:`~.tolerance.Tolerance`; default
-            ``|e| <= 1e-6``).
-        restarts: The restart policy (:class:`~.restarts.Restarts`; default none).
-        limits: The joint limits (:class:`~.limits.Limits`; default enforced).
+        step: The step rule (:class:`~.step.Step`, or a number: ``Step(number)``; default the
+            full step).
+        tolerance: The convergence test (:class:`~.tolerance.Tolerance`, or a number: the
+            norm test; default ``|e| <= 1e-6``).
+        restarts: The restart policy (:class:`~.restarts.Restarts`, or a count: unseeded
+            restarts; default none).
+        limits: The joint limits (:class:`~.limits.Limits`, or True/False; default
+            enforced).
         max_iter: Iteration cap (default 500 for full steps, 200 000 for bounded steps).
         patience: Iterations without 1 % progress before a task is ``stalled`` or ``limit``
             (default 30 for full steps, 20 000 for bounded steps; with restarts at most
@@ -163,11 +188,17 @@ class Solver:
         record: Keep the trajectories (not with restarts).
         engine: ``"auto"``, ``"numpy"`` or ``"numba"`` (:func:`.kernel.choose_engine`).
 
-    The attributes hold the settings with every default resolved.
+    The attributes hold the settings with every default resolved (``Solver().max_iter ==
+    500``). A solver is frozen and compares and hashes by those values. To change a setting,
+    use :meth:`replace`, which resolves the defaults again from what was given (a full step's
+    ``max_iter``, ``patience`` and ``backtrack`` differ from a bounded step's);
+    ``dataclasses.replace`` refuses a solver, since it would carry over resolved defaults.
 
     Raises:
         InvalidInputError: naming the parameter that is wrong.
     """
+
+    __slots__ = (*_FIELDS, "_given")
 
     method: Method
     step: Step
@@ -185,10 +216,10 @@ class Solver:
         self,
         method: Method | str | None = None,
         *,
-        step: Step | None = None,
-        tolerance: Tolerance | None = None,
-        restarts: Restarts | None = None,
-        limits: Limits | None = None,
+        step: Step | float | None = None,
+        tolerance: Tolerance | float | None = None,
+        restarts: Restarts | int | None = None,
+        limits: Limits | bool | None = None,
         max_iter: int | None = None,
         patience: int | None = None,
         backtrack: bool | None = None,
@@ -196,6 +227,7 @@ class Solver:
         record: bool = False,
         engine: str = "auto",
     ) -> None:
+        max_iter_given = max_iter
         step = _setting("step", step, Step)
         bounded = int(not step.full)
         if max_iter is None:
@@ -217,7 +249,46 @@ class Solver:
         if values["record"] and values["restarts"].count:
             raise InvalidInputError("`record` keeps one trajectory per task; use restarts=0")
         values["patience"] = _patience(patience, bounded, values["restarts"].count)
-        self.__dict__.update(values)  # (frozen: set once, here)
+        for name in _FIELDS:  # (frozen: set once, here)
+            object.__setattr__(self, name, values[name])
+        given = dict(method=method, step=step, tolerance=tolerance, restarts=restarts)
+        given.update(limits=limits, max_iter=max_iter_given, patience=patience)
+        given.update(backtrack=backtrack, fallback=fallback, record=record, engine=engine)
+        object.__setattr__(self, "_given", given)
+
+    def replace(self, **changes: Any) -> Solver:
+        """A solver with ``changes`` to the arguments this one was made with; the defaults
+        not given are resolved again (``Solver().replace(step=Step(0.05)).max_iter ==
+        200_000``, as for ``Solver(step=Step(0.05))``)."""
+        unknown = sorted(set(changes) - set(self._given))
+        if unknown:
+            raise InvalidInputError(f"unknown Solver setting(s): {', '.join(unknown)}")
+        return Solver(**{**self._given, **changes})
+
+    def _values(self) -> tuple[Any, ...]:
+        return tuple(getattr(self, name) for name in _FIELDS)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise dataclasses.FrozenInstanceError(f"cannot assign to field {name!r} of a Solver")
+
+    def __delattr__(self, name: str) -> None:
+        raise dataclasses.FrozenInstanceError(f"cannot delete field {name!r} of a Solver")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Solver):
+            return NotImplemented
+        return self._values() == other._values()
+
+    def __hash__(self) -> int:
+        return hash(self._values())
+
+    def __repr__(self) -> str:
+        inner = ", ".join(f"{name}={getattr(self, name)!r}" for name in _FIELDS)
+        return f"Solver({inner})"
+
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]:
+        """Pickled (and copied) as the arguments it was made with."""
+        return (_from_given, (self._given,))
 
     @property
     def restart_patience(self) -> int:
@@ -263,6 +334,11 @@ class Solver:
             first = attempt(q, xf, self.patience, self.limit_rtol())
             best = with_restarts(run, robot, self, xf, first)
         return _result(robot, best, lead, time.perf_counter() - t_start, self, xf)
+
+
+def _from_given(given: dict[str, Any]) -> Solver:
+    """The :class:`Solver` made with the arguments ``given`` (its pickle)."""
+    return Solver(**given)
 
 
 #: The settings a solver uses when one is not given (frozen: shared).

@@ -11,6 +11,7 @@ itself tested on a small tree with one bad import of each kind, so that these te
 from __future__ import annotations
 
 import ast
+import re
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -23,6 +24,8 @@ LAYERS = ("models", "solvers", "envs", "train")
 WINGS = ("envs.reach", "envs.select")
 #: The top of train/: the command line. Nothing else in train/ imports it.
 CLI = ("train.cli", "train.commands", "train._entry")
+#: Libraries only train/ imports (the training stack: torch and what sits on it).
+TRAIN_ONLY = ("torch", "stable_baselines3", "sb3_contrib", "ray", "sklearn", "tensorboard")
 
 
 def module_name(root: Path, path: Path) -> str:
@@ -35,7 +38,9 @@ def module_name(root: Path, path: Path) -> str:
 
 def imports(root: Path, path: Path) -> Iterable[tuple[int, str]]:
     """(line, imported module without the ``jacobian_ik.`` prefix) of every import of the
-    package's own modules in ``path``."""
+    package's own modules in ``path``: ``import`` and ``from ... import`` statements, and the
+    module of a string naming one (``"jacobian_ik.envs.reach.env:ReachEnv"``, as gym entry
+    points and ``importlib.import_module`` take them)."""
     name = module_name(root, path)
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     for node in ast.walk(ast.parse(path.read_text(), str(path))):
@@ -44,17 +49,42 @@ def imports(root: Path, path: Path) -> Iterable[tuple[int, str]]:
                 if alias.name.startswith("jacobian_ik."):
                     yield node.lineno, alias.name.removeprefix("jacobian_ik.")
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")
-                base = base[: len(base) - (node.level - 1)]
-                target = ".".join([*base, node.module] if node.module else base)
-            elif node.module and node.module.startswith("jacobian_ik."):
-                target = node.module.removeprefix("jacobian_ik.")
-            else:
-                continue
-            for alias in node.names:  # ``from . import rules``: the submodule rules
-                sub = f"{target}.{alias.name}"
-                yield node.lineno, sub if _is_module(root, sub) else target
+            yield from _from_import(root, package, node)
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+            named = _NAMED.match(node.value)
+            if named:
+                yield node.lineno, named.group(1)
+
+
+#: A string naming a module of the package (optionally ``:attribute``).
+_NAMED = re.compile(r"^jacobian_ik\.([A-Za-z_][\w.]*?)(?::[\w.]+)?$")
+
+
+def _from_import(root: Path, package: str, node: ast.ImportFrom) -> Iterable[tuple[int, str]]:
+    """The modules ``from X import a, b`` names: ``X.a`` where that is a module, else ``X``
+    (``X`` empty, the namespace's top: ``a`` itself, a layer)."""
+    if node.level:
+        base = package.split(".") if package else []
+        base = base[: len(base) - (node.level - 1)]
+        target = ".".join([*base, node.module] if node.module else base)
+    elif node.module == "jacobian_ik":
+        target = ""
+    elif node.module and node.module.startswith("jacobian_ik."):
+        target = node.module.removeprefix("jacobian_ik.")
+    else:
+        return
+    for alias in node.names:  # ``from . import rules``: the submodule rules
+        sub = f"{target}.{alias.name}" if target else alias.name
+        yield node.lineno, sub if not target or _is_module(root, sub) else target
+
+
+def third_party(path: Path) -> Iterable[tuple[int, str]]:
+    """(line, top-level distribution module) of every absolute import of ``path``."""
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            yield from ((node.lineno, a.name.split(".")[0]) for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            yield node.lineno, node.module.split(".")[0]
 
 
 def _is_module(root: Path, name: str) -> bool:
@@ -85,6 +115,12 @@ def violations(root: Path) -> list[str]:
                     found.append(f"{where}: {rule}")
                 if _within(name, "train") and _within(target, "train") and target != name:
                     graph.setdefault(name, set()).add(target)
+            if not _within(name, "train"):
+                found += [
+                    f"{path.relative_to(root)}:{line} imports {lib}: only train/ imports it"
+                    for line, lib in third_party(path)
+                    if lib in TRAIN_ONLY
+                ]
     found += [f"import circle in train/: {' -> '.join(c)}" for c in _circles(graph)]
     return found
 
@@ -181,7 +217,7 @@ GOOD = {
     "envs/select/env.py": "from jacobian_ik.envs.common import checks\n",
     "envs/common/checks.py": "",
     "train/__init__.py": "",
-    "train/runs.py": "from ..envs import reach\n",
+    "train/runs.py": "from ..envs import reach\nimport torch\n",
     "train/training.py": "from .runs import x\n",
     "train/cli.py": "from .commands import train\n",
     "train/commands/__init__.py": "",
@@ -206,6 +242,12 @@ def test_the_checker_passes_a_tree_that_keeps_the_map(tmp_path: Path) -> None:
         ("train/runs.py", "from .commands import train\n", "command line"),
         ("train/training.py", "def f():\n    from .cli import main\n", "command line"),
         ("train/runs.py", "from .training import t\n", "import circle"),
+        ("models/robot.py", "from .. import solvers\n", "back up a layer"),
+        ("envs/common/checks.py", "from ... import train\n", "back up a layer"),
+        ("models/robot.py", "from jacobian_ik import train\n", "back up a layer"),
+        ("envs/reach/env.py", "X = 'jacobian_ik.envs.select.env:MethodSelectEnv'\n", "env wings"),
+        ("solvers/kernel.py", "import torch\n", "only train/"),
+        ("envs/common/checks.py", "from stable_baselines3 import PPO\n", "only train/"),
     ],
 )
 def test_the_checker_finds_each_kind_of_bad_import(

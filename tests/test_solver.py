@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import pickle
 
 import numpy as np
 import pytest
@@ -68,8 +70,7 @@ def test_solver_solve_equals_solve_bit_for_bit(name, kwargs, solver) -> None:
 
 
 @pytest.mark.parametrize(
-    "settings",
-    [Solver(), Levenberg(), FirstApprox(), Step(0.1), Tolerance(), Restarts(2), Limits()],
+    "settings", [Levenberg(), FirstApprox(), Step(0.1), Tolerance(), Restarts(2), Limits()]
 )
 def test_settings_are_frozen_and_hashable(settings) -> None:
     """Every settings object is frozen (no attribute can be set) and hashable by value."""
@@ -78,6 +79,40 @@ def test_settings_are_frozen_and_hashable(settings) -> None:
         setattr(settings, name, None)
     again = dataclasses.replace(settings)
     assert again == settings and hash(again) == hash(settings)
+
+
+def test_a_solver_takes_the_plain_values_solve_takes() -> None:
+    """``Solver(step=0.05, tolerance=1e-5, restarts=5, limits=False)`` is the solver of the
+    settings objects those values make; other values are refused naming the parameter."""
+    plain = Solver(step=0.05, tolerance=1e-5, restarts=5, limits=False)
+    assert plain == Solver(
+        step=Step(0.05), tolerance=Tolerance(1e-5), restarts=Restarts(5), limits=Limits(False)
+    )
+    for name, bad in (("step", "0.05"), ("restarts", True), ("limits", 1), ("tolerance", [1])):
+        with pytest.raises(InvalidInputError, match=f"`{name}` must be a"):
+            Solver(**{name: bad})
+
+
+def test_a_solver_is_frozen_and_replace_resolves_the_defaults_again() -> None:
+    """A Solver is frozen and hashable by value; ``replace`` resolves the step- and
+    restart-dependent defaults again (a copy with a bounded step is the solver made with it),
+    keeps what was given explicitly, and pickles; ``dataclasses.replace``, which would carry
+    the old resolved defaults over, is refused."""
+    solver = Solver()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        solver.max_iter = 3  # type: ignore[misc]
+    assert solver.replace() == solver and hash(solver.replace()) == hash(Solver())
+    bounded = solver.replace(step=Step(0.05))
+    assert bounded == Solver(step=Step(0.05)) and bounded.max_iter == 200_000
+    assert (bounded.patience, bounded.backtrack) == (20_000, False)
+    assert solver.replace(restarts=Restarts(5)).patience == Solver(restarts=Restarts(5)).patience
+    kept = Solver(max_iter=50).replace(step=Step(0.05))
+    assert kept.max_iter == 50 and kept.patience == 20_000
+    assert pickle.loads(pickle.dumps(kept)) == kept and copy.deepcopy(kept) == kept
+    with pytest.raises(TypeError):
+        dataclasses.replace(solver)
+    with pytest.raises(InvalidInputError, match="unknown Solver setting"):
+        solver.replace(steps=Step(0.05))
 
 
 @pytest.mark.parametrize(
@@ -95,8 +130,8 @@ def test_settings_are_frozen_and_hashable(settings) -> None:
         (lambda: Restarts(2, seed=1.5), "seed"),
         (lambda: Limits(1), "joint_limits"),
         (lambda: Solver("newton"), "method"),
-        (lambda: Solver(step=0.1), "step"),
-        (lambda: Solver(restarts=3), "restarts"),
+        (lambda: Solver(step="0.1"), "step"),
+        (lambda: Solver(restarts=True), "restarts"),
         (lambda: Solver(max_iter=-1), "max_iter"),
         (lambda: Solver(record=True, restarts=Restarts(2)), "record"),
         (lambda: Solver(engine="gpu"), "engine"),

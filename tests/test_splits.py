@@ -82,3 +82,27 @@ def test_the_commands_defaults_come_from_the_table() -> None:
     assert _parsed("evaluate-selector").seed == SELECTOR_TEST.start
     assert OWN_VALIDATION.first(3) == 3 + OWN_VALIDATION.start
     assert TRAINING.first(3) == TRAINING.start and not TRAINING.relative
+
+
+def test_a_run_past_its_split_is_refused_naming_the_parameter() -> None:
+    """A training seed outside the training split, training envs or validation tasks running
+    into the next split, and distill or sweep task counts past theirs are refused, naming the
+    parameter, before any work."""
+    from jacobian_ik.models import InvalidInputError
+    from jacobian_ik.train.splits import check_run_seeds
+
+    check_run_seeds(0, 8, 200)  # the defaults
+    check_run_seeds(
+        TRAINING.stop - 8, 8, OWN_VALIDATION.stop - OWN_VALIDATION.start - TRAINING.stop
+    )
+    for args, name in (
+        ((TRAINING.stop, 1, 1), "seed"),
+        ((-1, 1, 1), "seed"),
+        ((TRAINING.stop - 4, 8, 1), "n_envs"),
+        ((0, 1, OWN_VALIDATION.stop), "eval_episodes"),
+    ):
+        with pytest.raises(InvalidInputError, match=f"`{name}`"):
+            check_run_seeds(*args)
+    with pytest.raises(InvalidInputError, match=r"`tasks`: .* past the distill seeds"):
+        DISTILL.seeds(DISTILL.stop - DISTILL.start + 1, name="tasks")
+    assert DISTILL.seeds(3) == range(DISTILL.start, DISTILL.start + 3)

@@ -554,6 +554,8 @@ def distill_model(
     single-threaded, as in training: its threads starve next to another busy process)."""
     import torch
 
+    DISTILL.seeds(tasks, name="tasks")  # (kept within their splits, before any work)
+    VALIDATION.seeds(validation, name="validation_episodes")
     torch.set_num_threads(1)
     from ..envs import SELECT_DEFAULTS
     from .rollout import held_out_tasks

@@ -36,7 +36,7 @@ from ..models.checks import check_int
 from .algos import algo_class
 from .configs import REACH_ALGOS, ReachTrainConfig, episode_steps, reach_env_kwargs, uses_her
 from .runs import AGENTS_DIR, RunDir, learn, single_threaded, tensorboard_dir, versions
-from .splits import OWN_VALIDATION
+from .splits import OWN_VALIDATION, check_run_seeds
 
 __all__ = [
     "JOINT_OFF_POLICY_KWARGS",
@@ -103,9 +103,11 @@ def _check(config: ReachTrainConfig) -> None:
         check_int(name, getattr(config, name), 1)
     if config.max_episode_steps is not None:
         check_int("max_episode_steps", config.max_episode_steps, 1)
-    check_int("seed", config.seed, 0, 2**32 - 1 - OWN_VALIDATION.start - 64)
+    check_int("seed", config.seed, 0)
     if config.n_envs is not None:
         check_int("n_envs", config.n_envs, 1, 64)
+    # one validation env, seeded once at seed + OWN_VALIDATION.start
+    check_run_seeds(config.seed, config.n_envs or max(N_ENVS.values()), 1)
 
 
 def _algo(config: ReachTrainConfig) -> tuple[Any, dict[str, Any]]:
@@ -513,7 +515,7 @@ def load_reach_agent(
     """A ``train-reach`` agent (model and normalizer) and its ``config.json`` (next to it;
     needed: it holds the env), checked before the model is loaded.
 
-    The model is loaded by :func:`jacobian_ik.train.selector.load_model` (no pickled entry of
+    The model is loaded by :func:`jacobian_ik.train.rollout.load_model` (no pickled entry of
     the zip unpickled); the normaliser from ``vecnormalize.json`` (:func:`load_normalizer`).
 
     Args:

@@ -144,7 +144,7 @@ def ship_reach(grid: Path, out: Path | None) -> list[Shipped]:
     shipped = []
     for robot in dict.fromkeys(r.robot for r in records):
         chosen = shipped_choice(records, robot)
-        run = Path(chosen.path)
+        run = _run_dir(grid, robot, Path(chosen.path))
         config = _read(run / CONFIG_FILE)
         settings = _settings(ReachTrainConfig, config)
         config["command"] = settings.command_line(f"DIR/{robot}/{run.name}")
@@ -168,6 +168,13 @@ def ship_reach(grid: Path, out: Path | None) -> list[Shipped]:
             _write_config(config, dest)
         shipped.append(Shipped(robot, run, summary, dest))
     return shipped
+
+
+def _run_dir(grid: Path, robot: str, recorded: Path) -> Path:
+    """A grid run's directory in the grid ``grid`` as given (``grid/<robot>/<run>``: a grid
+    copied from another machine ships from where it now is), else the recorded path."""
+    here = grid / robot / recorded.name
+    return here if here.is_dir() else recorded
 
 
 def ship(source: str | Path, out: str | Path | None) -> list[Shipped]:

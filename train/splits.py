@@ -27,6 +27,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..models import InvalidInputError
+
 __all__ = [
     "DISTILL",
     "OWN_VALIDATION",
@@ -37,6 +39,7 @@ __all__ = [
     "TRAINING",
     "VALIDATION",
     "Split",
+    "check_run_seeds",
 ]
 
 
@@ -63,10 +66,40 @@ class Split:
         """The first seed of the split (of a run trained with ``training_seed`` if relative)."""
         return self.start + training_seed if self.relative else self.start
 
-    def seeds(self, count: int, training_seed: int = 0) -> range:
-        """The ``count`` seeds the split's tasks use (of a run of ``training_seed``)."""
+    def seeds(self, count: int, training_seed: int = 0, name: str = "count") -> range:
+        """The ``count`` seeds the split's tasks use (of a run of ``training_seed``).
+
+        Raises:
+            InvalidInputError: they would run past the split (into another split's seeds),
+                naming the parameter ``name`` that asked for them.
+        """
         first = self.first(training_seed)
+        if count < 0 or first + count > self.stop:
+            raise InvalidInputError(
+                f"`{name}`: {count} tasks from seed {first:_} run past the {self.name} seeds "
+                f"(they end at {self.stop - 1:_}; the seed table is jacobian_ik.train.splits)"
+            )
         return range(first, first + count)
+
+
+def check_run_seeds(seed: int, n_envs: int, validation_tasks: int) -> None:
+    """A training run of ``seed`` keeps to the table: its envs' seeds (``seed .. seed + n_envs
+    - 1``) lie in :data:`TRAINING` and its own validation tasks in :data:`OWN_VALIDATION`.
+
+    Raises:
+        InvalidInputError: naming ``seed``, ``n_envs`` or ``eval_episodes``.
+    """
+    if not 0 <= seed < TRAINING.stop:
+        raise InvalidInputError(
+            f"`seed` must be a training seed, 0 .. {TRAINING.stop - 1:_}, got {seed} (higher "
+            "seeds are validation and test tasks: jacobian_ik.train.splits)"
+        )
+    if seed + n_envs > TRAINING.stop:
+        raise InvalidInputError(
+            f"`n_envs`: {n_envs} envs from seed {seed} run past the training seeds (they end "
+            f"at {TRAINING.stop - 1:_}; jacobian_ik.train.splits)"
+        )
+    OWN_VALIDATION.seeds(validation_tasks, seed, "eval_episodes")
 
 
 TRAINING = Split("training", 0, 10_000, purpose="agent seeds and their training envs")

@@ -32,7 +32,7 @@ from ..models.atomic import atomic_write_json
 from .configs import TrainConfig
 from .grid import TrialResult, run_trials
 from .runs import RunDir
-from .splits import VALIDATION
+from .splits import VALIDATION, check_run_seeds
 
 __all__ = [
     "VALIDATION_SEED",
@@ -148,6 +148,9 @@ def run_sweep(
         raise InvalidInputError(f"`seeds` must be >= 1, got {seeds}")
     out = Path(out).resolve()
     budgets = {robot: (timesteps or {}).get(robot, template.timesteps) for robot in robots}
+    VALIDATION.seeds(validation_episodes, name="validation_episodes")  # before any work
+    for seed in range(seeds):  # every trial's seeds within the table
+        check_run_seeds(seed, template.n_envs, template.eval_episodes)
     records: dict[tuple[str, int], SweepRecord] = {}
     todo = []
     for robot in robots:

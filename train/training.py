@@ -28,7 +28,7 @@ from ..models.checks import check_int
 from .algos import ALGOS, VEC_ENVS, algo_class, algo_kwargs
 from .configs import TrainConfig
 from .runs import RunDir, learn, single_threaded, tensorboard_dir, versions
-from .splits import OWN_VALIDATION
+from .splits import OWN_VALIDATION, check_run_seeds
 
 __all__ = ["train"]
 
@@ -43,10 +43,8 @@ def _check(config: TrainConfig) -> None:
         raise InvalidInputError(f"unknown vec_env {config.vec_env!r}; known: {', '.join(VEC_ENVS)}")
     for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes"):
         check_int(name, getattr(config, name), 1)
-    # the validation tasks use seeds from seed + OWN_VALIDATION.start; NumPy's legacy seed stops
-    # at 2**32 - 1
-    top = 2**32 - 1 - OWN_VALIDATION.start - max(config.n_envs, config.eval_episodes)
-    check_int("seed", config.seed, 0, top)
+    check_int("seed", config.seed, 0)
+    check_run_seeds(config.seed, config.n_envs, config.eval_episodes)
 
 
 def _callbacks(config: TrainConfig, out: Path) -> list[Any]:

@@ -27,7 +27,7 @@ from .policy import jacobian_step
 __all__ = ["ReachCore", "ReachRules"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ReachRules:
     """What a reach task's step and episode follow (checked by :class:`ReachEnv`).
 
@@ -42,6 +42,8 @@ class ReachRules:
         goal_mode: ``"random"`` or ``"fixed"``.
         goal_distance: ``(low, high)`` task distance of random goals from the start.
         goal_spread: Random goal configurations lie within this of the start per joint.
+
+    (Compared by identity, as it holds an array: a core shares its env's rules.)
     """
 
     control: str

@@ -253,8 +253,6 @@ class ReachEnv(TrailRendering, gym.Env):
         )  # fmt: skip
         #: The batch core at N = 1: the state ``q``, ``x``, ``goal`` and the step.
         self.core = ReachCore(self.robot, self.layout, rules, engine)
-        #: The compiled step, or None for the numpy path.
-        self.kernel = self.core.kernel
         self.observation_space = self.layout.space(self.goal_conditioned)
         #: Entries of an action: n (joint control) or m (task control).
         self.action_dim = self.robot.n if self.control == "joint" else self.robot.m
@@ -270,8 +268,15 @@ class ReachEnv(TrailRendering, gym.Env):
         self._renderer: Any = None
 
     @property
+    def kernel(self) -> Any:
+        """The compiled step (the core's), or None for the numpy path (read-only: the
+        ``engine`` argument chooses it)."""
+        return self.core.kernel
+
+    @property
     def q(self) -> np.ndarray:
-        """The joint configuration ``(n,)`` (unwrapped)."""
+        """The joint configuration ``(n,)`` (unwrapped; read-only: ``reset(options={"q0":
+        ...})`` sets it)."""
         return self.core.q[0]
 
     @property

@@ -83,16 +83,21 @@ class ReachVectorEnv(LockstepVectorEnv):
         self._batch_spaces(t)
         #: The batch core of the ``num_envs`` tasks (the template's rules and kernel).
         self.core = t.core.like(self.num_envs)
-        #: The compiled step of the template, or None for the numpy path.
-        self.kernel = self.core.kernel
         self._trails: list[deque[np.ndarray]] = [
             deque(maxlen=TRAIL_LENGTH) for _ in range(self.num_envs)
         ]
         self._renderer: Any = None
 
     @property
+    def kernel(self) -> Any:
+        """The template's compiled step (the core's), or None for the numpy path (read-only:
+        the ``engine`` argument chooses it)."""
+        return self.core.kernel
+
+    @property
     def q(self) -> np.ndarray:
-        """The joint configurations ``(num_envs, n)``."""
+        """The joint configurations ``(num_envs, n)`` (read-only: ``reset(options={"q0":
+        ...})`` sets them)."""
         return self.core.q
 
     @property
