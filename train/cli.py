@@ -19,7 +19,7 @@ import traceback
 from collections.abc import Callable, Sequence
 from typing import NoReturn
 
-from ..models import BACKENDS, DEFAULT_ROBOT, ROBOTS
+from ..models import BACKENDS, DEFAULT_ROBOT, FILE_BACKENDS, ROBOTS
 from .arguments import (
     MAX_TASK_DIM,
     bounded_int,
@@ -309,22 +309,65 @@ def _add_train_reach(sub) -> None:
 def _add_robot_and_models(p: argparse.ArgumentParser) -> None:
     """``--robot`` and ``--model`` of the commands that take trained selectors."""
     _add_robot_option(p)
+    _add_models(p, "a sweep's DIR/<robot> of seeds (default: the shipped model)")
+
+
+def _add_models(p: argparse.ArgumentParser, dirs: str) -> None:
     p.add_argument(
         "--model",
         type=model_path,
         nargs="+",
         default=None,
-        help="model.zip files or a sweep's DIR/<robot> of seeds (default: the shipped model). A "
-        "model.zip holds pickles, which can run code: none is unpickled here, but load only "
-        "models from a trusted source (docs/security.md)",
+        help=f"model.zip files or {dirs}. A model.zip holds pickles, which can run code: none is "
+        "unpickled here, but load only models from a trusted source (docs/security.md)",
     )
 
 
 def _add_evaluate_selector(sub) -> None:
     p = _add_parser(
-        sub, "evaluate-selector", help="a trained selector vs every baseline on held-out tasks"
+        sub,
+        "evaluate-selector",
+        help="a trained selector vs every baseline on held-out tasks (of a robot or any arm)",
+        description="A trained selector (the shipped one of --robot, or --model) and every "
+        "baseline on the same held-out tasks. --mjcf evaluates an arm of an MJCF file instead: "
+        "the shipped universal gate (train/agents/universal/, once shipped; a note says when it "
+        "is not) or --model, whose observation must fit the arm. With --robot the universal "
+        "gate's rows (universal, universal_distilled) appear beside the robot's own.",
     )
-    _add_robot_and_models(p)
+    arm = p.add_mutually_exclusive_group()
+    arm.add_argument(
+        "--robot",
+        default=None,
+        choices=list(ROBOTS),
+        help=f"{_ROBOT_HELP} (default {DEFAULT_ROBOT})",
+    )
+    arm.add_argument(
+        "--mjcf",
+        type=existing_file,
+        default=None,
+        metavar="PATH",
+        help="evaluate an arm of an MJCF file instead of --robot (with --site, --task, --backend)",
+    )
+    p.add_argument(
+        "--site", default=None, help="--mjcf: the end-effector site (default: its only one)"
+    )
+    p.add_argument(
+        "--task",
+        default=None,
+        choices=("position", "pose"),
+        help="--mjcf: position or full pose (default: position)",
+    )
+    p.add_argument(
+        "--backend",
+        default=None,
+        choices=FILE_BACKENDS,
+        help="--mjcf: the arm's compiled chain or MuJoCo's kinematics (default: chain)",
+    )
+    _add_models(
+        p,
+        "a sweep's DIR/<robot> of seeds (default: the shipped model; with --mjcf the "
+        "universal gate)",
+    )
     p.add_argument("--episodes", type=positive_int, default=500, help="held-out tasks (>= 1)")
     _add_seed(p, SELECTOR_TEST.start, "first held-out task seed")
     p.add_argument(

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..envs import SELECT_DEFAULTS, MethodSelectEnv
-from ..models import InvalidInputError
+from ..models import InvalidInputError, RobotSpec
 from .algos import ALGOS, algo_class
 
 __all__ = [
@@ -37,6 +37,7 @@ __all__ = [
     "pickled_entries",
     "read_config",
     "rollout",
+    "saved_spaces",
 ]
 
 #: Bootstrap resamples of the intervals over seeds and tasks.
@@ -181,7 +182,7 @@ def _selector_env(config: dict[str, Any], config_path: Path) -> MethodSelectEnv:
     return make_select_env(str(robot), kwargs, f"{config_path}: `env_kwargs`")
 
 
-def make_select_env(robot: str, kwargs: dict[str, Any], where: str) -> MethodSelectEnv:
+def make_select_env(robot: str | RobotSpec, kwargs: dict[str, Any], where: str) -> MethodSelectEnv:
     """``MethodSelectEnv(robot, **kwargs)``; an unknown or bad option is an InvalidInputError
     that starts with ``where`` and names the known options."""
     import inspect
@@ -217,6 +218,19 @@ def pickled_entries(path: str | Path) -> list[str]:
     """The entries of an SB3 ``model.zip`` that SB3 would unpickle on load (``:serialized:``)."""
     data = _zip_data(Path(path))
     return [k for k, v in data.items() if isinstance(v, dict) and ":serialized:" in v]
+
+
+def saved_spaces(path: str | Path) -> tuple[tuple[int, ...] | None, int | None]:
+    """The observation shape and the number of actions an SB3 ``model.zip`` records (the
+    readable copies beside its pickled spaces; None where it records none), read without
+    unpickling anything."""
+    data = _zip_data(Path(path))
+    obs, act = data.get("observation_space"), data.get("action_space")
+    shape = obs.get("_shape") if isinstance(obs, dict) else None
+    n = str(act.get("n")) if isinstance(act, dict) else ""
+    if not (isinstance(shape, list) and all(isinstance(v, int) for v in shape)):
+        shape = None
+    return (None if shape is None else tuple(shape)), (int(n) if n.isdigit() else None)
 
 
 def _check_spaces(path: Path, data: dict[str, Any], obs_space: Any, action_space: Any) -> None:
@@ -307,7 +321,8 @@ def load_model(
         kind: ``"selector"`` (a ``jacobian-ik train`` model; a reach agent is refused) or
             ``"reach"`` (a ``train-reach`` agent: ``spaces_env`` gives its spaces).
         spaces_env: The env whose spaces the model acts in (``kind="reach"``); for a selector
-            the env of its ``config.json``.
+            the env of its ``config.json`` unless given (an arm other than its config's robot:
+            ``evaluate-selector --mjcf``).
 
     Raises:
         InvalidInputError: a missing or malformed file or config, a model of another kind,
@@ -325,7 +340,8 @@ def load_model(
                 "not a selector; evaluate-selector and distill take a model of `jacobian-ik "
                 "train`; evaluate a reach agent with `jacobian-ik evaluate --model`"
             )
-        spaces_env = _selector_env(config, config_path)
+        if spaces_env is None:
+            spaces_env = _selector_env(config, config_path)
     elif spaces_env is None:
         raise InvalidInputError(f"load_model(kind={kind!r}) needs spaces_env")
     algo = config.get("algo", "ppo")

@@ -35,16 +35,18 @@ difference.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..envs import SELECT_DEFAULTS, GatePolicy, MethodSelectEnv
-from ..envs.common.defaults import DEFAULT_METHODS
-from ..models import InvalidInputError
+from ..envs import GatePolicy, MethodSelectEnv
+from ..envs.common.defaults import DEFAULT_METHODS, any_robot, select_defaults
+from ..models import InvalidInputError, RobotSpec
 from .progress import progress_bar
 from .rollout import bootstrap_interval, held_out_tasks, rollout
 from .runs import AGENTS_DIR
@@ -55,9 +57,15 @@ __all__ = [
     "BASELINES",
     "COMPARED",
     "DEFAULT_EVAL_SEED",
+    "UNIVERSAL",
+    "AgentRows",
     "SelectorRow",
+    "arm_description",
+    "arm_env_kwargs",
     "evaluate_selector",
+    "portable_path",
     "shipped_model",
+    "universal_model",
 ]
 
 #: The baselines, in table order (pinv runs in an env whose only action is pinv).
@@ -68,6 +76,13 @@ COMPARED = ("transpose", "mlm", "paper_gate", "safeguard")
 
 #: Default first seed of the held-out tasks (:data:`jacobian_ik.train.splits.SELECTOR_TEST`).
 DEFAULT_EVAL_SEED = SELECTOR_TEST.start
+
+#: The folder of the shipped universal gate (``train/agents/universal/``: one agent for any arm,
+#: trained across arms on the robot-agnostic observation).
+UNIVERSAL = "universal"
+
+#: The checkout (or installed package) root: the folder that holds ``models/``, ``train/``, ...
+_ROOT = Path(__file__).resolve().parents[1]
 
 
 @dataclass(frozen=True)
@@ -132,11 +147,98 @@ def network_flops(model: Any) -> int:
 
 def shipped_model(robot: str) -> Path:
     """Path of the trained selector shipped for ``robot`` (``train/agents/<robot>/model.zip``)."""
-    root = resources.files("jacobian_ik.train")
-    path = Path(str(root.joinpath(AGENTS_DIR).joinpath(robot).joinpath("model.zip")))
+    path = _agents_dir() / robot / "model.zip"
     if not path.is_file():
         raise InvalidInputError(f"no shipped selector model for {robot!r} (looked at {path})")
     return path
+
+
+def _agents_dir() -> Path:
+    return Path(str(resources.files("jacobian_ik.train").joinpath(AGENTS_DIR)))
+
+
+def universal_model() -> Path | None:
+    """Path of the shipped universal gate (``train/agents/universal/model.zip``), or None while
+    none is shipped."""
+    path = _agents_dir() / UNIVERSAL / "model.zip"
+    return path if path.is_file() else None
+
+
+def portable_path(path: str | os.PathLike[str]) -> str:
+    """``path`` relative to the checkout (the folder that holds ``models/``, ``train/``; in an
+    installed package the package's folder) where it lies inside it, ``/``-separated; else
+    absolute. What a written record names a file by, so it reads the same on any machine."""
+    resolved = Path(path).resolve()
+    try:
+        return resolved.relative_to(_ROOT).as_posix()
+    except ValueError:
+        return str(resolved)
+
+
+def arm_env_kwargs(
+    robot: str | os.PathLike[str],
+    env_kwargs: Mapping[str, Any] | None = None,
+    site: str | None = None,
+    task: str | None = None,
+    backend: str | None = None,
+) -> tuple[dict[str, Any], int]:
+    """The :class:`MethodSelectEnv` options of an arm and its iteration budget.
+
+    Args:
+        robot: A registered robot name, or the path of an MJCF file (with ``site``, ``task``
+            and ``backend`` as :func:`jacobian_ik.envs.select.env.make_select` takes them).
+        env_kwargs: Further env options (a model's training config).
+        site: The file arm's end-effector site (default: its only one).
+        task: ``"position"`` or ``"pose"`` (a file arm; default position).
+        backend: The kinematics (a file arm: ``"chain"``, its default, or ``"mujoco"``); None:
+            ``env_kwargs``' or the env's default.
+
+    Returns:
+        The options (``robot`` a name or a :class:`~jacobian_ik.models.RobotSpec`) and
+        ``max_episode_steps`` of the arm's selector defaults.
+    """
+    target, default_backend = any_robot(robot, site, task, None)
+    kwargs = dict(env_kwargs or {})
+    chosen = backend or kwargs.get("backend") or default_backend
+    if chosen is not None:
+        kwargs["backend"] = chosen
+    kwargs["robot"] = target
+    return kwargs, select_defaults(target).max_episode_steps
+
+
+def arm_description(robot: str | os.PathLike[str], env: MethodSelectEnv) -> dict[str, Any]:
+    """What a record says about the arm of ``env``: its name, backend, and for an arm of a
+    file the file (:func:`portable_path`), site and task."""
+    spec = getattr(env.robot, "spec", None)
+    out: dict[str, Any] = {"robot": env.robot_name, "backend": env.backend}
+    if isinstance(spec, RobotSpec) and not spec.package:  # an arm of a file
+        out["mjcf"] = portable_path(robot)
+        out["site"] = spec.site
+    out["task"] = getattr(spec, "task_name", None) or None
+    return out
+
+
+@dataclass(frozen=True)
+class AgentRows:
+    """A trained selector evaluated beside the rest of the table (``evaluate_selector``'s
+    ``beside``): its rows are ``name`` and, given distilled gates, ``<name>_distilled``.
+
+    Attributes:
+        name: The row's name (``"universal"``: the shipped universal gate).
+        models: The models (anything with ``predict``; several: the seeds of a sweep, pooled).
+        env_kwargs: Its env options (its training config's); the arm is the table's.
+        distilled: One distilled gate per model, or None.
+    """
+
+    name: str
+    models: Sequence[Any]
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    distilled: Sequence[Any] | None = None
+
+    @property
+    def distilled_name(self) -> str:
+        """The distilled row's name (the table's own agent's is ``distilled``)."""
+        return "distilled" if self.name == "agent" else f"{self.name}_distilled"
 
 
 def _pooled(outs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
@@ -185,7 +287,7 @@ def _oracle(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> dict[str, np.
 
 
 def evaluate_selector(
-    robot: str,
+    robot: str | os.PathLike[str],
     model: Any = None,
     episodes: int = 500,
     seed: int = DEFAULT_EVAL_SEED,
@@ -194,14 +296,22 @@ def evaluate_selector(
     beam: int = DEFAULT_BEAM,
     distilled: list[Any] | None = None,
     progress: bool = False,
+    *,
+    site: str | None = None,
+    task: str | None = None,
+    backend: str | None = None,
+    beside: Sequence[AgentRows] = (),
 ) -> list[SelectorRow]:
-    """The agent (if given), its distilled gates (if given), the oracle, the search ceiling and
-    the baselines on ``episodes`` held-out tasks.
+    """The agent (if given), its distilled gates (if given), the agents ``beside`` it, the
+    oracle, the search ceiling and the baselines on ``episodes`` held-out tasks of any arm.
 
     Args:
-        robot: Robot name.
+        robot: A registered robot name, or the path of an MJCF file (an arm of a file, with
+            ``site``, ``task`` and ``backend``: :func:`arm_env_kwargs`).
         model: An SB3 model (or anything with ``predict``), a list of them (the seeds of a
             sweep: one pooled ``agent`` row with intervals), or None for the baselines only.
+            Its observation must fit the arm's env (checked where it has an
+            ``observation_space``).
         episodes: Number of tasks.
         seed: Task ``i`` is drawn as ``env.reset(seed=seed + i)``.
         env_kwargs: Options of :class:`MethodSelectEnv` (the model's training config).
@@ -212,44 +322,86 @@ def evaluate_selector(
             model, or None): a ``distilled`` row, pooled like the agent's, whose
             ``network_flops_per_step`` is the tree's decision cost (the largest of them).
         progress: A progress bar on stderr (one step per rollout; silent off a terminal).
+        site: An arm of a file: its end-effector site (default: its only one).
+        task: An arm of a file: ``"position"`` (default) or ``"pose"``.
+        backend: An arm of a file: ``"chain"`` (default) or ``"mujoco"``.
+        beside: Other agents (:class:`AgentRows`, e.g. the universal gate beside a robot's
+            own) on the same tasks, each in the arm's env with its own options; their rows
+            follow the agent's, paired with the baselines like it.
     """
     if int(episodes) < 1:
         raise InvalidInputError(f"`episodes` must be >= 1, got {episodes!r}")
-    kwargs = dict(env_kwargs or {})
-    kwargs["robot"] = robot
+    kwargs, limit = arm_env_kwargs(robot, env_kwargs, site, task, backend)
     env = MethodSelectEnv(**kwargs)
-    limit = SELECT_DEFAULTS[robot].max_episode_steps
     tasks = held_out_tasks(env, int(episodes), int(seed))
-    for i, gate in enumerate(distilled or []):
-        gate.check_env(env, f"distilled gate {i}")
-    gate_env = MethodSelectEnv(**dict(kwargs, methods=DEFAULT_METHODS))
     models = [] if model is None else list(model) if isinstance(model, list | tuple) else [model]
-    total = len(baselines) + len(models) + len(distilled or []) + (beam > 0)
+    agents = [AgentRows("agent", models, {}, distilled)] if models or distilled else []
+    runs = [(group, _agent_env(group, kwargs, env)) for group in [*agents, *beside]]
+    gate_env = MethodSelectEnv(**dict(kwargs, methods=DEFAULT_METHODS))
+    total = len(baselines) + (beam > 0)
+    total += sum(len(g.models) + len(g.distilled or []) for g, _ in runs)
     with progress_bar(total, "evaluate-selector", unit="rollout", enabled=progress) as bar:
         outs: dict[str, dict[str, np.ndarray]] = {}
         for name in baselines:
             outs[name] = _baseline(name, kwargs, gate_env, tasks, limit)
             bar.update()
         rows = []
-        if models:
-            agent = []
-            for m in models:
-                agent.append(rollout(env, m, tasks, limit, "all"))
-                bar.update()
-            flops = network_flops(models[0]) if hasattr(models[0], "policy") else 0
-            rows.append(_agent_row(agent, flops, outs))
-        if distilled:
-            gates = []
-            for gate in distilled:
-                gates.append(rollout(env, gate, tasks, limit, "all"))
-                bar.update()
-            rows.append(_agent_row(gates, max(g.ops for g in distilled), outs, "distilled"))
+        for group, group_env in runs:
+            rows += _group_rows(group, group_env, tasks, limit, outs, bar)
         if "transpose" in outs and "mlm" in outs:
             rows.append(_row("oracle", _oracle(outs["transpose"], outs["mlm"])))
         if beam > 0:
             rows.append(_row("search", beam_search(gate_env, tasks, limit, beam)))
             bar.update()
     rows += [_row(name, out) for name, out in outs.items()]
+    return rows
+
+
+def _agent_env(group: AgentRows, kwargs: dict[str, Any], env: MethodSelectEnv) -> MethodSelectEnv:
+    """The env a group's models act in (the table's arm with the group's options: the table's
+    own env for the agent), each model and gate checked to fit it."""
+    own = group.name == "agent" or not group.env_kwargs
+    group_env = env if own else MethodSelectEnv(**dict(kwargs, **group.env_kwargs))
+    what = "model" if group.name == "agent" else f"{group.name} model"
+    for i, m in enumerate(group.models):
+        space = getattr(m, "observation_space", None)
+        shape = getattr(space, "shape", None)
+        if shape is not None and tuple(shape) != group_env.observation_space.shape:
+            raise InvalidInputError(
+                f"`{what}` {i} observes {int(np.prod(shape))} entries, the selector env of "
+                f"{group_env.robot_name} has {group_env.observation_space.shape[0]}: a model "
+                "of another arm (or observation)"
+            )
+    for i, gate in enumerate(group.distilled or []):
+        gate.check_env(group_env, f"distilled gate {i}" if own else f"{what} distilled gate {i}")
+    return group_env
+
+
+def _group_rows(
+    group: AgentRows,
+    env: MethodSelectEnv,
+    tasks: tuple[np.ndarray, np.ndarray],
+    limit: int,
+    outs: dict[str, dict[str, np.ndarray]],
+    bar: Any,
+) -> list[SelectorRow]:
+    """The rows of one group: its models pooled, its distilled gates pooled."""
+    rows = []
+    if group.models:
+        agent = []
+        for m in group.models:
+            agent.append(rollout(env, m, tasks, limit, "all"))
+            bar.update()
+        first = group.models[0]
+        flops = network_flops(first) if hasattr(first, "policy") else 0
+        rows.append(_agent_row(agent, flops, outs, group.name))
+    if group.distilled:
+        gates = []
+        for gate in group.distilled:
+            gates.append(rollout(env, gate, tasks, limit, "all"))
+            bar.update()
+        ops = max(g.ops for g in group.distilled)
+        rows.append(_agent_row(gates, ops, outs, group.distilled_name))
     return rows
 
 
