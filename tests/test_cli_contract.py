@@ -20,6 +20,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from jacobian_ik.models import example_arms
 from jacobian_ik.models.jit import NOTICE
 from jacobian_ik.train.arguments import (
     MAX_EVAL_EPISODES,
@@ -34,6 +35,8 @@ from jacobian_ik.train.selector import shipped_model
 #: Files every usage-error case finds in its working directory (and must leave alone).
 #: (BADDATA lies in a run directory with a valid config.json, so its data entry is what is read.)
 AFILE, NOTZIP, NODATA, BADDATA = "afile", "notzip.zip", "nodata.zip", "run/baddata.zip"
+#: An arm of a file (``evaluate-selector --mjcf``), by its installed path.
+UR5E = str(example_arms()["ur5e"])
 
 #: (command line, a word the message must contain): every one is refused before any work.
 USAGE_ERRORS: list[tuple[list[str], str]] = [
@@ -83,6 +86,16 @@ USAGE_ERRORS: list[tuple[list[str], str]] = [
     (["evaluate-selector", "--plot", f"{AFILE}/s.png"], AFILE),
     (["evaluate-selector", "--model", "."], "model.zip"),
     (["evaluate-selector", "--beam", "-1"], "--beam"),
+    (["evaluate-selector", "--mjcf", UR5E, "--robot", "puma"], "--mjcf"),
+    (["evaluate-selector", "--robot", "puma", "--mjcf", UR5E], "--mjcf"),
+    (["evaluate-selector", "--mjcf", "missing.xml"], "--mjcf"),
+    (["evaluate-selector", "--mjcf", AFILE], "--mjcf"),
+    (["evaluate-selector", "--mjcf", UR5E, "--site", "nope"], "--site"),
+    (["evaluate-selector", "--mjcf", UR5E, "--task", "xyz"], "--task"),
+    (["evaluate-selector", "--mjcf", UR5E, "--backend", "analytic"], "--backend"),
+    (["evaluate-selector", "--site", "tool"], "--site"),
+    (["evaluate-selector", "--robot", "puma", "--task", "pose"], "--task"),
+    (["evaluate-selector", "--mjcf", UR5E, "--model", str(shipped_model("puma"))], "--model"),
     (["distill", "--tasks", "0"], "--tasks"),
     (["distill", "--rounds", "0"], "--rounds"),
     (["distill", "--validation-episodes", "-1"], "--validation-episodes"),

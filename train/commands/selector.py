@@ -255,7 +255,9 @@ def _arm(args: argparse.Namespace) -> tuple[str | Path, dict[str, Any]]:
             known = ", ".join(SELECT_DEFAULTS)
             raise InvalidInputError(f"unknown robot {args.robot!r}; known: {known}")
         return args.robot, {}
-    path = Path(args.mjcf)  # a path, even without a suffix or a folder (not a robot name)
+    path = Path(args.mjcf)  # a path, even without a folder (not a robot name)
+    if path.suffix.lower() not in (".xml", ".urdf"):  # (MuJoCo reads a file by its suffix)
+        raise InvalidInputError(f"--mjcf {args.mjcf}: not an MJCF (.xml) or URDF (.urdf) file")
     try:
         arm_env_kwargs(path, None, **arm)
     except InvalidInputError as exc:  # the library names its parameters: name the options
