@@ -3,6 +3,14 @@
 All policies solve the same tasks (:func:`jacobian_ik.train.rollout.held_out_tasks`), in lockstep
 (:func:`jacobian_ik.train.rollout.rollout`), so the numbers compare like with like.
 
+Any arm: a registered robot by name, or an arm of an MJCF file (its path, with ``site``, ``task``
+and ``backend`` as :func:`jacobian_ik.envs.select.env.make_select` takes them; the defaults scaled
+by its reach). The baselines run on every arm; an agent only where its observation fits the arm's
+env (a per-robot agent fits its own robot; the universal gate, :data:`UNIVERSAL`, trained across
+arms on the robot-agnostic observation, fits any). Agents ``beside`` the table's own
+(:class:`AgentRows`: the universal gate beside a robot's agent) solve the same tasks in the arm's
+env with their own options, and their rows are paired with the baselines as the agent's are.
+
 Counting:
 
 * ``iterations``: steps until ``|e| <= tolerance``; a task not solved within the episode
@@ -363,14 +371,14 @@ def _agent_env(group: AgentRows, kwargs: dict[str, Any], env: MethodSelectEnv) -
     own = group.name == "agent" or not group.env_kwargs
     group_env = env if own else MethodSelectEnv(**dict(kwargs, **group.env_kwargs))
     what = "model" if group.name == "agent" else f"{group.name} model"
+    want = tuple(group_env.observation_space.shape or ())
     for i, m in enumerate(group.models):
-        space = getattr(m, "observation_space", None)
-        shape = getattr(space, "shape", None)
-        if shape is not None and tuple(shape) != group_env.observation_space.shape:
+        shape = getattr(getattr(m, "observation_space", None), "shape", None)
+        if shape is not None and tuple(shape) != want:
             raise InvalidInputError(
                 f"`{what}` {i} observes {int(np.prod(shape))} entries, the selector env of "
-                f"{group_env.robot_name} has {group_env.observation_space.shape[0]}: a model "
-                "of another arm (or observation)"
+                f"{group_env.robot_name} has {int(np.prod(want))}: a model of another arm (or "
+                "observation)"
             )
     for i, gate in enumerate(group.distilled or []):
         gate.check_env(group_env, f"distilled gate {i}" if own else f"{what} distilled gate {i}")

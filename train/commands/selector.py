@@ -160,7 +160,7 @@ def _load(path: Path, robot: str) -> tuple[Any, dict[str, Any]]:
     except JacobianIKError:
         raise
     except Exception as exc:
-        raise InvalidInputError(f"--model {path} cannot be loaded as an SB3 model: {exc}") from exc
+        raise _model_error(path, exc) from exc
     if config.get("robot", robot) != robot:
         raise InvalidInputError(
             f"the model at {path} was trained for {config['robot']!r}, not {robot!r}"
@@ -201,16 +201,16 @@ def _check_fits(path: Path, config: dict[str, Any], env: MethodSelectEnv, what: 
     """The model's recorded spaces are those of ``env`` (the arm's selector env), else an
     InvalidInputError naming ``what`` and both sizes."""
     shape, n = saved_spaces(path)
+    want, k = tuple(env.observation_space.shape or ()), len(env.methods)
     trained = f" (trained on {config['robot']!r})" if "robot" in config else ""
-    where = f"the selector env of {env.robot_name} has {env.observation_space.shape[0]}"
-    where += f" entries and {env.action_space.n} actions"
-    if shape is not None and tuple(shape) != env.observation_space.shape:
+    where = f"the selector env of {env.robot_name} has {math.prod(want)} entries and {k} actions"
+    if shape is not None and shape != want:
         raise InvalidInputError(
             f"{what} {path}{trained} observes {math.prod(shape)} entries, {where}: it does "
             "not fit this arm (a per-robot agent fits its own robot only; an agent of the "
             "robot-agnostic observation fits any arm)"
         )
-    if n is not None and n != env.action_space.n:
+    if n is not None and n != k:
         raise InvalidInputError(f"{what} {path}{trained} has {n} actions, {where}")
 
 
@@ -278,7 +278,7 @@ def _agents(args: argparse.Namespace, robot: str | Path, arm: dict[str, Any]) ->
         if universal is not None:
             beside = arm_models([universal], robot, arm, "the universal gate")
     elif args.model:
-        own = arm_models(model_paths(args.model, robot), robot, arm)
+        own = arm_models(model_paths(args.model, str(robot)), robot, arm)
     elif universal is not None:
         own = arm_models([universal], robot, arm, "the universal gate")
     return {
@@ -305,7 +305,8 @@ def run(args: argparse.Namespace) -> int:
     with before_work():
         robot, arm = _arm(args)
         agents = _agents(args, robot, arm)
-    models, config, paths = agents["own"] or ([], {}, [])
+    none: Loaded = ([], {}, [])
+    models, config, paths = agents["own"] or none
     env_kwargs = config.get("env_kwargs", {})
     beside = []
     if agents["beside"] is not None:
