@@ -148,7 +148,8 @@ def test_file_arm_library_equals_the_command(capsys, tmp_path) -> None:
 @pytest.mark.slow
 def test_file_arm_pose_task_writes_every_row(capsys, tmp_path) -> None:
     """A pose task on a file arm (``--task pose``, MuJoCo's kinematics too): every row,
-    finite, and the note (no universal gate shipped); the two backends agree."""
+    finite, and the note (no universal gate shipped); the two backends solve the same tasks
+    (iterations within half an iteration on average: a threshold may fall otherwise)."""
     argv = ["evaluate-selector", "--mjcf", str(UR5E), "--task", "pose", "--episodes", "6"]
     argv += ["--beam", "4", "--seed", "1000000"]
     payload, printed = _evaluate(capsys, argv, tmp_path / "c.json")
@@ -159,8 +160,9 @@ def test_file_arm_pose_task_writes_every_row(capsys, tmp_path) -> None:
     assert "ur5e (models/examples/ur5e.xml, site tool, pose, chain)" in printed
     mujoco, _ = _evaluate(capsys, [*argv, "--backend", "mujoco"], tmp_path / "m.json")
     assert mujoco["arm"]["backend"] == "mujoco"
-    for a, b in zip(payload["rows"], mujoco["rows"], strict=True):
-        assert a["success"] == pytest.approx(b["success"], abs=0.34)  # (2 of 6 tasks at most)
+    for a, b in zip(payload["rows"], mujoco["rows"], strict=True):  # (the same to ~1e-15)
+        assert a["success"] == b["success"]
+        assert a["mean_iterations"] == pytest.approx(b["mean_iterations"], abs=0.5)
 
 
 @pytest.mark.slow
