@@ -222,7 +222,7 @@ def check_alpha_setting(alpha: object) -> str | float:
     if isinstance(alpha, str):
         if alpha not in ALPHAS:
             raise InvalidInputError(f"unknown alpha {alpha!r}; known: {', '.join(ALPHAS)}")
-        return alpha
+        return str(alpha)  # (a numpy string as the plain one)
     return check_positive("alpha", alpha, np.inf)
 
 

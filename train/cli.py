@@ -35,7 +35,7 @@ from .arguments import (
     writable_dir,
     writable_file,
 )
-from .configs import SWEEP_SHARED, ReachTrainConfig, TrainConfig
+from .configs import ROBOT_HELP, SWEEP_SHARED, ReachTrainConfig, TrainConfig
 from .runs import package_version
 from .splits import DISTILL, SELECTOR_TEST, VALIDATION, Split
 
@@ -44,7 +44,6 @@ __all__ = ["DEFAULT_ROBOT", "REPRODUCE_OUT", "build_parser", "main"]
 #: The directory of ``reproduce``'s figures when ``--out`` is not given.
 REPRODUCE_OUT = "reproduce_out"
 
-_ROBOT_HELP = f"{', '.join(list(ROBOTS)[:-1])} or {list(ROBOTS)[-1]}"
 _BACKEND_HELP = (
     f"kinematics backend: {' or '.join(BACKENDS)} (default {BACKENDS[0]}; an arm from --mjcf runs "
     "its compiled chain, or MuJoCo with 'mujoco')"
@@ -131,7 +130,7 @@ def _add_parser(sub, name: str, **kwargs) -> argparse.ArgumentParser:
 
 
 def _add_robot_q(p: argparse.ArgumentParser) -> None:
-    p.add_argument("robot", choices=list(ROBOTS), metavar="robot", help=_ROBOT_HELP)
+    p.add_argument("robot", choices=list(ROBOTS), metavar="robot", help=ROBOT_HELP)
     p.add_argument(
         "q",
         nargs="+",
@@ -158,7 +157,7 @@ def _from(split: Split) -> str:
 
 
 def _add_robot_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", default=DEFAULT_ROBOT, choices=list(ROBOTS), help=_ROBOT_HELP)
+    p.add_argument("--robot", default=DEFAULT_ROBOT, choices=list(ROBOTS), help=ROBOT_HELP)
 
 
 def _add_seed(p: argparse.ArgumentParser, default: int, what: str) -> None:
@@ -339,7 +338,7 @@ def _add_evaluate_selector(sub) -> None:
         "--robot",
         default=None,
         choices=list(ROBOTS),
-        help=f"{_ROBOT_HELP} (default {DEFAULT_ROBOT})",
+        help=f"{ROBOT_HELP} (default {DEFAULT_ROBOT})",
     )
     arm.add_argument(
         "--mjcf",

@@ -53,7 +53,8 @@ SWEEP_SHARED = ("algo", "n_envs", "learning_rate", "eval_freq", "eval_episodes")
 #: The algorithms of ``train-reach`` (TQC from sb3-contrib).
 REACH_ALGOS = ("sac", "td3", "tqc", "ppo")
 
-_ROBOT_HELP = f"{', '.join(list(ROBOTS)[:-1])} or {list(ROBOTS)[-1]}"
+#: The help of a robot argument (the command line's too).
+ROBOT_HELP = f"{', '.join(list(ROBOTS)[:-1])} or {list(ROBOTS)[-1]}"
 _VALIDATION = f"seed + {OWN_VALIDATION.start:_} on".replace("_", " ")
 
 
@@ -115,7 +116,7 @@ def _render(command: str, config: Any, options: Iterable[Option], out: str | Pat
 
 def _robot_option() -> Option:
     return Option(
-        "robot", "--robot", {"default": DEFAULT_ROBOT, "choices": list(ROBOTS), "help": _ROBOT_HELP}
+        "robot", "--robot", {"default": DEFAULT_ROBOT, "choices": list(ROBOTS), "help": ROBOT_HELP}
     )
 
 

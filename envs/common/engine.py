@@ -10,12 +10,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from ...models import InvalidInputError
+from ...solvers import ENGINES  # ``engine`` values of every env: those of solve()
 from .checks import check_choice
 
 __all__ = ["ENGINES", "MAX_ENVS", "RESET_OPTIONS", "VECTOR_RESET_OPTIONS", "use_kernel"]
 
-#: ``engine`` values of every env (the order of ``solve()``'s).
-ENGINES = ("auto", "numpy", "numba")
 
 #: The keys ``reset(options=...)`` of a single env accepts.
 RESET_OPTIONS = ("q0", "goal")
