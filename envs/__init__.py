@@ -2,7 +2,7 @@
 
 Importing this module registers, for every robot of :data:`jacobian_ik.models.ROBOTS`, a reach
 env ``jacobian_ik/Reach-<Robot>-v0`` (with ``max_episode_steps`` and a native vector entry point)
-and a method-selector env ``jacobian_ik/MethodSelect-<Robot>-v1`` (also a native vector entry point)
+and a method-selector env ``jacobian_ik/MethodSelect-<Robot>-v2`` (also a native vector entry point)
 (:mod:`jacobian_ik.envs.select.env`, baselines in :mod:`jacobian_ik.envs.select.gates`); ``<Robot>``
 is the robot's name capitalised:
 
@@ -35,7 +35,7 @@ from .reach.wrappers import RecordMethod, VectorRecordMethod
 from .select.core import SelectCore
 from .select.env import MethodSelectEnv
 from .select.gates import GATES, GatePolicy
-from .select.layout import SelectLayout
+from .select.layout import OBSERVATIONS, AgnosticLayout, SelectLayout
 from .select.vector import MethodSelectVectorEnv
 
 __all__ = [
@@ -44,9 +44,11 @@ __all__ = [
     "DEFAULTS",
     "ENV_IDS",
     "GATES",
+    "OBSERVATIONS",
     "SELECT_DEFAULTS",
     "SELECT_IDS",
     "VERSIONS",
+    "AgnosticLayout",
     "GatePolicy",
     "JacobianPolicy",
     "MethodSelectEnv",
@@ -66,7 +68,7 @@ __all__ = [
 
 
 #: The current version of each env family (its Version History is in the class docstring).
-VERSIONS = {"Reach": 0, "MethodSelect": 1}
+VERSIONS = {"Reach": 0, "MethodSelect": 2}
 
 
 def _env_id(task: str, robot: str) -> str:
@@ -136,9 +138,10 @@ if ANY_REACH_ID not in gym.registry:
     )
 
 #: The method-selector env of any robot (:func:`jacobian_ik.envs.select.env.make_select`; 300
-#: iterations per episode), with the dynamics of the per-robot ``MethodSelect-<Robot>-v1`` ids;
-#: v1 since 0.4.0 (file arms: compiled chain, wrapping hinges, pose defaults by position reach).
-ANY_SELECT_ID = "jacobian_ik/MethodSelect-v1"
+#: iterations per episode), with the dynamics of the per-robot ``MethodSelect-<Robot>-v2`` ids;
+#: v1 since 0.4.0 (file arms: compiled chain, wrapping hinges, pose defaults by position reach),
+#: v2 the ``observation`` option (``"agnostic"``; the default unchanged).
+ANY_SELECT_ID = "jacobian_ik/MethodSelect-v2"
 if ANY_SELECT_ID not in gym.registry:
     gym.register(
         id=ANY_SELECT_ID,

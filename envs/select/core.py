@@ -33,17 +33,20 @@ from ...solvers import adaptive_damping, get_method, limited_direction, step_coe
 from ...solvers.complexity import iteration_ops
 from ...solvers.direction import dot, gram
 from ...solvers.step import check_step
-from ..common.checks import check_choice
+from ..common.checks import check_choice, check_int
 from ..common.engine import ENGINES, use_kernel
 from ..common.rewards import log_progress
 from ..common.sampling import task_error
 from .kernel import SelectKernel, supported
-from .layout import SelectLayout
+from .layout import OBSERVATIONS, AgnosticLayout, SelectLayout, select_layout
 
-__all__ = ["LIMIT_ATOL", "SelectCore"]
+__all__ = ["LIMIT_ATOL", "TREND_WEIGHT", "SelectCore"]
 
 #: A limited joint within this of a limit counts as at the limit.
 LIMIT_ATOL = 1e-9
+
+#: Weight of the newest progress in the agnostic observation's ``trend`` (a running mean).
+TREND_WEIGHT = 0.25
 
 #: The error-scaled damping of the levenberg/lm candidates, ``lambda = 0.5 |e|^2``: part of the
 #: ``MethodSelect-*-v1`` dynamics, so it stays at the value v1 was defined with when the
@@ -63,10 +66,15 @@ class SelectCore:
         alpha: alpha of approx1/approx2 in the action set.
         engine: ``"auto"``, ``"numpy"`` or ``"numba"``
             (:data:`jacobian_ik.envs.common.engine.ENGINES`).
+        observation: ``"robot"`` (:class:`SelectLayout`, the default) or ``"agnostic"``
+            (:class:`AgnosticLayout`, the same size on every arm).
+        horizon: The iteration budget ``T`` of the agnostic ``iteration`` entry ``t / T``
+            (default: the robot's ``max_episode_steps``; settable as :attr:`horizon`).
 
     State (arrays over the ``N`` tasks): ``q``, ``goal``, ``x``, ``e``, ``dist``, ``M`` and each
     method's direction ``d (N, k, n)``, predicted motion ``u (N, k, m)`` and coefficient
-    ``xi (N, k)``.
+    ``xi (N, k)``; each task's iteration count ``t`` and, for the agnostic observation,
+    the running mean ``trend`` of its progress.
     """
 
     def __init__(
@@ -78,7 +86,11 @@ class SelectCore:
         tolerance: float,
         alpha: str | float = "a1",
         engine: str = "auto",
+        observation: str = "robot",
+        horizon: int | None = None,
     ) -> None:
+        check_choice("observation", observation, OBSERVATIONS)
+        self.observation = observation
         self.robot = robot
         self.methods = tuple(methods)
         self.meths = [get_method(name) for name in self.methods]
@@ -89,7 +101,11 @@ class SelectCore:
         self.tolerance = tolerance
         self.alpha = alpha
         self.k = len(self.methods)
-        self.layout = SelectLayout(robot, self.k)
+        self.layout: SelectLayout | AgnosticLayout = select_layout(robot, self.k, observation)
+        self.agnostic = observation == "agnostic"
+        #: The iteration budget ``T`` of the agnostic ``iteration`` entry.
+        default = robot.spec.select.max_episode_steps if robot.spec.select is not None else 300
+        self.horizon = default if horizon is None else check_int("horizon", horizon, 1)
         self._low = self.layout.space.low.astype(np.float64)
         self._high = self.layout.space.high.astype(np.float64)
         self.ops = np.array([iteration_ops(name, robot.n, robot.m) for name in self.methods])
@@ -110,7 +126,7 @@ class SelectCore:
         (its own tasks and buffers: the batch rollouts, the search and the vector env)."""
         return SelectCore(
             self.robot, self.methods, self.h, self.step_space, self.tolerance, self.alpha,
-            self.engine,
+            self.engine, self.observation, self.horizon,
         )  # fmt: skip
 
     def fk(self, q: np.ndarray) -> np.ndarray:
@@ -135,6 +151,8 @@ class SelectCore:
         self.blocks = np.zeros((n_tasks, self.layout.size))
         self.last_action = np.full(n_tasks, -1)
         self.last_progress = np.zeros(n_tasks)
+        self.t = np.zeros(n_tasks, dtype=np.int64)
+        self.trend = np.zeros(n_tasks)
         self._evaluate()
 
     def reset_rows(self, rows: np.ndarray, q0: np.ndarray, goal: np.ndarray) -> None:
@@ -144,6 +162,8 @@ class SelectCore:
         self.q[rows], self.goal[rows] = q0, goal
         self.last_action[rows] = -1
         self.last_progress[rows] = 0.0
+        self.t[rows] = 0
+        self.trend[rows] = 0.0
         self._evaluate(rows)
 
     def _state(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
@@ -179,14 +199,10 @@ class SelectCore:
 
     def _numpy_blocks(self, rows: np.ndarray) -> None:
         """The log-free observation blocks (the reference of the kernel's ``_blocks``)."""
-        lay, robot = self.layout, self.robot
+        lay = self.layout
         obs = np.zeros((rows.size, lay.size))
-        e, u, xi, M, q = self.e[rows], self.u[rows], self.xi[rows], self.M[rows], self.q[rows]
+        e, u, xi, q = self.e[rows], self.u[rows], self.xi[rows], self.q[rows]
         dist = np.maximum(self.dist[rows], 1e-300)
-        obs[:, lay.slices["direction"]] = e / dist[:, None]
-        trs = np.maximum(np.trace(M, axis1=-2, axis2=-1), 1e-300)[:, None]
-        obs[:, lay.slices["diag"]] = np.diagonal(M, axis1=-2, axis2=-1) / trs
-        obs[:, lay.slices["offdiag"]] = M[:, lay.iu[0], lay.iu[1]] / trs
         eu = dot(e[:, None, :], u)
         unorm = np.sqrt(dot(u, u))
         good = unorm > 1e-300
@@ -196,25 +212,66 @@ class SelectCore:
         rem = e[:, None, :] - xi[..., None] * u
         obs[:, lay.slices["remaining"]] = np.sqrt(dot(rem, rem)) / dist[:, None]
         obs[:, lay.slices["uphill"]] = eu <= 0.0
+        if self.agnostic:
+            self._agnostic_blocks(obs, q, xi, self.d[rows])
+        else:
+            self._robot_blocks(obs, q, e, dist, self.M[rows])
+        self.blocks[rows] = obs
+
+    def _robot_blocks(
+        self, obs: np.ndarray, q: np.ndarray, e: np.ndarray, dist: np.ndarray, M: np.ndarray
+    ) -> None:
+        """:class:`SelectLayout`'s blocks of the arm's own shape (direction, M, joints)."""
+        lay, robot = self.layout, self.robot
+        obs[:, lay.slices["direction"]] = e / dist[:, None]
+        trs = np.maximum(np.trace(M, axis1=-2, axis2=-1), 1e-300)[:, None]
+        obs[:, lay.slices["diag"]] = np.diagonal(M, axis1=-2, axis2=-1) / trs
+        obs[:, lay.slices["offdiag"]] = M[:, lay.iu[0], lay.iu[1]] / trs
         qr = q[:, lay.rev]
         obs[:, lay.slices["cos"]] = np.cos(qr)
         obs[:, lay.slices["sin"]] = np.sin(qr)
         lo, hi = robot.lower[lay.lim], robot.upper[lay.lim]
         obs[:, lay.slices["limited"]] = 2.0 * (q[:, lay.lim] - lo) / (hi - lo) - 1.0
-        self.blocks[rows] = obs
+
+    def _agnostic_blocks(
+        self, obs: np.ndarray, q: np.ndarray, xi: np.ndarray, d: np.ndarray
+    ) -> None:
+        """:class:`AgnosticLayout`'s log-free blocks of its own (joint share, limits)."""
+        lay, robot = self.layout, self.robot
+        motion = np.abs(xi) * np.sqrt(dot(d, d))  # (r, k) |xi_k d_k|
+        total = motion[:, 0].copy()
+        for c in range(1, self.k):  # summed in index order, as the kernel
+            total += motion[:, c]
+        obs[:, lay.slices["joint_share"]] = np.where(
+            total[:, None] > 1e-300, motion / np.maximum(total, 1e-300)[:, None], 0.0
+        )
+        if lay.lim.size == 0:
+            obs[:, lay.slices["limit_margin"]] = 1.0
+            return
+        lo, hi = robot.lower[lay.lim], robot.upper[lay.lim]
+        ql = q[:, lay.lim]
+        below, above = ql - lo, hi - ql
+        at = (below <= LIMIT_ATOL) | (above <= LIMIT_ATOL)
+        obs[:, lay.slices["at_limit"]] = (at.sum(axis=-1) / lay.lim.size)[:, None]
+        margin = 2.0 * np.minimum(below, above) / (hi - lo)
+        obs[:, lay.slices["limit_margin"]] = margin.min(axis=-1)[:, None]
 
     def predicted_ascent(self) -> np.ndarray:
         """``(N, k)`` True where method k's direction points uphill: ``<e, u_k> <= 0``."""
         return dot(self.e[:, None, :], self.u) <= 0.0
 
     def observe(self) -> np.ndarray:
-        """Observations ``(N, size)`` float32 (see :class:`SelectLayout`)."""
+        """Observations ``(N, size)`` float32 (:class:`SelectLayout` or :class:`AgnosticLayout`)."""
         lay = self.layout
         obs = self.blocks.copy()  # its last_action block is zero
         log_error = np.log10(np.maximum(self.dist, 1e-300) / self.tolerance)
         obs[:, lay.slices["log_error"].start] = log_error
-        tr = np.trace(self.M, axis1=-2, axis2=-1)
-        obs[:, lay.slices["log_trace"].start] = np.log10(np.maximum(tr, 1e-8))
+        if self.agnostic:
+            obs[:, lay.slices["trend"].start] = self.trend
+            obs[:, lay.slices["iteration"].start] = self.t / self.horizon
+        else:
+            tr = np.trace(self.M, axis1=-2, axis2=-1)
+            obs[:, lay.slices["log_trace"].start] = np.log10(np.maximum(tr, 1e-8))
         started = np.flatnonzero(self.last_action >= 0)
         obs[started, lay.slices["last_action"].start + self.last_action[started]] = 1.0
         obs[:, lay.slices["last_progress"].start] = self.last_progress
@@ -257,6 +314,10 @@ class SelectCore:
         progress = log_progress(prev, self.dist, self.tolerance)
         self.last_action = a.copy()
         self.last_progress = progress
+        self.t += on
+        if self.agnostic:
+            w = TREND_WEIGHT
+            self.trend = (1.0 - w) * self.trend + w * np.clip(progress, -1.0, 1.0)
         return {
             "progress": progress,
             "ascended": self.dist > prev,

@@ -49,6 +49,7 @@ from ..common.rewards import COSTS, action_costs, select_reward
 from ..common.sampling import rng_rollback, sample_goal
 from ..common.trail import TRAIL_LENGTH, TrailRendering
 from .core import SelectCore
+from .layout import OBSERVATIONS
 
 __all__ = ["MethodSelectEnv", "make_select"]
 
@@ -70,9 +71,13 @@ class MethodSelectEnv(TrailRendering, gym.Env):
 
     ## Observation space
 
-    ``Box(float32)`` of :class:`jacobian_ik.envs.SelectLayout`: ``2 m + m(m-1)/2 + 4 k + 2 n_r +
-    n_l + 4`` entries with ``k`` methods, ``m`` task coordinates, ``n_r`` revolute and ``n_l``
-    limited joints (36 on a 5-joint arm with a 3-D task and the default two methods).
+    ``Box(float32)``. ``observation="robot"`` (default): :class:`jacobian_ik.envs.SelectLayout`,
+    ``2 m + m(m-1)/2 + 4 k + 2 n_r + n_l + 4`` entries with ``k`` methods, ``m`` task
+    coordinates, ``n_r`` revolute and ``n_l`` limited joints (36 on a 5-joint arm with a 3-D task
+    and the default two methods). ``observation="agnostic"``:
+    :class:`jacobian_ik.envs.AgnosticLayout`, ``7 + 5 k`` entries (17) on every arm, none with
+    a unit (cosines, ratios, log error over the tolerance, its recent change, the last action,
+    the fraction of the budget used, the joint limits as fractions): one policy for any arm.
 
     ## Reward
 
@@ -91,7 +96,9 @@ class MethodSelectEnv(TrailRendering, gym.Env):
 
     ## Version History
 
-    ``jacobian_ik/MethodSelect-v1`` (any robot, ``robot=<name or MJCF path>``): v0 (0.3.0) was
+    ``jacobian_ik/MethodSelect-v2`` (any robot, ``robot=<name or MJCF path>``): v2 adds the
+    ``observation`` option, as the per-robot v2 below (the default observation unchanged, so
+    v1's behaviour). v0 (0.3.0) was
     this class at the per-robot v1 below, an arm from a file on MuJoCo's kinematics. v1 (0.4.0):
     a file's arm runs its compiled chain (the same kinematics to ~1e-15); a limited hinge whose
     range is wider than 2π wraps (stepped modulo 2π, never locked at a bound: the solver's wrap
@@ -99,6 +106,11 @@ class MethodSelectEnv(TrailRendering, gym.Env):
     (v0 by the largest entry of ``fk()``, quaternion included, which inflated them on arms shorter
     than 1 m); ``task="pose"`` is accepted. The per-robot ids are unchanged.
 
+    * v2: the ``observation`` option: ``"agnostic"`` (:class:`AgnosticLayout`, a layout whose
+      size and entries do not depend on the arm: one policy for every arm) beside ``"robot"``
+      (the default, :class:`SelectLayout`, unchanged: with it a v2 env gives v1's observations,
+      rewards and episodes bit for bit). Asking for a v1 id raises Gymnasium's
+      ``DeprecatedEnv`` naming its v2.
     * v1 (0.3.0): a compiled engine (``engine="auto"``: :mod:`jacobian_ik.envs.select.kernel`
       for the transpose and mLM on the analytic kinematics, the numpy core otherwise) and a
       native vector entry point (:class:`jacobian_ik.envs.MethodSelectVectorEnv`). For both
@@ -124,10 +136,10 @@ class MethodSelectEnv(TrailRendering, gym.Env):
     Args:
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`, or a
             :class:`~jacobian_ik.models.RobotSpec` (an arm loaded from a file, or a task
-            variant; what ``Reach-v1`` / ``MethodSelect-v1`` pass).
+            variant; what ``Reach-v1`` / ``MethodSelect-v2`` pass).
         methods: The action set, 1 to 8 distinct method names.
         backend: ``"analytic"`` or ``"mujoco"`` (an arm from a file: ``"chain"``, what
-            ``MethodSelect-v1`` passes, or ``"mujoco"``).
+            ``MethodSelect-v2`` passes, or ``"mujoco"``).
         step: Bound ``h`` (default per robot, :data:`jacobian_ik.envs.SELECT_DEFAULTS`);
             ``"full"``: the full step of ``solve()``.
         step_space: ``"task"`` (default) or ``"joint"``.
@@ -142,6 +154,9 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         height: Frame height [px].
         engine: ``"auto"`` (compiled where it applies), ``"numba"`` (refused, naming why, where
             it does not) or ``"numpy"`` (the reference).
+        observation: ``"robot"`` (default; :class:`SelectLayout`, the arm's own shape) or
+            ``"agnostic"`` (:class:`jacobian_ik.envs.AgnosticLayout`: 17 entries with two
+            methods on every arm, so that one policy can act on any arm).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}  # type: ignore[misc]
@@ -163,8 +178,10 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         width: int = 480,
         height: int = 480,
         engine: str = "auto",
+        observation: str = "robot",
     ) -> None:
         reach, defaults = reach_defaults(robot), select_defaults(robot)
+        check_choice("observation", observation, OBSERVATIONS)
         check_choice("backend", backend, (*BACKENDS, *FILE_BACKENDS))
         methods = check_methods(methods)
         alpha = check_alpha(alpha)
@@ -191,10 +208,13 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         self.task_high = task_bounds(self.robot, reach.workspace)
         check_reachable(self.goal_distance, self.robot, reach.workspace)
         self.core = SelectCore(
-            self.robot, methods, step_value, step_space, self.tolerance, alpha, engine=engine
-        )
+            self.robot, methods, step_value, step_space, self.tolerance, alpha, engine=engine,
+            observation=observation, horizon=defaults.max_episode_steps,
+        )  # fmt: skip
         self.engine = engine
+        self.observation = observation
         self.layout = self.core.layout
+        self._default_horizon = defaults.max_episode_steps
         self.observation_space = self.layout.space
         self.action_space = spaces.Discrete(len(methods))
         self._started = False
@@ -242,6 +262,8 @@ class MethodSelectEnv(TrailRendering, gym.Env):
                     self.goal_spread,
                     fk=fk,
                 )
+        budget = None if self.spec is None else self.spec.max_episode_steps
+        self.core.horizon = self._default_horizon if budget is None else int(budget)
         self.core.set_tasks(q0[None], goal[None])
         self._started = True
         self.trail.clear()
@@ -284,13 +306,14 @@ def make_select(
     joints: Any = None,
     **kwargs: Any,
 ) -> MethodSelectEnv:
-    """``jacobian_ik/MethodSelect-v1``: the method-selector env of a registered robot (by name)
+    """``jacobian_ik/MethodSelect-v2``: the method-selector env of a registered robot (by name)
     or of any serial arm of an MJCF file (a path, with ``site``, ``task`` and ``joints`` as
     :func:`jacobian_ik.models.load`; its compiled chain, backend ``"chain"``; defaults scaled by
     its reach,
     :func:`jacobian_ik.models.mjcf.select_defaults_for`). Its dynamics are those of the
-    per-robot ``MethodSelect-<Robot>-v1`` ids; v1 since 0.4.0 (file arms: the compiled chain,
-    wrapping hinges, defaults scaled by the position reach; see the class's Version History)."""
+    per-robot ``MethodSelect-<Robot>-v2`` ids; v1 since 0.4.0 (file arms: the compiled chain,
+    wrapping hinges, defaults scaled by the position reach), v2 the ``observation`` option (see
+    the class's Version History)."""
     target, backend = any_robot(robot, site, task, joints)
     if backend is not None:
         kwargs.setdefault("backend", backend)

@@ -28,7 +28,7 @@ import numpy as np
 
 from ...models import InvalidInputError
 from ..common.checks import check_methods, check_observation
-from .layout import SelectLayout
+from .layout import AgnosticLayout, SelectLayout
 
 __all__ = ["GATES", "GatePolicy"]
 
@@ -41,14 +41,18 @@ class GatePolicy:
 
     Args:
         methods: The env's action set (``env.unwrapped.methods``).
-        layout: The env's :class:`SelectLayout` (``env.unwrapped.layout``).
+        layout: The env's :class:`SelectLayout` or :class:`AgnosticLayout`
+            (``env.unwrapped.layout``; the gates read only blocks both have).
         rule: A rule of :data:`GATES` (these need ``"transpose"`` and ``"mlm"`` in ``methods``)
             or a method name of ``methods``.
     """
 
-    def __init__(self, methods: tuple[str, ...], layout: SelectLayout, rule: str) -> None:
+    def __init__(
+        self, methods: tuple[str, ...], layout: SelectLayout | AgnosticLayout, rule: str
+    ) -> None:
         self.methods = check_methods(methods)
-        if not isinstance(layout, SelectLayout) or layout.size_of("cosine") != len(self.methods):
+        known = isinstance(layout, (SelectLayout, AgnosticLayout))
+        if not known or layout.size_of("cosine") != len(self.methods):
             raise InvalidInputError(
                 f"`layout` must be the SelectLayout of an env with {len(self.methods)} methods, "
                 f"got {layout!r}"

@@ -73,9 +73,9 @@ if nb is not None:
     #: Numba type of :attr:`SelectKernel.consts`: kinematics (0-2), limits (3-4), the joints a
     #: step clips (5) and the active set locks (6), angular rows (7), the joints the observation
     #: encodes (8-9), the method codes (10), the offdiagonal index pairs (11-12), the
-    #: observation slots (13) and the rules (14-20: h, joint, lock_atol, lock push rtol, the
-    #: methods' SINGULAR_RTOL and TINY_TRACE, TINY); flat: a parallel loop cannot take a nested
-    #: tuple.
+    #: observation slots (13; -1 for a block the layout lacks) and the rules (14-20: h, joint,
+    #: lock_atol, lock push rtol, the methods' SINGULAR_RTOL and TINY_TRACE, TINY); flat: a
+    #: parallel loop cannot take a nested tuple.
     _CONSTS = types.Tuple(
         (
             *FKJ_ADDRESS,
@@ -166,24 +166,19 @@ if nb is not None:
         Dt, Ut, XIt = D[t], U[t], XI[t]
         for c in range(codes.shape[0]):
             XIt[c] = _candidate(consts, codes[c], qt, J, et, Dt[c], Ut[c], work)
-        _blocks(consts, qt, et, dt, Mt, Ut, XIt, obs[t], rem)
+        _blocks(consts, qt, et, dt, Mt, Dt, Ut, XIt, obs[t], rem)
 
     @nb.njit(cache=True, inline="always")
-    def _blocks(consts, q, e, dist, M, U, XI, obs, rem):
+    def _blocks(consts, q, e, dist, M, D, U, XI, obs, rem):
         """The observation blocks of one task without a logarithm, as float64 (see
-        :class:`SelectLayout`); every argument is that task's row."""
-        lower, upper = consts[3], consts[4]
-        rev, lim, iu0, iu1, slots = consts[8], consts[9], consts[11], consts[12], consts[13]
+        :class:`SelectLayout` and :class:`AgnosticLayout`: a block the layout lacks has slot
+        -1); every argument is that task's row."""
+        slots = consts[13]
         m, k = e.shape[0], U.shape[0]
         d0 = max(dist, 1e-300)
-        s_dir, s_diag, s_off, s_cos, s_rem, s_up, s_c, s_s, s_l = slots[:9]
-        for i in range(m):
-            obs[s_dir + i] = e[i] / d0
-        trs = max(trace(M), 1e-300)
-        for i in range(m):
-            obs[s_diag + i] = M[i, i] / trs
-        for p in range(iu0.shape[0]):
-            obs[s_off + p] = M[iu0[p], iu1[p]] / trs
+        s_dir, s_cos, s_rem, s_up, s_js = slots[0], slots[3], slots[4], slots[5], slots[9]
+        if s_dir >= 0:
+            _robot_blocks(consts, q, e, d0, M, obs)
         for c in range(k):
             uc = U[c]
             eu = _dot(e, uc)
@@ -193,12 +188,59 @@ if nb is not None:
                 rem[i] = e[i] - XI[c] * uc[i]
             obs[s_rem + c] = np.sqrt(_dot(rem, rem)) / d0
             obs[s_up + c] = 1.0 if eu <= 0.0 else 0.0
+        if s_js >= 0:
+            _agnostic_blocks(consts, q, D, XI, obs)
+
+    @nb.njit(cache=True, inline="always")
+    def _robot_blocks(consts, q, e, d0, M, obs):
+        """:class:`SelectLayout`'s blocks of the arm's own shape (direction, M, joints)."""
+        lower, upper = consts[3], consts[4]
+        rev, lim, iu0, iu1, slots = consts[8], consts[9], consts[11], consts[12], consts[13]
+        m = e.shape[0]
+        s_dir, s_diag, s_off = slots[0], slots[1], slots[2]
+        s_c, s_s, s_l = slots[6], slots[7], slots[8]
+        for i in range(m):
+            obs[s_dir + i] = e[i] / d0
+        trs = max(trace(M), 1e-300)
+        for i in range(m):
+            obs[s_diag + i] = M[i, i] / trs
+        for p in range(iu0.shape[0]):
+            obs[s_off + p] = M[iu0[p], iu1[p]] / trs
         for p in range(rev.shape[0]):
             obs[s_c + p] = np.cos(q[rev[p]])
             obs[s_s + p] = np.sin(q[rev[p]])
         for p in range(lim.shape[0]):
             j = lim[p]
             obs[s_l + p] = 2.0 * (q[j] - lower[j]) / (upper[j] - lower[j]) - 1.0
+
+    @nb.njit(cache=True, inline="always")
+    def _agnostic_blocks(consts, q, D, XI, obs):
+        """:class:`AgnosticLayout`'s log-free blocks of its own: each method's share of the
+        joint motion, the fraction of limited joints at a limit and the smallest margin."""
+        lower, upper, lim, slots, atol = consts[3], consts[4], consts[9], consts[13], consts[16]
+        s_js, s_at, s_lm = slots[9], slots[10], slots[11]
+        k = D.shape[0]
+        total = 0.0
+        for c in range(k):
+            motion = abs(XI[c]) * np.sqrt(_dot(D[c], D[c]))
+            obs[s_js + c] = motion
+            total = motion if c == 0 else total + motion
+        for c in range(k):
+            obs[s_js + c] = obs[s_js + c] / max(total, 1e-300) if total > 1e-300 else 0.0
+        n_l = lim.shape[0]
+        if n_l == 0:
+            obs[s_lm] = 1.0
+            return
+        count = 0
+        margin = np.inf
+        for p in range(n_l):
+            j = lim[p]
+            below, above = q[j] - lower[j], upper[j] - q[j]
+            if below <= atol or above <= atol:
+                count += 1
+            margin = min(margin, 2.0 * min(below, above) / (upper[j] - lower[j]))
+        obs[s_at] = count / n_l
+        obs[s_lm] = margin
 
     @lazy_njit((_CONSTS, types.int64[::1], *_STATE, *_CANDIDATES, _WORK), cache=True, _nrt=False)
     def _evaluate_rows(consts, rows, q, goal, x, e, dist, M, D, U, XI, obs, work):
@@ -286,10 +328,10 @@ class SelectKernel:
         )
         self._buffers = (self._work, np.empty(n))
         slots = [
-            layout.slices[name].start
+            layout.slices[name].start if name in layout.slices else -1
             for name in (
                 *("direction", "diag", "offdiag", "cosine", "remaining", "uphill"),
-                *("cos", "sin", "limited"),
+                *("cos", "sin", "limited", "joint_share", "at_limit", "limit_margin"),
             )
         ]
 
