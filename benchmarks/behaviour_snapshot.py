@@ -179,13 +179,13 @@ def snapshot_envs() -> dict[str, Any]:
     ids = sorted(k for k in gym.registry if k.startswith("jacobian_ik/") and "-v" in k)
     cases: list[tuple[str, str, dict[str, Any]]] = []
     for env_id in ids:
-        if env_id.endswith(("Reach-v1", "MethodSelect-v1", "Reach-v0", "MethodSelect-v0")):
+        if env_id.endswith(("Reach-v1", "MethodSelect-v2", "Reach-v0", "MethodSelect-v1")):
             continue
         cases.append((env_id, env_id, {}))
     for arm, task in (("ur5e", "pose"), ("panda", "position")):
         kw = {"robot": str(example_arms()[arm]), "task": task}
         cases.append((f"Reach-v1/{arm}-{task}", "jacobian_ik/Reach-v1", kw))
-        cases.append((f"MethodSelect-v1/{arm}-{task}", "jacobian_ik/MethodSelect-v1", kw))
+        cases.append((f"MethodSelect-v2/{arm}-{task}", "jacobian_ik/MethodSelect-v2", kw))
     out: dict[str, Any] = {}
     for key, env_id, kw in cases:
         env = gym.make(env_id, **kw)

@@ -1,5 +1,5 @@
 """Throughput of the reach envs next to Gymnasium's Reacher-v5, measured in the same run, and of
-``Reach-v1`` / ``MethodSelect-v1`` on the example arms (``robot=path``) beside the PUMA's envs.
+``Reach-v1`` / ``MethodSelect-v2`` on the example arms (``robot=path``) beside the PUMA's envs.
 
 Not a test. Run: ``python benchmarks/bench_envs.py [--seconds 1.0] [--part all|builtin|arms]``.
 Random actions; single env through ``gym.make`` (TimeLimit and checker wrappers included, as
@@ -27,7 +27,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "models" / "examples"
 #: The any-robot ids and the PUMA id each is compared with.
 FAMILIES = {
     "jacobian_ik/Reach-v1": ENV_IDS["puma"],
-    "jacobian_ik/MethodSelect-v1": SELECT_IDS["puma"],
+    "jacobian_ik/MethodSelect-v2": SELECT_IDS["puma"],
 }
 
 
@@ -78,7 +78,7 @@ def builtin(seconds: float) -> None:
 
 
 def arms(seconds: float, names: list[str] | None) -> None:
-    """Print single-env steps/s of Reach-v1 and MethodSelect-v1 on each example arm (compiled
+    """Print single-env steps/s of Reach-v1 and MethodSelect-v2 on each example arm (compiled
     chain; position and pose) and the ratio to the PUMA env of the same family."""
     paths = sorted(EXAMPLES.glob("*.xml"))
     paths = [p for p in paths if names is None or p.stem in names]

@@ -3,7 +3,7 @@
 A robot is one folder (``models/<name>/``: MJCF, ``scene.xml``, kinematics and its
 :class:`~jacobian_ik.models.robot_spec.RobotSpec`) and one line of :data:`BUILTIN`. Everything else
 derives from here: :data:`ROBOTS`, :func:`~jacobian_ik.models.load`, the env ids
-(``jacobian_ik/Reach-<Name>-v0``, ``jacobian_ik/MethodSelect-<Name>-v1``), the command line's
+(``jacobian_ik/Reach-<Name>-v0``, ``jacobian_ik/MethodSelect-<Name>-v2``), the command line's
 robot choices, the compiled kinematics and the tests' robot parameters.
 
 A robot defined outside the package (any importable package holding an MJCF and a spec) joins

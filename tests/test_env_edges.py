@@ -192,12 +192,29 @@ def test_a_robot_loaded_from_a_file_gets_the_same_edges():
 
 def test_the_any_arm_ids_are_v1_and_v0_names_its_successor():
     """Reach-v1 and MethodSelect-v1 (file arms: compiled chain, wrapping hinges, pose defaults
-    by position reach) replaced the v0 ids of 0.3.0: asking for v0 names v1."""
+    by position reach) replaced the v0 ids of 0.3.0: asking for v0 names the current version
+    (MethodSelect: v2, the observation option)."""
     import gymnasium as gym
 
     import jacobian_ik.envs  # noqa: F401
 
-    for name in ("jacobian_ik/Reach", "jacobian_ik/MethodSelect"):
-        assert f"{name}-v1" in gym.registry and f"{name}-v0" not in gym.registry
-        with pytest.raises(gym.error.DeprecatedEnv, match=f"{name}-v1"):
+    for name, now in (("jacobian_ik/Reach", 1), ("jacobian_ik/MethodSelect", 2)):
+        assert f"{name}-v{now}" in gym.registry and f"{name}-v0" not in gym.registry
+        with pytest.raises(gym.error.DeprecatedEnv, match=f"{name}-v{now}"):
             gym.make(f"{name}-v0", robot="puma")
+
+
+def test_the_selector_ids_are_v2_and_v1_names_its_successor():
+    """MethodSelect-v2 and MethodSelect-<Robot>-v2 (the observation option) replaced the v1 ids:
+    asking for a v1 name raises Gymnasium's DeprecatedEnv naming its v2."""
+    import gymnasium as gym
+
+    from jacobian_ik.envs import ANY_SELECT_ID, SELECT_IDS, VERSIONS
+
+    assert VERSIONS["MethodSelect"] == 2
+    for new in (ANY_SELECT_ID, *SELECT_IDS.values()):
+        assert new.endswith("-v2") and new in gym.registry
+        old = new[: -len("v2")] + "v1"
+        assert old not in gym.registry
+        with pytest.raises(gym.error.DeprecatedEnv, match=new):
+            gym.make(old)

@@ -31,17 +31,17 @@ def _robot(name: str, task: str):
     return load(ARMS[name], site=_site(name), task=task)
 
 
-def _make(env_id: str, name: str, task: str, engine: str) -> gym.Env:
-    return gym.make(env_id, robot=ARMS[name], site=_site(name), task=task, engine=engine)
+def _make(env_id: str, name: str, task: str, engine: str, **kw: str) -> gym.Env:
+    return gym.make(env_id, robot=ARMS[name], site=_site(name), task=task, engine=engine, **kw)
 
 
 def test_file_arm_envs_run_the_compiled_chain_by_default():
-    """Reach-v1 and MethodSelect-v1 with robot=path use the chain backend and their kernels
+    """Reach-v1 and MethodSelect-v2 with robot=path use the chain backend and their kernels
     (engine="auto"), for position and pose tasks; backend="mujoco" keeps the numpy path."""
     for task in TASKS:
         reach = gym.make("jacobian_ik/Reach-v1", robot=ARMS["panda"], site="tool", task=task)
         select = gym.make(
-            "jacobian_ik/MethodSelect-v1", robot=ARMS["panda"], site="tool", task=task
+            "jacobian_ik/MethodSelect-v2", robot=ARMS["panda"], site="tool", task=task
         )
         assert reach.unwrapped.robot.backend == select.unwrapped.robot.backend == "chain"
         assert reach.unwrapped.kernel is not None and select.unwrapped.core.kernel is not None
@@ -105,11 +105,15 @@ def test_reach_vector_kernel_equals_the_numpy_step(task: str):
                 np.testing.assert_array_equal(x, y)
 
 
-def _core_pair(name: str, task: str, rule: str) -> tuple[SelectCore, SelectCore]:
+def _core_pair(
+    name: str, task: str, rule: str, observation: str = "robot"
+) -> tuple[SelectCore, SelectCore]:
     robot = _robot(name, task)
     step, space = {"task": (0.03, "task"), "joint": (0.05, "joint"), "full": (None, "task")}[rule]
     return tuple(  # type: ignore[return-value]
-        SelectCore(robot, ("transpose", "mlm"), step, space, 1e-3, engine=engine)
+        SelectCore(
+            robot, ("transpose", "mlm"), step, space, 1e-3, engine=engine, observation=observation
+        )
         for engine in ("numba", "numpy")
     )
 
@@ -118,19 +122,21 @@ def _compare(fast: SelectCore, ref: SelectCore, facts: list[dict]) -> None:
     for key in facts[1]:
         np.testing.assert_array_equal(facts[0][key], facts[1][key], err_msg=key)
     np.testing.assert_array_equal(fast.observe(), ref.observe())
-    for attr in ("q", "goal", "x", "e", "dist", "M", "d", "u", "xi", "blocks"):
+    for attr in ("q", "goal", "x", "e", "dist", "M", "d", "u", "xi", "blocks", "t", "trend"):
         np.testing.assert_array_equal(getattr(fast, attr), getattr(ref, attr), err_msg=attr)
 
 
+@pytest.mark.parametrize("observation", ["robot", "agnostic"])
 @pytest.mark.parametrize("rule", ["task", "joint", "full"])
 @pytest.mark.parametrize("task", TASKS)
 @pytest.mark.parametrize("name", list(ARMS))
-def test_select_kernel_equals_the_numpy_core(name: str, task: str, rule: str):
-    """The selector's kernel on a file arm (position and pose, every step rule): seeded
-    rollouts of 24 tasks (random and mLM-heavy actions, some idle, rows restarted) give the numpy
-    core's state, observations and step facts bit for bit; mLM is undefined or a joint locked
-    on some steps of the position rollouts (checked, so the comparison covers them)."""
-    fast, ref = _core_pair(name, task, rule)
+def test_select_kernel_equals_the_numpy_core(name: str, task: str, rule: str, observation: str):
+    """The selector's kernel on a file arm (position and pose, every step rule, both
+    observations): seeded rollouts of 24 tasks (random and mLM-heavy actions, some idle, rows
+    restarted) give the numpy core's state, observations and step facts bit for bit; mLM is
+    undefined or a joint locked on some steps of the position rollouts (checked, so the
+    comparison covers them)."""
+    fast, ref = _core_pair(name, task, rule, observation)
     assert fast.kernel is not None and ref.kernel is None
     robot = fast.robot
     rng = np.random.default_rng(7)
@@ -155,13 +161,16 @@ def test_select_kernel_equals_the_numpy_core(name: str, task: str, rule: str):
         assert at_limit > 0
 
 
+@pytest.mark.parametrize("observation", ["robot", "agnostic"])
 @pytest.mark.parametrize("task", TASKS)
-def test_select_env_kernel_equals_the_numpy_env(task: str):
-    """MethodSelect-v1 on file arms (position and pose): the compiled env's observations,
-    rewards, terminations and infos equal the numpy env's step by step, single and vector."""
+def test_select_env_kernel_equals_the_numpy_env(task: str, observation: str):
+    """MethodSelect-v2 on file arms (position and pose, both observations): the compiled env's
+    observations, rewards, terminations and infos equal the numpy env's step by step, single
+    and vector."""
     for name in ("panda", "ur5e"):
         fast, ref = (
-            _make("jacobian_ik/MethodSelect-v1", name, task, e) for e in ("numba", "numpy")
+            _make("jacobian_ik/MethodSelect-v2", name, task, e, observation=observation)
+            for e in ("numba", "numpy")
         )
         rng = np.random.default_rng(1)
         a, b = fast.reset(seed=4), ref.reset(seed=4)
@@ -178,7 +187,7 @@ def test_select_env_kernel_equals_the_numpy_env(task: str):
                 ref.reset()
         spec, backend = any_robot(ARMS[name], _site(name), task, None)
         vec = [
-            MethodSelectVectorEnv(6, robot=spec, backend=backend, engine=e)
+            MethodSelectVectorEnv(6, robot=spec, backend=backend, engine=e, observation=observation)
             for e in ("numba", "numpy")
         ]
         obs = [v.reset(seed=9)[0] for v in vec]

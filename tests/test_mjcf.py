@@ -276,7 +276,7 @@ def test_pose_goals_are_checked():
         solve(robot, robot.home, [0.3, 0.1, 0.2, 1.0, 0.5, 0.0, 0.0])
     import gymnasium as gym
 
-    env = gym.make("jacobian_ik/MethodSelect-v1", robot=ARM6, site="tool", task="pose")
+    env = gym.make("jacobian_ik/MethodSelect-v2", robot=ARM6, site="tool", task="pose")
     with pytest.raises(InvalidInputError, match="goal"):
         env.reset(options={"goal": [0.3, 0.1, 0.2]})
 
@@ -304,7 +304,7 @@ def test_the_measures_run_on_a_pose_task(rng):
 
 
 def test_the_selector_env_on_a_file_arm():
-    """``gym.make("jacobian_ik/MethodSelect-v1", robot=path, site=...)``: both checkers pass;
+    """``gym.make("jacobian_ik/MethodSelect-v2", robot=path, site=...)``: both checkers pass;
     the transpose gate solves most of 30 seeded tasks within the budget (each step a real
     MuJoCo iteration of the chosen method); a registered name still works."""
     import gymnasium as gym

@@ -70,7 +70,7 @@ def test_fifth_robot_envs(planar2) -> None:
 
     import jacobian_ik.envs  # noqa: F401  (registers the ids of every robot)
 
-    for env_id in ("jacobian_ik/Reach-Planar2-v0", "jacobian_ik/MethodSelect-Planar2-v1"):
+    for env_id in ("jacobian_ik/Reach-Planar2-v0", "jacobian_ik/MethodSelect-Planar2-v2"):
         env = gym.make(env_id)
         check_env(env.unwrapped, skip_render_check=True)
         obs, _ = env.reset(seed=0)

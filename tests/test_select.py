@@ -323,7 +323,7 @@ def test_registered_ids_are_unchanged():
     """The ids derived from the robot names are exactly the published ones."""
     names = {"planar3": "Planar3", "planar4": "Planar4", "scara": "Scara", "puma": "Puma"}
     assert ENV_IDS == {r: f"jacobian_ik/Reach-{n}-v0" for r, n in names.items()}
-    assert SELECT_IDS == {r: f"jacobian_ik/MethodSelect-{n}-v1" for r, n in names.items()}
+    assert SELECT_IDS == {r: f"jacobian_ik/MethodSelect-{n}-v2" for r, n in names.items()}
 
 
 def test_gym_make_gives_the_selector_env(robot_name: str):

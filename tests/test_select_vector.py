@@ -15,22 +15,34 @@ gym.register_envs(jacobian_ik.envs)
 STEP_RULES = {"task": None, "joint": 0.05, "full": "full"}
 
 
-def _core_pair(name: str, rule: str) -> tuple[SelectCore, SelectCore]:
+def _core_pair(name: str, rule: str, observation: str = "robot") -> tuple[SelectCore, SelectCore]:
     robot, sd = load(name), SELECT_DEFAULTS[name]
     step = {"task": sd.step, "joint": 0.05, "full": None}[rule]
     space = "joint" if rule == "joint" else "task"
     return tuple(  # type: ignore[return-value]
-        SelectCore(robot, ("transpose", "mlm"), step, space, sd.tolerance, engine=engine)
+        SelectCore(
+            robot,
+            ("transpose", "mlm"),
+            step,
+            space,
+            sd.tolerance,
+            engine=engine,
+            observation=observation,
+        )
         for engine in ("numba", "numpy")
     )
 
 
+@pytest.mark.parametrize("observation", ["robot", "agnostic"])
 @pytest.mark.parametrize("rule", list(STEP_RULES))
-def test_kernel_equals_the_numpy_core_bit_for_bit(robot_name: str, rule: str) -> None:
+def test_kernel_equals_the_numpy_core_bit_for_bit(
+    robot_name: str, rule: str, observation: str
+) -> None:
     """Long seeded rollouts of 48 tasks (random and mLM-heavy actions, some tasks idle, rows
-    restarted every 40 steps): every state array, observation and step fact is identical. The
-    rollouts reach joint limits and uphill directions (checked, so the test covers them)."""
-    fast, ref = _core_pair(robot_name, rule)
+    restarted every 40 steps): every state array, observation and step fact is identical, for
+    both observations. The rollouts reach joint limits and uphill directions (checked, so the
+    test covers them)."""
+    fast, ref = _core_pair(robot_name, rule, observation)
     assert fast.kernel is not None and ref.kernel is None
     robot = fast.robot
     rng = np.random.default_rng(7)
@@ -46,7 +58,7 @@ def test_kernel_equals_the_numpy_core_bit_for_bit(robot_name: str, rule: str) ->
         for key in facts[1]:
             np.testing.assert_array_equal(facts[0][key], facts[1][key], err_msg=key)
         np.testing.assert_array_equal(fast.observe(), ref.observe())
-        for attr in ("q", "x", "e", "dist", "M", "d", "u", "xi", "blocks"):
+        for attr in ("q", "x", "e", "dist", "M", "d", "u", "xi", "blocks", "t", "trend"):
             np.testing.assert_array_equal(getattr(fast, attr), getattr(ref, attr), err_msg=attr)
         at_limit += int(np.sum(robot.limited & ((ref.q <= robot.lower) | (ref.q >= robot.upper))))
         uphill += int(facts[1]["predicted_ascent"].sum())

@@ -1,6 +1,6 @@
 """Training the selector (``jacobian-ik train``): when to use modified LM, when the transpose.
 
-Stable-Baselines3 trains PPO (default) or DQN on ``jacobian_ik/MethodSelect-<Robot>-v1``
+Stable-Baselines3 trains PPO (default) or DQN on ``jacobian_ik/MethodSelect-<Robot>-v2``
 (:class:`jacobian_ik.envs.MethodSelectEnv`) with SB3's own pieces: the envs are the native vector
 env behind SB3's ``VecEnv`` interface (:mod:`jacobian_ik.train.vec_env`, one compiled call per
 step for all envs; ``vec_env="dummy"`` gives SB3's ``make_vec_env`` DummyVecEnv of single envs,

@@ -91,7 +91,7 @@ def select_defaults(robot: str | RobotSpec) -> SelectDefaults:
 def any_robot(
     robot: str | os.PathLike[str], site: str | None, task: str | None, joints: Any
 ) -> tuple[str | RobotSpec, str | None]:
-    """What ``Reach-v1`` and ``MethodSelect-v1`` build their env on, and the backend they
+    """What ``Reach-v1`` and ``MethodSelect-v2`` build their env on, and the backend they
     default to: a registered name as it is (None: the env's default backend), its task variant
     as a spec, or the spec of an arm of an MJCF file (``jacobian_ik.models.load``; the compiled
     chain, ``"chain"``, whose kinematics the env kernels run)."""

@@ -173,7 +173,7 @@ class ReachEnv(TrailRendering, gym.Env):
     Args:
         robot: A robot name of :data:`jacobian_ik.models.ROBOTS`, or a
             :class:`~jacobian_ik.models.RobotSpec` (an arm loaded from a file, or a task
-            variant; what ``Reach-v1`` / ``MethodSelect-v1`` pass).
+            variant; what ``Reach-v1`` / ``MethodSelect-v2`` pass).
         backend: Kinematics backend, ``"analytic"`` or ``"mujoco"`` (an arm from a file:
             ``"chain"``, what ``Reach-v1`` passes, or ``"mujoco"``).
         step_size: Joint step bound per env step [rad or m] (default per robot).

@@ -49,7 +49,7 @@ LIMIT_ATOL = 1e-9
 TREND_WEIGHT = 0.25
 
 #: The error-scaled damping of the levenberg/lm candidates, ``lambda = 0.5 |e|^2``: part of the
-#: ``MethodSelect-*-v1`` dynamics, so it stays at the value v1 was defined with when the
+#: ``MethodSelect-*`` dynamics (v1, v2), so it stays at the value v1 was defined with when the
 #: solver's default (``rules.DAMPING_SCALE``) changed to 0.1.
 V1_DAMPING_SCALE = 0.5
 

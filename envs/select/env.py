@@ -157,6 +157,10 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         observation: ``"robot"`` (default; :class:`SelectLayout`, the arm's own shape) or
             ``"agnostic"`` (:class:`jacobian_ik.envs.AgnosticLayout`: 17 entries with two
             methods on every arm, so that one policy can act on any arm).
+        horizon: The budget ``T`` of the agnostic observation's ``iteration`` entry ``t / T``
+            (default: the robot's ``max_episode_steps``, :data:`jacobian_ik.envs.SELECT_DEFAULTS`,
+            which the per-robot ids truncate at; pass the ``max_episode_steps`` you make the env
+            with when it differs). Unused by ``observation="robot"``.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}  # type: ignore[misc]
@@ -179,6 +183,7 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         height: int = 480,
         engine: str = "auto",
         observation: str = "robot",
+        horizon: int | None = None,
     ) -> None:
         reach, defaults = reach_defaults(robot), select_defaults(robot)
         check_choice("observation", observation, OBSERVATIONS)
@@ -209,12 +214,12 @@ class MethodSelectEnv(TrailRendering, gym.Env):
         check_reachable(self.goal_distance, self.robot, reach.workspace)
         self.core = SelectCore(
             self.robot, methods, step_value, step_space, self.tolerance, alpha, engine=engine,
-            observation=observation, horizon=defaults.max_episode_steps,
+            observation=observation,
+            horizon=defaults.max_episode_steps if horizon is None else horizon,
         )  # fmt: skip
         self.engine = engine
         self.observation = observation
         self.layout = self.core.layout
-        self._default_horizon = defaults.max_episode_steps
         self.observation_space = self.layout.space
         self.action_space = spaces.Discrete(len(methods))
         self._started = False
@@ -262,8 +267,6 @@ class MethodSelectEnv(TrailRendering, gym.Env):
                     self.goal_spread,
                     fk=fk,
                 )
-        budget = None if self.spec is None else self.spec.max_episode_steps
-        self.core.horizon = self._default_horizon if budget is None else int(budget)
         self.core.set_tasks(q0[None], goal[None])
         self._started = True
         self.trail.clear()

@@ -147,9 +147,9 @@ class AgnosticLayout(_Blocks):
 
     Every entry is a ratio of lengths of one kind or a count, so none has a unit: an arm
     scaled by ``s`` (lengths, goals, step bound and tolerance alike) on a position task gives
-    the same observations (to rounding). ``T`` is the episode budget: the ``max_episode_steps``
-    of the id the env was made with, else the robot's default
-    (:data:`jacobian_ik.envs.SELECT_DEFAULTS`). The two flags are those of
+    the same observations (to rounding). ``T`` is the env's ``horizon``, by default the robot's
+    iteration budget (``max_episode_steps`` of :data:`jacobian_ik.envs.SELECT_DEFAULTS`, where
+    its per-robot id truncates). The two flags are those of
     :class:`SelectLayout` (a stalled step leaves the rest of the observation nearly unchanged).
     """
 

@@ -50,8 +50,7 @@ class MethodSelectVectorEnv(LockstepVectorEnv):
     ## Version History
 
     * v2: the ``observation`` option of :class:`MethodSelectEnv` (``"agnostic"``; the default
-      ``"robot"`` unchanged), for the ``jacobian_ik/MethodSelect-*-v2`` ids; the agnostic
-      ``iteration`` entry counts to ``max_episode_steps`` (the robot's default budget if None).
+      ``"robot"`` unchanged), for the ``jacobian_ik/MethodSelect-*-v2`` ids.
     * v1: Initial version: the vector entry point of the ``jacobian_ik/MethodSelect-*-v1`` ids.
     """
 
@@ -75,8 +74,6 @@ class MethodSelectVectorEnv(LockstepVectorEnv):
         self.robot_name, self.backend, self.engine = t.robot_name, t.backend, t.engine
         self._batch_spaces(t)
         self.core = t.core.like()
-        if max_episode_steps is not None:
-            self.core.horizon = self.max_episode_steps  # (as a gym.make env's, its spec's)
         self.layout = self.core.layout
         home = self.robot.home
         self.core.set_tasks(
