@@ -38,7 +38,7 @@ from ..common.engine import ENGINES, use_kernel
 from ..common.rewards import log_progress
 from ..common.sampling import task_error
 from .kernel import SelectKernel, supported
-from .layout import OBSERVATIONS, AgnosticLayout, SelectLayout, select_layout
+from .layout import OBSERVATIONS, select_layout
 
 __all__ = ["LIMIT_ATOL", "TREND_WEIGHT", "SelectCore"]
 
@@ -101,7 +101,7 @@ class SelectCore:
         self.tolerance = tolerance
         self.alpha = alpha
         self.k = len(self.methods)
-        self.layout: SelectLayout | AgnosticLayout = select_layout(robot, self.k, observation)
+        self.layout = select_layout(robot, self.k, observation)
         self.agnostic = observation == "agnostic"
         #: The iteration budget ``T`` of the agnostic ``iteration`` entry.
         default = robot.spec.select.max_episode_steps if robot.spec.select is not None else 300

@@ -28,7 +28,7 @@ import numpy as np
 
 from ...models import InvalidInputError
 from ..common.checks import check_methods, check_observation
-from .layout import AgnosticLayout, SelectLayout
+from .layout import SelectLayout
 
 __all__ = ["GATES", "GatePolicy"]
 
@@ -47,12 +47,9 @@ class GatePolicy:
             or a method name of ``methods``.
     """
 
-    def __init__(
-        self, methods: tuple[str, ...], layout: SelectLayout | AgnosticLayout, rule: str
-    ) -> None:
+    def __init__(self, methods: tuple[str, ...], layout: SelectLayout, rule: str) -> None:
         self.methods = check_methods(methods)
-        known = isinstance(layout, (SelectLayout, AgnosticLayout))
-        if not known or layout.size_of("cosine") != len(self.methods):
+        if not isinstance(layout, SelectLayout) or layout.size_of("cosine") != len(self.methods):
             raise InvalidInputError(
                 f"`layout` must be the SelectLayout of an env with {len(self.methods)} methods, "
                 f"got {layout!r}"

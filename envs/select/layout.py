@@ -86,9 +86,15 @@ class SelectLayout(_Blocks):
 
     Everything is cheaper than the pseudo-inverse: ``M`` (which the pseudo-inverse needs too) and
     ``O(m^2)`` products per method; no inverse, determinant or eigenvalue.
+
+    The base of :class:`AgnosticLayout` (the same interface; a subclass lays out other blocks).
     """
 
     def __init__(self, robot: Robot, k: int) -> None:
+        self._lay_out(robot, k)
+
+    def _lay_out(self, robot: Robot, k: int) -> None:
+        """Name, size and bounds of every block (and the index arrays the kernel reads)."""
         m = robot.m
         self.rev, self.lim = joint_indices(robot)
         self.iu = np.triu_indices(m, 1)
@@ -119,7 +125,7 @@ class SelectLayout(_Blocks):
         self._build(sizes, lows, {"log_error": 6.0, "log_trace": 8.0})
 
 
-class AgnosticLayout(_Blocks):
+class AgnosticLayout(SelectLayout):
     """The robot-agnostic selector observation (``observation="agnostic"``): its size depends
     only on the number ``k`` of methods (``7 + 5 k``, 17 for the default pair), never on the
     arm's joints ``n``, task rows ``m`` or size [m]; all entries float32, bounded.
@@ -151,9 +157,12 @@ class AgnosticLayout(_Blocks):
     iteration budget (``max_episode_steps`` of :data:`jacobian_ik.envs.SELECT_DEFAULTS`, where
     its per-robot id truncates). The two flags are those of
     :class:`SelectLayout` (a stalled step leaves the rest of the observation nearly unchanged).
+
+    A :class:`SelectLayout` (its interface: ``slices``, ``space``, ``read``; what the gates and
+    the distillation take) with other blocks.
     """
 
-    def __init__(self, robot: Robot, k: int) -> None:
+    def _lay_out(self, robot: Robot, k: int) -> None:
         #: Indices of the limited joints (``at_limit``, ``limit_margin``); no joint is encoded.
         self.lim = np.flatnonzero(robot.limited)
         self.rev = np.zeros(0, dtype=np.int64)
@@ -179,6 +188,6 @@ class AgnosticLayout(_Blocks):
         self._build(sizes, lows, {"log_error": 6.0})
 
 
-def select_layout(robot: Robot, k: int, observation: str) -> SelectLayout | AgnosticLayout:
+def select_layout(robot: Robot, k: int, observation: str) -> SelectLayout:
     """The layout of ``observation`` (:data:`OBSERVATIONS`) for ``robot`` with ``k`` methods."""
     return AgnosticLayout(robot, k) if observation == "agnostic" else SelectLayout(robot, k)
