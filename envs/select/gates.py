@@ -41,7 +41,8 @@ class GatePolicy:
 
     Args:
         methods: The env's action set (``env.unwrapped.methods``).
-        layout: The env's :class:`SelectLayout` (``env.unwrapped.layout``).
+        layout: The env's :class:`SelectLayout` or :class:`AgnosticLayout`
+            (``env.unwrapped.layout``; the gates read only blocks both have).
         rule: A rule of :data:`GATES` (these need ``"transpose"`` and ``"mlm"`` in ``methods``)
             or a method name of ``methods``.
     """

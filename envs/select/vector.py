@@ -49,6 +49,8 @@ class MethodSelectVectorEnv(LockstepVectorEnv):
 
     ## Version History
 
+    * v2: the ``observation`` option of :class:`MethodSelectEnv` (``"agnostic"``; the default
+      ``"robot"`` unchanged), for the ``jacobian_ik/MethodSelect-*-v2`` ids.
     * v1: Initial version: the vector entry point of the ``jacobian_ik/MethodSelect-*-v1`` ids.
     """
 
