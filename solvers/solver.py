@@ -211,6 +211,7 @@ class Solver:
     fallback: Method | None
     record: bool
     engine: str
+    _given: dict[str, Any]  # the arguments it was made with (:meth:`replace`, pickling)
 
     def __init__(
         self,
@@ -228,7 +229,7 @@ class Solver:
         engine: str = "auto",
     ) -> None:
         max_iter_given = max_iter
-        step = _setting("step", step, Step)
+        step = cast(Step, _setting("step", step, Step))
         bounded = int(not step.full)
         if max_iter is None:
             max_iter = DEFAULT_MAX_ITER[bounded]
@@ -251,7 +252,8 @@ class Solver:
         values["patience"] = _patience(patience, bounded, values["restarts"].count)
         for name in _FIELDS:  # (frozen: set once, here)
             object.__setattr__(self, name, values[name])
-        given = dict(method=method, step=step, tolerance=tolerance, restarts=restarts)
+        given: dict[str, Any] = dict(method=method, step=step, tolerance=tolerance)
+        given.update(restarts=restarts)
         given.update(limits=limits, max_iter=max_iter_given, patience=patience)
         given.update(backtrack=backtrack, fallback=fallback, record=record, engine=engine)
         object.__setattr__(self, "_given", given)
