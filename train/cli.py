@@ -17,7 +17,7 @@ import re
 import sys
 import traceback
 from collections.abc import Callable, Sequence
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from ..models import BACKENDS, DEFAULT_ROBOT, FILE_BACKENDS, ROBOTS
 from .arguments import (
@@ -242,22 +242,10 @@ def _add_evaluate(sub) -> None:
         help=f"record one episode per method into DIR{_DIR}; needs moviepy, and "
         "MUJOCO_GL=egl where there is no display",
     )
-    p.add_argument(
-        "--mjcf",
-        type=existing_file,
-        default=None,
-        metavar="PATH",
-        help="evaluate an arm of an MJCF file instead of --robot (its compiled chain, or "
+    _add_arm(
+        p,
+        "evaluate an arm of an MJCF file instead of --robot (its compiled chain, or "
         "MuJoCo with --backend mujoco; with --site, --task)",
-    )
-    p.add_argument(
-        "--site", default=None, help="--mjcf: the end-effector site (default: its only one)"
-    )
-    p.add_argument(
-        "--task",
-        default=None,
-        choices=("position", "pose"),
-        help="--mjcf: position or full pose (default: position)",
     )
     agent = p.add_mutually_exclusive_group()
     agent.add_argument(
@@ -311,6 +299,22 @@ def _add_robot_and_models(p: argparse.ArgumentParser) -> None:
     _add_models(p, "a sweep's DIR/<robot> of seeds (default: the shipped model)")
 
 
+def _add_arm(group: Any, mjcf_help: str, parser: argparse.ArgumentParser | None = None) -> None:
+    """``--mjcf PATH`` (in ``group``: a parser, or a group exclusive with ``--robot``) and the
+    ``--site``, ``--task`` it takes (in ``parser``, default ``group``)."""
+    group.add_argument("--mjcf", type=existing_file, default=None, metavar="PATH", help=mjcf_help)
+    target = group if parser is None else parser
+    target.add_argument(
+        "--site", default=None, help="--mjcf: the end-effector site (default: its only one)"
+    )
+    target.add_argument(
+        "--task",
+        default=None,
+        choices=("position", "pose"),
+        help="--mjcf: position or full pose (default: position)",
+    )
+
+
 def _add_models(p: argparse.ArgumentParser, dirs: str) -> None:
     p.add_argument(
         "--model",
@@ -340,21 +344,10 @@ def _add_evaluate_selector(sub) -> None:
         choices=list(ROBOTS),
         help=f"{ROBOT_HELP} (default {DEFAULT_ROBOT})",
     )
-    arm.add_argument(
-        "--mjcf",
-        type=existing_file,
-        default=None,
-        metavar="PATH",
-        help="evaluate an arm of an MJCF file instead of --robot (with --site, --task, --backend)",
-    )
-    p.add_argument(
-        "--site", default=None, help="--mjcf: the end-effector site (default: its only one)"
-    )
-    p.add_argument(
-        "--task",
-        default=None,
-        choices=("position", "pose"),
-        help="--mjcf: position or full pose (default: position)",
+    _add_arm(
+        arm,
+        "evaluate an arm of an MJCF file instead of --robot (with --site, --task, --backend)",
+        p,
     )
     p.add_argument(
         "--backend",
