@@ -68,7 +68,7 @@ def algo_class(algo: str) -> Any:
 class SelectorRun(Protocol):
     """What :func:`algo_kwargs` reads of a run (a ``TrainConfig``)."""
 
-    robot: str
+    robot: str | None
     algo: str
     n_envs: int
     algo_kwargs: dict[str, Any]
@@ -81,7 +81,7 @@ def algo_kwargs(config: SelectorRun) -> dict[str, Any]:
     from ..envs import SELECT_DEFAULTS
 
     defaults = dict(PPO_KWARGS if config.algo == "ppo" else DQN_KWARGS)
-    select = SELECT_DEFAULTS.get(config.robot)
+    select = SELECT_DEFAULTS.get(config.robot) if config.robot is not None else None
     if config.algo == "ppo" and select is not None and select.learning_rate is not None:
         defaults["learning_rate"] = select.learning_rate
     kwargs = {**defaults, **config.algo_kwargs}

@@ -17,6 +17,7 @@ and the sweep's seed choice use. ``evaluations.npz`` holds ``timesteps``, ``succ
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -37,28 +38,36 @@ class SelectionCallback(BaseCallback):
     """Validate every ``every`` calls (env steps of the vector env) and keep the best snapshot.
 
     Args:
-        robot: The selector env's robot.
+        robot: The selector env's robot (None: ``arms``).
         env_kwargs: The training env's options (the validation env is built alike).
-        episodes: Validation tasks; task ``i`` is ``env.reset(seed=seed + i)``.
+        episodes: Validation tasks (per arm); task ``i`` is ``env.reset(seed=seed + i)``.
         seed: First validation seed (training uses ``seed + 10 000``).
         every: Validate when ``n_calls`` is a multiple of this (and once at the end of training).
         out: Directory of ``best_model.zip`` and ``evaluations.npz``.
+        arms: A pool's training arms instead of ``robot`` (each arm's env options and episode
+            budget): every arm's ``episodes`` tasks, success and mean iterations over all of
+            them (each arm weighs alike).
     """
 
     def __init__(
         self,
-        robot: str,
+        robot: str | None,
         env_kwargs: dict[str, Any],
         episodes: int,
         seed: int,
         every: int,
         out: str | Path,
+        arms: Sequence[tuple[dict[str, Any], int]] = (),
     ) -> None:
         super().__init__(verbose=0)
-        self._env = MethodSelectEnv(**{**env_kwargs, "robot": robot})
         self.first_seed, self.episodes = int(seed), int(episodes)
-        self._tasks = held_out_tasks(self._env, self.episodes, self.first_seed)
-        self._limit = SELECT_DEFAULTS[robot].max_episode_steps
+        if robot is not None:
+            arms = [({**env_kwargs, "robot": robot}, SELECT_DEFAULTS[robot].max_episode_steps)]
+        self._arms = []
+        for kwargs, limit in arms:
+            env = MethodSelectEnv(**kwargs)
+            tasks = held_out_tasks(env, self.episodes, self.first_seed)
+            self._arms.append((env, tasks, int(limit)))
         self._every = max(int(every), 1)
         self._out = Path(out)
         self.best_index = -1  # of the kept snapshot, into the history
@@ -99,9 +108,9 @@ class SelectionCallback(BaseCallback):
         Returns:
             Its success rate and mean iterations.
         """
-        out = rollout(self._env, self.model, self._tasks, self._limit)
-        success = float(np.mean(out["success"]))
-        mean_it = float(np.mean(out["iterations"]))
+        outs = [rollout(env, self.model, tasks, limit) for env, tasks, limit in self._arms]
+        success = float(np.mean([out["success"] for out in outs]))
+        mean_it = float(np.mean([out["iterations"] for out in outs]))
         for key, value in zip(self.history, (self.num_timesteps, success, mean_it), strict=True):
             self.history[key].append(value)
         self.logger.record("eval/success", success)

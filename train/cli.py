@@ -36,6 +36,7 @@ from .arguments import (
     writable_file,
 )
 from .configs import ROBOT_HELP, SWEEP_SHARED, ReachTrainConfig, TrainConfig
+from .pools import POOLS
 from .runs import package_version
 from .splits import DISTILL, SELECTOR_TEST, VALIDATION, Split
 
@@ -380,13 +381,24 @@ def _add_distill(sub) -> None:
     )
     _add_robot_and_models(p)
     p.add_argument(
-        "--tasks", type=positive_int, default=1000, help=f"tasks to distil on ({_from(DISTILL)})"
+        "--pool",
+        default=None,
+        choices=list(POOLS),
+        help="distil an agent of this pool across its training arms (default model: the "
+        "pool's shipped gate; a --model trained on a pool is distilled across it anyway)",
+    )
+    p.add_argument(
+        "--tasks",
+        type=positive_int,
+        default=1000,
+        help=f"tasks to distil on ({_from(DISTILL)}; a pool's: per training arm)",
     )
     p.add_argument(
         "--validation-episodes",
         type=positive_int,
         default=500,
-        help=f"validation tasks that choose the tree ({_from(VALIDATION)})",
+        help=f"validation tasks that choose the tree ({_from(VALIDATION)}; a pool's: per "
+        "training arm)",
     )
     p.add_argument("--rounds", type=positive_int, default=3, help="DAgger rounds per tree")
     p.set_defaults(func=_lazy("distill"))
@@ -401,7 +413,15 @@ def _add_sweep(sub) -> None:
         action="append",
         choices=list(ROBOTS),
         default=None,
-        help="a robot to train (repeatable; default: every robot)",
+        help="a robot to train (repeatable; default: every robot unless --pool is given)",
+    )
+    p.add_argument(
+        "--pool",
+        action="append",
+        choices=list(POOLS),
+        default=None,
+        help="a pool of arms to train one agent across, on the robot-agnostic observation "
+        "(repeatable; jacobian_ik.train.pools; --n-envs envs per arm)",
     )
     p.add_argument("--seeds", type=positive_int, default=5, help="seeds 0 .. K-1 per robot")
     p.add_argument(

@@ -21,7 +21,7 @@ from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from ..models import DEFAULT_ROBOT, ROBOTS
+from ..models import DEFAULT_ROBOT, ROBOTS, InvalidInputError
 from .algos import ALGOS, VEC_ENVS, algo_kwargs
 from .arguments import (
     MAX_EVAL_EPISODES,
@@ -33,6 +33,7 @@ from .arguments import (
     seed,
     tolerance_arg,
 )
+from .pools import POOL_OBSERVATION, POOLS
 from .splits import OWN_VALIDATION
 
 __all__ = [
@@ -114,10 +115,9 @@ def _render(command: str, config: Any, options: Iterable[Option], out: str | Pat
     return " ".join(parts)
 
 
-def _robot_option() -> Option:
-    return Option(
-        "robot", "--robot", {"default": DEFAULT_ROBOT, "choices": list(ROBOTS), "help": ROBOT_HELP}
-    )
+def _robot_option(default: str | None = DEFAULT_ROBOT) -> Option:
+    text = ROBOT_HELP if default else f"{ROBOT_HELP} (default {DEFAULT_ROBOT}; not with --pool)"
+    return Option("robot", "--robot", {"default": default, "choices": list(ROBOTS), "help": text})
 
 
 def _seed_option(what: str) -> Option:
@@ -155,7 +155,16 @@ def _env_text(key: str, join: bool = False) -> Callable[[Any], Any]:
 def _train_run_options() -> tuple[Option, ...]:
     """``train``'s robot, algorithm, budget, seed, envs and validation."""
     return (
-        _robot_option(),
+        _robot_option(None),
+        Option(
+            "pool",
+            "--pool",
+            {
+                "choices": list(POOLS),
+                "help": "train across the training arms of a pool instead of one robot, on the "
+                "robot-agnostic observation (jacobian_ik.train.pools; --n-envs envs per arm)",
+            },
+        ),
         Option("algo", "--algo", {"choices": ALGOS, "help": "SB3 algorithm"}),
         Option("timesteps", "--timesteps", {"type": positive_int, "help": "training steps (>= 1)"}),
         _seed_option("seed of the agent and the training tasks"),
@@ -227,6 +236,18 @@ def _train_algo_env_options() -> tuple[Option, ...]:
             store=_set_env("methods", lambda v: list(v.split(","))),
         ),
         Option(
+            "observation",
+            "--observation",
+            {
+                "default": None,
+                "choices": ("robot", POOL_OBSERVATION),
+                "help": "the selector's observation: robot (default; its size depends on the "
+                "arm) or agnostic (the same on every arm; always with --pool)",
+            },
+            render=_env_text("observation"),
+            store=_set_env("observation"),
+        ),
+        Option(
             "step",
             "--step",
             {
@@ -244,7 +265,7 @@ def _train_algo_env_options() -> tuple[Option, ...]:
 class TrainConfig:
     """A training run (written to ``config.json``)."""
 
-    robot: str
+    robot: str | None
     algo: str = "ppo"
     timesteps: int = 300_000
     seed: int = 0
@@ -258,6 +279,7 @@ class TrainConfig:
     seconds: float = 0.0
     versions: dict[str, str] = field(default_factory=dict)
     validation: dict[str, Any] = field(default_factory=dict)
+    pool: str | None = None
 
     @staticmethod
     def options() -> tuple[Option, ...]:
@@ -283,7 +305,39 @@ class TrainConfig:
     ) -> TrainConfig:
         """The config of parsed arguments (of the options in ``only``; ``given`` fields set)."""
         config: TrainConfig = _from(cls, cls._chosen(only), args, **given)
+        config.settle()
         return config
+
+    def settle(self) -> None:
+        """One robot or one pool: without ``pool`` the robot defaults to ``DEFAULT_ROBOT``;
+        a pool trains on the robot-agnostic observation (``env_kwargs["observation"]``).
+
+        Raises:
+            InvalidInputError: ``robot`` and ``pool`` both given, an unknown pool, or a pool
+                with ``observation="robot"``.
+        """
+        if self.pool is None:
+            if self.robot is None:
+                self.robot = DEFAULT_ROBOT
+            return
+        if self.robot is not None:
+            raise InvalidInputError(
+                f"--robot {self.robot} and --pool {self.pool}: give one (a pool names its arms)"
+            )
+        if self.pool not in POOLS:
+            raise InvalidInputError(f"unknown pool {self.pool!r}; known: {', '.join(POOLS)}")
+        observation = self.env_kwargs.get("observation", POOL_OBSERVATION)
+        if observation != POOL_OBSERVATION:
+            raise InvalidInputError(
+                f"--observation {observation} with --pool: a pool's arms share the "
+                f"{POOL_OBSERVATION} observation only"
+            )
+        self.env_kwargs["observation"] = POOL_OBSERVATION
+
+    @property
+    def trained_on(self) -> str:
+        """The robot's name, or the pool's."""
+        return str(self.pool or self.robot)
 
     def command_line(self, out: str | Path) -> str:
         """The ``jacobian-ik train`` command that repeats this config, every setting spelled out."""

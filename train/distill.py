@@ -20,6 +20,14 @@ sign of ``<e, u>``. A ratio costs the multiplication of the cross-multiplied tes
 distance ``|e - xi u|^2 = |e|^2 - 2 xi <e, u> + xi^2 |u|^2`` six; an off-diagonal entry of M
 (which neither the transpose nor mLM forms) ``2 n`` more; a joint's cos/sin is a transcendental
 and is not offered.
+
+The robot-agnostic observation (:class:`jacobian_ik.envs.AgnosticLayout`) adds ``iteration``
+(``t / T > c`` is ``t > c T``, a counter against a constant: 0 extra) and three blocks that are
+not offered: ``trend`` (a running mean of logarithms: a transcendental per step), and
+``at_limit``, ``limit_margin`` and ``joint_share``, whose cost grows with the joints (a test per
+joint, or the norms of the joint steps). So a tree on that observation costs the same on every
+arm, and a gate distilled across a pool of arms (:func:`distill_pool`) is checked against the
+smallest budget of its arms.
 """
 
 from __future__ import annotations
@@ -43,15 +51,19 @@ __all__ = [
     "FEATURE_OPS",
     "FILE_NAME",
     "FINGERPRINT",
+    "DistillArm",
     "DistilledGate",
     "collect",
     "decision_budget",
     "distill",
+    "distill_arms",
     "distill_model",
+    "distill_pool",
     "feature_names",
     "feature_ops",
     "load_distilled",
     "model_fingerprint",
+    "pool_budget",
     "save_distilled",
 ]
 
@@ -72,12 +84,13 @@ FEATURE_OPS: dict[str, int] = {
     "last_progress": 1,
     "cosine": 2,
     "remaining": 6,
+    "iteration": 0,
 }
 
 
 def feature_names(layout: SelectLayout, methods: tuple[str, ...]) -> tuple[str, ...]:
     """A readable name per observation index: ``cosine[mlm]``, ``diag[1]``, ``log_error``."""
-    per_method = ("cosine", "remaining", "uphill", "last_action")
+    per_method = ("cosine", "remaining", "uphill", "joint_share", "last_action")
     out = []
     for name, sl in layout.slices.items():
         size = sl.stop - sl.start
@@ -377,6 +390,17 @@ def _fit_tree(obs: np.ndarray, actions: np.ndarray, allowed: np.ndarray, depth: 
     )
 
 
+@dataclass(frozen=True)
+class DistillArm:
+    """One arm a gate is distilled on: its selector env, the tasks the tree is fitted on
+    (``tasks``) and chosen on (``validation``), and its episode budget."""
+
+    env: MethodSelectEnv
+    tasks: tuple[np.ndarray, np.ndarray]
+    validation: tuple[np.ndarray, np.ndarray]
+    max_steps: int
+
+
 def collect(
     env: MethodSelectEnv, policy: Any, tasks: tuple[np.ndarray, np.ndarray], max_steps: int
 ) -> np.ndarray:
@@ -388,15 +412,20 @@ def collect(
     return np.concatenate(seen)
 
 
+def _collect_all(arms: list[DistillArm], policy: Any) -> np.ndarray:
+    """:func:`collect` on every arm's fitting tasks, concatenated."""
+    return np.concatenate([collect(a.env, policy, a.tasks, a.max_steps) for a in arms])
+
+
 def _dagger(
-    env: MethodSelectEnv, agent: Any, tasks: Any, max_steps: int, fit: Any, rounds: int,
+    arms: list[DistillArm], agent: Any, fit: Any, rounds: int,
     start: tuple[np.ndarray, tuple[np.ndarray, np.ndarray]],
 ) -> DistilledGate:  # fmt: skip
     """``rounds`` fits, each adding the states the previous tree visits, labelled by the agent."""
     states, (labels, weights) = start
     gate = fit(states, labels, weight=weights)
     for _ in range(rounds - 1):
-        new = collect(env, gate, tasks, max_steps)
+        new = _collect_all(arms, gate)
         more, more_w = _act(agent, new)
         states = np.concatenate([states, new])
         labels, weights = np.concatenate([labels, more]), np.concatenate([weights, more_w])
@@ -442,9 +471,31 @@ def distill(
     success too), then the most solved, then the fewest ops. Returns it and every candidate's
     record.
     """
-    cost = feature_ops(env.core.layout, env.robot.n)
-    names = feature_names(env.core.layout, env.methods)
-    start_states = collect(env, agent, tasks, max_steps)
+    arm = DistillArm(env, tasks, validation, int(max_steps))
+    return distill_arms([arm], agent, max_ops, depths, rounds)
+
+
+def distill_arms(
+    arms: list[DistillArm],
+    agent: Any,
+    max_ops: int,
+    depths: tuple[int, ...] = (1, 2, 3, 4),
+    rounds: int = 3,
+) -> tuple[DistilledGate, list[dict[str, Any]]]:
+    """:func:`distill` on several arms at once: one tree fitted on the states of all of them
+    and chosen by its validation tasks of all of them (their mean success and mean iterations,
+    each arm weighing alike). The arms must share one observation layout (the robot-agnostic
+    one, for different arms); a feature's cost is its largest on any of them."""
+    first = arms[0].env
+    names = feature_names(first.core.layout, first.methods)
+    for a in arms[1:]:
+        if feature_names(a.env.core.layout, a.env.methods) != names:
+            raise InvalidInputError(
+                f"distill: the selector env of {a.env.robot_name} observes other features than "
+                f"that of {first.robot_name} (distil across arms on the agnostic observation)"
+            )
+    cost = np.max([feature_ops(a.env.core.layout, a.env.robot.n) for a in arms], axis=0)
+    start_states = _collect_all(arms, agent)
     start = (start_states, _act(agent, start_states))
     found: list[tuple[tuple[float, float, int], DistilledGate, dict[str, Any]]] = []
     bounds = sorted({int(c) for c in cost if 0 <= c <= max_ops - 1})
@@ -453,28 +504,29 @@ def distill(
         fit = functools.partial(
             _fit_tree, allowed=allowed, depth=depth, names=names, cost=cost, balanced=balanced
         )
-        gate = _dagger(env, agent, tasks, max_steps, fit, rounds, start)
+        gate = _dagger(arms, agent, fit, rounds, start)
         if gate.ops <= max_ops:
             record = {"feature_cost": bound, "depth": depth, "balanced": balanced}
-            found.append(_scored(env, gate, validation, max_steps, {**record, "refined": False}))
+            found.append(_scored(arms, gate, {**record, "refined": False}))
     if not found:
         raise InvalidInputError(f"no tree fits in {max_ops} operations")
     found.sort(key=lambda item: item[0])
     for _, gate, record in found[:REFINED]:
-        tuned = _refine(env, gate, start_states, tasks, max_steps, cost)
-        found.append(_scored(env, tuned, validation, max_steps, {**record, "refined": True}))
+        tuned = _refine(arms, gate, start_states, cost)
+        found.append(_scored(arms, tuned, {**record, "refined": True}))
     best = min(found, key=lambda item: item[0])
     return best[1], [record for _, _, record in found]
 
 
 def _scored(
-    env: MethodSelectEnv, gate: DistilledGate, tasks: Any, max_steps: int, record: dict[str, Any]
+    arms: list[DistillArm], gate: DistilledGate, record: dict[str, Any]
 ) -> tuple[tuple[float, float, int], DistilledGate, dict[str, Any]]:
-    """(ranking key, gate, record with its validation outcome)."""
+    """(ranking key, gate, record with its validation outcome: the means over the arms)."""
     from .rollout import rollout
 
-    out = rollout(env, gate, tasks, max_steps, "all")
-    success, its = float(out["success"].mean()), float(out["iterations"].mean())
+    outs = [rollout(a.env, gate, a.validation, a.max_steps, "all") for a in arms]
+    success = float(np.mean([out["success"].mean() for out in outs]))
+    its = float(np.mean([out["iterations"].mean() for out in outs]))
     record = {**record, "ops": gate.ops, "success": success, "mean_iterations": its}
     return (its, -success, gate.ops), gate, record
 
@@ -484,15 +536,11 @@ REFINED = 3
 
 
 def _refine(
-    env: MethodSelectEnv,
-    gate: DistilledGate,
-    states: np.ndarray,
-    tasks: Any,
-    max_steps: int,
-    cost: np.ndarray,
+    arms: list[DistillArm], gate: DistilledGate, states: np.ndarray, cost: np.ndarray
 ) -> DistilledGate:
     """The tree with each test's threshold (root first) moved to the one of 19 quantiles of its
-    feature over ``states`` (or kept) that gives the fewest mean iterations on ``tasks``.
+    feature over ``states`` (or kept) that gives the fewest mean iterations on the arms'
+    fitting tasks.
 
     The agent's decisions fix the tree's shape and features; where a threshold's Gini optimum
     and the task outcome disagree (a flat split that the agent's labels leave undetermined),
@@ -501,7 +549,10 @@ def _refine(
     from .rollout import rollout
 
     def score(g: DistilledGate) -> float:
-        return float(rollout(env, g, tasks, max_steps, "all")["iterations"].mean())
+        return float(
+            np.mean([rollout(a.env, g, a.tasks, a.max_steps, "all")["iterations"].mean()
+                     for a in arms])
+        )  # fmt: skip
 
     best, best_score = gate, score(gate)
     for node in np.flatnonzero(gate.feature >= 0):
@@ -513,7 +564,7 @@ def _refine(
             trial_score = score(trial)
             if trial_score < best_score:
                 best, best_score = trial, trial_score
-    space = env.core.layout.space
+    space = arms[0].env.core.layout.space
     return _simplified(best, space.low, space.high, cost)
 
 
@@ -565,6 +616,51 @@ def distill_model(
     train_tasks = held_out_tasks(env, tasks, DISTILL_SEED)
     val_tasks = held_out_tasks(env, validation, VALIDATION.start)
     return distill(env, agent, train_tasks, val_tasks, limit, decision_budget(env), rounds=rounds)
+
+
+def pool_budget(pool: str, env_kwargs: dict[str, Any] | None = None) -> int:
+    """The decision budget of a gate for every arm of ``pool``: the smallest
+    :func:`decision_budget` of its training and held-out arms."""
+    from .pools import pool_of
+
+    return min(
+        decision_budget(MethodSelectEnv(**arm.env_kwargs(env_kwargs)[0]))
+        for arm in pool_of(pool).arms
+    )
+
+
+def distill_pool(
+    pool: str,
+    agent: Any,
+    env_kwargs: dict[str, Any] | None = None,
+    tasks: int = 300,
+    validation: int = 200,
+    rounds: int = 3,
+) -> tuple[DistilledGate, list[dict[str, Any]]]:
+    """:func:`distill_arms` on the training arms of ``pool`` (``tasks`` fitting tasks and
+    ``validation`` validation tasks of each; the held-out arms are not seen) within
+    :func:`pool_budget`, with the package's task seeds (torch single-threaded)."""
+    import torch
+
+    from .pools import pool_of
+    from .rollout import held_out_tasks
+
+    DISTILL.seeds(tasks, name="tasks")
+    VALIDATION.seeds(validation, name="validation_episodes")
+    torch.set_num_threads(1)
+    arms = []
+    for arm in pool_of(pool).train:
+        kwargs, limit = arm.env_kwargs(env_kwargs)
+        env = MethodSelectEnv(**kwargs)
+        arms.append(
+            DistillArm(
+                env,
+                held_out_tasks(env, tasks, DISTILL_SEED),
+                held_out_tasks(env, validation, VALIDATION.start),
+                limit,
+            )
+        )
+    return distill_arms(arms, agent, pool_budget(pool, env_kwargs), rounds=rounds)
 
 
 #: The field of ``distilled.json`` holding :func:`model_fingerprint` of its model.

@@ -171,6 +171,19 @@ def is_reach_config(config: dict[str, Any]) -> bool:
 def _selector_env(config: dict[str, Any], config_path: Path) -> MethodSelectEnv:
     """The selector env a ``train`` config describes; InvalidInputError naming the field."""
     robot, algo = config.get("robot"), config.get("algo", "ppo")
+    if config.get("pool") is not None and robot is None:  # a pool's: its first arm's spaces
+        from .pools import POOLS
+
+        pool = POOLS.get(config["pool"]) if isinstance(config["pool"], str) else None
+        if pool is None:
+            known = ", ".join(POOLS)
+            raise InvalidInputError(f"{config_path}: `pool` must be one of {known}")
+        kwargs = config.get("env_kwargs", {})
+        if not isinstance(kwargs, dict):
+            raise InvalidInputError(f"{config_path}: `env_kwargs` must be an object")
+        options, _ = pool.train[0].env_kwargs(kwargs)
+        target = options.pop("robot")
+        return make_select_env(target, options, f"{config_path}: `env_kwargs`")
     if robot not in SELECT_DEFAULTS:
         known = ", ".join(SELECT_DEFAULTS)
         raise InvalidInputError(f"{config_path}: `robot` must be one of {known}, got {robot!r}")

@@ -37,7 +37,9 @@ the tree's decision cost. ``agent_only`` / ``other_only`` count the (seed, task)
 the agent / only the best single rule (``compared_with``, the most successful of transpose, mLM,
 paper gate, safeguard) solves; ``success_diff`` and ``success_diff_ci`` are the mean paired
 difference of success (agent minus that rule, task by task) and its 95 % interval, bootstrapped
-like the others (one model: over the tasks alone). A difference whose interval contains 0 is no
+like the others (one model: over the tasks alone). ``paired`` holds the same for the transpose
+and the oracle (:data:`PAIRED`), of success and of iterations (agent minus reference: a negative
+``iterations_diff`` is fewer iterations). A difference whose interval contains 0 is no
 difference.
 """
 
@@ -53,8 +55,9 @@ from typing import Any
 import numpy as np
 
 from ..envs import GatePolicy, MethodSelectEnv
-from ..envs.common.defaults import DEFAULT_METHODS, any_robot, select_defaults
+from ..envs.common.defaults import DEFAULT_METHODS
 from ..models import InvalidInputError, RobotSpec
+from .pools import arm_env_kwargs
 from .progress import progress_bar
 from .rollout import bootstrap_interval, held_out_tasks, rollout
 from .runs import AGENTS_DIR
@@ -65,6 +68,7 @@ __all__ = [
     "BASELINES",
     "COMPARED",
     "DEFAULT_EVAL_SEED",
+    "PAIRED",
     "UNIVERSAL",
     "AgentRows",
     "SelectorRow",
@@ -116,6 +120,24 @@ class SelectorRow:
     compared_with: str | None = None
     success_diff: float | None = None
     success_diff_ci: tuple[float, float] | None = None
+    paired: dict[str, dict[str, Any]] | None = None
+
+
+#: The references an agent row is paired with task by task (``SelectorRow.paired``).
+PAIRED = ("transpose", "oracle")
+
+
+def _paired(outs: list[dict[str, np.ndarray]], ref: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The mean paired differences (agent minus ``ref``, task by task) of success and of
+    iterations, with their 95 % intervals (:func:`bootstrap_interval`)."""
+    success = np.array([o["success"].astype(float) - ref["success"] for o in outs])
+    its = np.array([o["iterations"].astype(float) - ref["iterations"] for o in outs])
+    return {
+        "success_diff": float(success.mean()),
+        "success_diff_ci": bootstrap_interval(success),
+        "iterations_diff": float(its.mean()),
+        "iterations_diff_ci": bootstrap_interval(its),
+    }
 
 
 def _row(name: str, out: dict[str, np.ndarray], network_flops: int = 0) -> SelectorRow:
@@ -183,37 +205,6 @@ def portable_path(path: str | os.PathLike[str]) -> str:
         return str(resolved)
 
 
-def arm_env_kwargs(
-    robot: str | os.PathLike[str],
-    env_kwargs: Mapping[str, Any] | None = None,
-    site: str | None = None,
-    task: str | None = None,
-    backend: str | None = None,
-) -> tuple[dict[str, Any], int]:
-    """The :class:`MethodSelectEnv` options of an arm and its iteration budget.
-
-    Args:
-        robot: A registered robot name, or the path of an MJCF file (with ``site``, ``task``
-            and ``backend`` as :func:`jacobian_ik.envs.select.env.make_select` takes them).
-        env_kwargs: Further env options (a model's training config).
-        site: The file arm's end-effector site (default: its only one).
-        task: ``"position"`` or ``"pose"`` (a file arm; default position).
-        backend: The kinematics (a file arm: ``"chain"``, its default, or ``"mujoco"``); None:
-            ``env_kwargs``' or the env's default.
-
-    Returns:
-        The options (``robot`` a name or a :class:`~jacobian_ik.models.RobotSpec`) and
-        ``max_episode_steps`` of the arm's selector defaults.
-    """
-    target, default_backend = any_robot(robot, site, task, None)
-    kwargs = dict(env_kwargs or {})
-    chosen = backend or kwargs.get("backend") or default_backend
-    if chosen is not None:
-        kwargs["backend"] = chosen
-    kwargs["robot"] = target
-    return kwargs, select_defaults(target).max_episode_steps
-
-
 def arm_description(robot: str | os.PathLike[str], env: MethodSelectEnv) -> dict[str, Any]:
     """What a record says about the arm of ``env``: its name, backend, and for an arm of a
     file the file (:func:`portable_path`), site and task."""
@@ -259,11 +250,15 @@ def _agent_row(
     flops: int,
     baselines: dict[str, dict[str, np.ndarray]],
     name: str = "agent",
+    references: dict[str, dict[str, np.ndarray]] | None = None,
 ) -> SelectorRow:
     """The agent (or distilled) row: pooled over seeds; intervals and paired counts with
-    several seeds."""
+    several seeds; paired differences with each of ``references`` (the transpose, the
+    oracle)."""
     row = _row(name, _pooled(outs), flops)
     extra: dict[str, Any] = {"seeds": len(outs)}
+    if references:
+        extra["paired"] = {ref: _paired(outs, out) for ref, out in references.items()}
     compared = [name for name in COMPARED if name in baselines]
     if compared:
         best = max(compared, key=lambda name: baselines[name]["success"].mean())
@@ -354,10 +349,13 @@ def evaluate_selector(
             outs[name] = _baseline(name, kwargs, gate_env, tasks, limit)
             bar.update()
         rows = []
-        for group, group_env in runs:
-            rows += _group_rows(group, group_env, tasks, limit, outs, bar)
+        references = {k: outs[k] for k in PAIRED if k in outs}
         if "transpose" in outs and "mlm" in outs:
-            rows.append(_row("oracle", _oracle(outs["transpose"], outs["mlm"])))
+            references["oracle"] = _oracle(outs["transpose"], outs["mlm"])
+        for group, group_env in runs:
+            rows += _group_rows(group, group_env, tasks, limit, outs, bar, references)
+        if "oracle" in references:
+            rows.append(_row("oracle", references["oracle"]))
         if beam > 0:
             rows.append(_row("search", beam_search(gate_env, tasks, limit, beam)))
             bar.update()
@@ -392,6 +390,7 @@ def _group_rows(
     limit: int,
     outs: dict[str, dict[str, np.ndarray]],
     bar: Any,
+    references: dict[str, dict[str, np.ndarray]],
 ) -> list[SelectorRow]:
     """The rows of one group: its models pooled, its distilled gates pooled."""
     rows = []
@@ -402,14 +401,14 @@ def _group_rows(
             bar.update()
         first = group.models[0]
         flops = network_flops(first) if hasattr(first, "policy") else 0
-        rows.append(_agent_row(agent, flops, outs, group.name))
+        rows.append(_agent_row(agent, flops, outs, group.name, references))
     if group.distilled:
         gates = []
         for gate in group.distilled:
             gates.append(rollout(env, gate, tasks, limit, "all"))
             bar.update()
         ops = max(g.ops for g in group.distilled)
-        rows.append(_agent_row(gates, ops, outs, group.distilled_name))
+        rows.append(_agent_row(gates, ops, outs, group.distilled_name, references))
     return rows
 
 

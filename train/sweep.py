@@ -4,6 +4,9 @@ Every (robot, seed) training run of :func:`jacobian_ik.train.training.train` is 
 grid runner (:func:`jacobian_ik.train.grid.run_trials`; Ray starts here, or joins a cluster at
 ``address``). This module only builds the grid, skips what is finished and writes the records.
 
+A pool (``--pool``, :mod:`jacobian_ik.train.pools`) is trained like a robot: one agent per seed
+across the pool's training arms, ``<pool>/seed<k>/``, validated on every training arm.
+
 Layout of ``out``: ``<robot>/seed<k>/`` exactly as ``jacobian-ik train --out`` writes it
 (a :class:`jacobian_ik.train.runs.RunDir`: ``model.zip``, ``config.json``, ``evaluations.npz``,
 ...), ``sweep.json`` (one record per trial) and ``ray/`` (Tune's own experiment state and logs).
@@ -21,6 +24,7 @@ iterations), never on test tasks.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -31,6 +35,7 @@ from ..models import InvalidInputError
 from ..models.atomic import atomic_write_json
 from .configs import TrainConfig
 from .grid import TrialResult, run_trials
+from .pools import pool_of
 from .runs import RunDir
 from .splits import VALIDATION, check_run_seeds
 
@@ -91,17 +96,26 @@ def _finished(run: Path, timesteps: int) -> dict[str, Any] | None:
 
 
 def validate(run: Path, episodes: int) -> dict[str, float]:
-    """The run's ``model.zip`` on the common validation tasks: success and mean iterations."""
+    """The run's ``model.zip`` on the common validation tasks: success and mean iterations
+    (a pool's run: on ``episodes`` tasks of each training arm, every arm weighing alike)."""
     from .rollout import load_model
     from .selector import evaluate_selector
 
     model, config = load_model(run / "model.zip")
     env_kwargs = config.get("env_kwargs", {})
-    robot = config["robot"]
-    row = evaluate_selector(robot, model, episodes, VALIDATION_SEED, env_kwargs, (), beam=0)[0]
+    if config.get("pool"):
+        arms = [(arm.source, arm.site, arm.task) for arm in pool_of(config["pool"]).train]
+    else:
+        arms = [(config["robot"], None, None)]
+    rows = [
+        evaluate_selector(
+            robot, model, episodes, VALIDATION_SEED, env_kwargs, (), beam=0, site=site, task=task
+        )[0]
+        for robot, site, task in arms
+    ]
     return {
-        "validation_success": row.success,
-        "validation_mean_iterations": row.mean_iterations,
+        "validation_success": float(np.mean([row.success for row in rows])),
+        "validation_mean_iterations": float(np.mean([row.mean_iterations for row in rows])),
     }
 
 
@@ -128,8 +142,9 @@ def run_sweep(
     cpus_per_trial: float = 1.0,
     timesteps: dict[str, int] | None = None,
     validation_episodes: int = 200,
+    pools: Sequence[str] = (),
 ) -> list[SweepRecord]:
-    """Train ``seeds`` seeds (0 .. seeds-1) of every robot as Ray Tune trials.
+    """Train ``seeds`` seeds (0 .. seeds-1) of every robot (and pool) as Ray Tune trials.
 
     Args:
         template: The training settings shared by the trials (robot and seed are replaced).
@@ -139,7 +154,11 @@ def run_sweep(
         address: A Ray cluster to join (``"auto"`` or ``host:port``); None starts Ray here.
         cpus_per_trial: CPUs Ray reserves per trial.
         timesteps: Budget per robot (default: ``template.timesteps`` for every robot).
-        validation_episodes: Common validation tasks per trial (from :data:`VALIDATION_SEED`).
+        validation_episodes: Common validation tasks per trial (from :data:`VALIDATION_SEED`;
+            a pool's trial: per training arm).
+        pools: Pool names (:data:`jacobian_ik.train.pools.POOLS`): one agent per seed trained
+            across the pool's training arms (``out/<pool>/seed<k>``); ``timesteps`` is keyed
+            by the pool's name too.
 
     Returns:
         The records (also written to ``out/sweep.json``), robot by robot, seed by seed.
@@ -147,13 +166,15 @@ def run_sweep(
     if seeds < 1:
         raise InvalidInputError(f"`seeds` must be >= 1, got {seeds}")
     out = Path(out).resolve()
-    budgets = {robot: (timesteps or {}).get(robot, template.timesteps) for robot in robots}
+    names = [*robots, *pools]
+    budgets = {name: (timesteps or {}).get(name, template.timesteps) for name in names}
     VALIDATION.seeds(validation_episodes, name="validation_episodes")  # before any work
+    arms = max([1, *(len(pool_of(name).train) for name in pools)])
     for seed in range(seeds):  # every trial's seeds within the table
-        check_run_seeds(seed, template.n_envs, template.eval_episodes)
+        check_run_seeds(seed, template.n_envs * arms, template.eval_episodes)
     records: dict[tuple[str, int], SweepRecord] = {}
     todo = []
-    for robot in robots:
+    for robot in names:
         for seed in range(seeds):
             run = trial_dir(out, robot, seed)
             done = _finished(run, budgets[robot])
@@ -166,7 +187,17 @@ def run_sweep(
                     validation_mean_iterations=scores["validation_mean_iterations"],
                 )  # fmt: skip
                 continue
-            config = replace(template, robot=robot, seed=seed, timesteps=budgets[robot])
+            which: dict[str, Any] = (
+                {"robot": None, "pool": robot} if robot in pools else {"robot": robot, "pool": None}
+            )
+            config = replace(
+                template,
+                seed=seed,
+                timesteps=budgets[robot],
+                env_kwargs=dict(template.env_kwargs),
+                **which,
+            )
+            config.settle()
             todo.append(
                 {
                     "config": asdict(config),
@@ -176,7 +207,7 @@ def run_sweep(
             )
     if todo:
         records.update(_fit(todo, out, address, cpus_per_trial))
-    ordered = [records[robot, seed] for robot in robots for seed in range(seeds)]
+    ordered = [records[name, seed] for name in names for seed in range(seeds)]
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "sweep.json", [asdict(r) for r in ordered])
     return ordered
@@ -191,7 +222,7 @@ def _fit(
     records = {}
     for trial in todo:
         config = trial["config"]
-        key = (config["robot"], int(config["seed"]))
+        key = (config["pool"] or config["robot"], int(config["seed"]))
         result = results.get(trial["out"], TrialResult(error="RuntimeError: no result"))
         records[key] = _record(config, trial["out"], result)
     return records
@@ -202,7 +233,7 @@ def _record(config: dict[str, Any], out: str, result: TrialResult) -> SweepRecor
     metrics = result.metrics
     score = metrics.get("best_score")
     return SweepRecord(
-        robot=config["robot"],
+        robot=config["pool"] or config["robot"],
         seed=int(config["seed"]),
         timesteps=int(config["timesteps"]),
         seconds=float(metrics.get("seconds", 0.0)),

@@ -9,6 +9,9 @@ bar. Validation is :class:`jacobian_ik.train.checkpoints.SelectionCallback` inst
 ``EvalCallback``: every ``eval_freq`` steps the policy runs on ``eval_episodes`` separately seeded
 tasks at once (the batched rollout of ``evaluate-selector``), and the snapshot that solves the most
 (then with the fewest mean iterations) is kept.
+A pool (``--pool``, :mod:`jacobian_ik.train.pools`) trains one agent across its training arms on
+the robot-agnostic observation: ``n_envs`` envs of each arm side by side
+(:class:`jacobian_ik.train.vec_env.PooledVecEnv`), validated on ``eval_episodes`` tasks of each.
 ``torch`` runs single-threaded (:func:`jacobian_ik.train.runs.single_threaded`).
 
 The output directory is a :class:`jacobian_ik.train.runs.RunDir`: ``model.zip`` (the snapshot
@@ -27,15 +30,18 @@ from ..models import InvalidInputError
 from ..models.checks import check_int
 from .algos import ALGOS, VEC_ENVS, algo_class, algo_kwargs
 from .configs import TrainConfig
+from .pools import pool_of
 from .runs import RunDir, learn, single_threaded, tensorboard_dir, versions
 from .splits import OWN_VALIDATION, check_run_seeds
 
-__all__ = ["train"]
+__all__ = ["check_config", "pool_arms", "train"]
 
 
-def _check(config: TrainConfig) -> None:
-    """Raise InvalidInputError for an unknown robot or algo, a budget below one or a bad seed."""
-    if config.robot not in SELECT_IDS:
+def check_config(config: TrainConfig) -> None:
+    """Raise InvalidInputError for an unknown robot, pool or algo, a budget below one or a bad
+    seed."""
+    config.settle()
+    if config.pool is None and config.robot not in SELECT_IDS:
         raise InvalidInputError(f"unknown robot {config.robot!r}; known: {', '.join(SELECT_IDS)}")
     if config.algo not in ALGOS:
         raise InvalidInputError(f"unknown algo {config.algo!r}; known: {', '.join(ALGOS)}")
@@ -44,7 +50,13 @@ def _check(config: TrainConfig) -> None:
     for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes"):
         check_int(name, getattr(config, name), 1)
     check_int("seed", config.seed, 0)
-    check_run_seeds(config.seed, config.n_envs, config.eval_episodes)
+    arms = len(pool_of(config.pool).train) if config.pool else 1
+    check_run_seeds(config.seed, config.n_envs * arms, config.eval_episodes)
+
+
+def pool_arms(config: TrainConfig) -> list[tuple[dict[str, Any], int]]:
+    """The env options and episode budget of each training arm of the config's pool."""
+    return [arm.env_kwargs(config.env_kwargs) for arm in pool_of(str(config.pool)).train]
 
 
 def _callbacks(config: TrainConfig, out: Path) -> list[Any]:
@@ -53,10 +65,18 @@ def _callbacks(config: TrainConfig, out: Path) -> list[Any]:
 
     from .checkpoints import SelectionCallback
 
-    freq = max(config.eval_freq // config.n_envs, 1)
+    envs = config.n_envs * (len(pool_of(config.pool).train) if config.pool else 1)
+    freq = max(config.eval_freq // envs, 1)  # calls of the vector env of all envs
     first = OWN_VALIDATION.first(config.seed)
+    arms = pool_arms(config) if config.pool else ()
     validation = SelectionCallback(
-        config.robot, config.env_kwargs, config.eval_episodes, first, freq, out
+        config.robot if not config.pool else None,
+        config.env_kwargs,
+        config.eval_episodes,
+        first,
+        freq,
+        out,
+        arms=arms,
     )
     return [
         validation,
@@ -76,14 +96,20 @@ def train(config: TrainConfig, out: str | Path, progress_bar: bool = True) -> Pa
     from stable_baselines3.common.env_util import make_vec_env
 
     from .distill import FILE_NAME
-    from .vec_env import make_vec
+    from .vec_env import make_pool_vec, make_vec
 
-    _check(config)
+    check_config(config)
     single_threaded()
     run = RunDir(out).prepare()
-    env_id = SELECT_IDS[config.robot]
-    maker = make_vec if config.vec_env == "native" else make_vec_env
-    env = maker(env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=dict(config.env_kwargs))
+    if config.pool:
+        native = config.vec_env == "native"
+        env = make_pool_vec(pool_arms(config), config.n_envs, config.seed, native)
+    else:
+        env_id = SELECT_IDS[str(config.robot)]
+        maker = make_vec if config.vec_env == "native" else make_vec_env
+        env = maker(
+            env_id, n_envs=config.n_envs, seed=config.seed, env_kwargs=dict(config.env_kwargs)
+        )
     config.algo_kwargs = algo_kwargs(config)
     model = algo_class(config.algo)(
         "MlpPolicy",

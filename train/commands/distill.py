@@ -1,4 +1,8 @@
-"""``jacobian-ik distill``: a small decision tree fitted to a trained selector, beside its model."""
+"""``jacobian-ik distill``: a small decision tree fitted to a trained selector, beside its model.
+
+A model trained across a pool (``train --pool``; ``--pool NAME`` without ``--model``: the shipped
+gate of that pool) is distilled across the pool's training arms, within the smallest decision
+budget of all its arms (:func:`jacobian_ik.train.distill.distill_pool`)."""
 
 from __future__ import annotations
 
@@ -8,7 +12,18 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..arguments import before_work
-from ..distill import DISTILL_SEED, FILE_NAME, decision_budget, distill_model, save_distilled
+from ..distill import (
+    DISTILL_SEED,
+    FILE_NAME,
+    decision_budget,
+    distill_model,
+    distill_pool,
+    pool_budget,
+    save_distilled,
+)
+from ..loading import any_pool_model, pool_models
+from ..pools import pool_of
+from ..splits import DISTILL, VALIDATION
 from ..tables import format_table
 from .selector import selected_models
 
@@ -44,19 +59,36 @@ def run(args: argparse.Namespace) -> int:
     from ...envs import MethodSelectEnv
 
     with before_work():
-        models, config, paths = selected_models(args)
+        pool = getattr(args, "pool", None)
+        if pool is not None or any_pool_model(args.model):
+            models, config, paths = pool_models(args.model, pool)
+            pool = str(config["pool"])
+            first = pool_of(pool).train[0]
+        else:
+            models, config, paths = selected_models(args)
         env_kwargs = config.get("env_kwargs", {})
-        env = MethodSelectEnv(**dict(env_kwargs, robot=args.robot))
-    budget = decision_budget(env)
+        options = first.env_kwargs(env_kwargs)[0] if pool else dict(env_kwargs, robot=args.robot)
+        env = MethodSelectEnv(**options)
+        budget = pool_budget(pool, env_kwargs) if pool else decision_budget(env)
+        # (the pool's distillation tasks are per arm: its splits checked before any work)
+        DISTILL.seeds(args.tasks, name="--tasks")
+        VALIDATION.seeds(args.validation_episodes, name="--validation-episodes")
     for model, path in zip(models, paths):
-        gate, records = distill_model(
-            args.robot, model, env_kwargs, args.tasks, args.validation_episodes, args.rounds
-        )
+        if pool:
+            gate, records = distill_pool(
+                pool, model, env_kwargs, args.tasks, args.validation_episodes, args.rounds
+            )
+            what: dict[str, Any] = {"pool": pool, "arms": [a.name for a in pool_of(pool).train]}
+        else:
+            gate, records = distill_model(
+                args.robot, model, env_kwargs, args.tasks, args.validation_episodes, args.rounds
+            )
+            what = {"robot": args.robot}
         out = save_distilled(
             gate,
             path.with_name(FILE_NAME),
             {
-                "robot": args.robot,
+                **what,
                 "model": path.name,
                 "tasks": [DISTILL_SEED, args.tasks],
                 "rounds": args.rounds,

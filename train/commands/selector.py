@@ -5,16 +5,21 @@ on any arm of an MJCF file (``--mjcf``: the universal gate, or ``--model``, and 
 from __future__ import annotations
 
 import argparse
-import math
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 from ...envs import SELECT_DEFAULTS, MethodSelectEnv
-from ...models import DEFAULT_ROBOT, InvalidInputError, JacobianIKError
+from ...models import DEFAULT_ROBOT, InvalidInputError
 from ...models.atomic import atomic_write_json
 from ..arguments import before_work
-from ..rollout import load_model, make_select_env, read_config, saved_spaces
+from ..loading import (
+    Loaded,
+    arm_models,
+    distilled_gates,
+    load_selector,
+    model_paths,
+)
 from ..selector import (
     COMPARED,
     UNIVERSAL,
@@ -24,16 +29,12 @@ from ..selector import (
     arm_env_kwargs,
     evaluate_selector,
     portable_path,
-    shipped_model,
     universal_model,
 )
 from ..tables import format_table, save_figure
 
 __all__ = [
     "NO_UNIVERSAL",
-    "arm_models",
-    "distilled_gates",
-    "model_paths",
     "run",
     "selected_models",
     "selector_table",
@@ -44,9 +45,6 @@ NO_UNIVERSAL = (
     "note: no agent rows: the universal gate is not shipped yet (train/agents/universal/); "
     "--model adds an agent whose observation fits this arm"
 )
-
-#: ``(models, config of the first, their paths)`` of a trained selector.
-Loaded = tuple[list[Any], dict[str, Any], list[Path]]
 
 
 def _ci(value: tuple[float, float] | None, scale: float, digits: int) -> str:
@@ -120,6 +118,15 @@ def _summary(rows: list[SelectorRow], name: str = "agent") -> str:
             f"{100 * agent.success_diff:+.1f} points [95 % CI {100 * low:+.1f}, "
             f"{100 * high:+.1f}]: {verdict}"
         )
+    oracle = (agent.paired or {}).get("oracle")
+    if oracle is not None and oracle["success_diff_ci"] is not None:
+        s_low, s_high = oracle["success_diff_ci"]
+        i_low, i_high = oracle["iterations_diff_ci"]
+        line += (
+            f"\n{name} minus oracle task by task: success {100 * oracle['success_diff']:+.1f} "
+            f"points [95 % CI {100 * s_low:+.1f}, {100 * s_high:+.1f}], mean iterations "
+            f"{oracle['iterations_diff']:+.1f} [{i_low:+.1f}, {i_high:+.1f}]"
+        )
     return line
 
 
@@ -142,43 +149,6 @@ def _plot(rows: list[SelectorRow], path: str, title: str) -> None:
     save_figure(fig, axes, title, path, dpi=110)
 
 
-def model_paths(given: list[str] | None, robot: str) -> list[Path]:
-    """The model files of ``--model``: files as given, a directory as its ``*/model.zip``
-    (sorted), none given as the shipped model."""
-    if not given:
-        return [shipped_model(robot)]
-    paths: list[Path] = []
-    for item in given:
-        path = Path(item)
-        paths += sorted(path.glob("*/model.zip")) if path.is_dir() else [path]
-    return list(dict.fromkeys(paths))
-
-
-def _load(path: Path, robot: str) -> tuple[Any, dict[str, Any]]:
-    try:
-        model, config = load_model(path)
-    except JacobianIKError:
-        raise
-    except Exception as exc:
-        raise _model_error(path, exc) from exc
-    if config.get("robot", robot) != robot:
-        raise InvalidInputError(
-            f"the model at {path} was trained for {config['robot']!r}, not {robot!r}"
-        )
-    return model, config
-
-
-def distilled_gates(paths: list[Path]) -> list[Any] | None:
-    """The distilled gates beside the models (``distilled.json``), or None unless every model
-    has one."""
-    from ..distill import FILE_NAME, load_distilled
-
-    files = [path.with_name(FILE_NAME) for path in paths]
-    if not all(f.is_file() for f in files):
-        return None
-    return [load_distilled(f) for f in files]
-
-
 def selected_models(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any], list[Path]]:
     """The models of ``--model`` (default: the shipped one), the first one's config, paths."""
     if args.robot not in SELECT_DEFAULTS:
@@ -186,60 +156,10 @@ def selected_models(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any]
             f"unknown robot {args.robot!r}; known: {', '.join(SELECT_DEFAULTS)}"
         )
     paths = model_paths(args.model, args.robot)
-    loaded = [_load(path, args.robot) for path in paths]
+    loaded = [load_selector(path, args.robot) for path in paths]
     kwargs = [config.get("env_kwargs", {}) for _, config in loaded]
     if any(k != kwargs[0] for k in kwargs):
         raise InvalidInputError("--model: the models were trained on different env options")
-    return [model for model, _ in loaded], loaded[0][1], paths
-
-
-def _model_error(path: Path, exc: Exception) -> InvalidInputError:
-    return InvalidInputError(f"--model {path} cannot be loaded as an SB3 model: {exc}")
-
-
-def _check_fits(path: Path, config: dict[str, Any], env: MethodSelectEnv, what: str) -> None:
-    """The model's recorded spaces are those of ``env`` (the arm's selector env), else an
-    InvalidInputError naming ``what`` and both sizes."""
-    shape, n = saved_spaces(path)
-    want, k = tuple(env.observation_space.shape or ()), len(env.methods)
-    trained = f" (trained on {config['robot']!r})" if "robot" in config else ""
-    where = f"the selector env of {env.robot_name} has {math.prod(want)} entries and {k} actions"
-    if shape is not None and shape != want:
-        raise InvalidInputError(
-            f"{what} {path}{trained} observes {math.prod(shape)} entries, {where}: it does "
-            "not fit this arm (a per-robot agent fits its own robot only; an agent of the "
-            "robot-agnostic observation fits any arm)"
-        )
-    if n is not None and n != k:
-        raise InvalidInputError(f"{what} {path}{trained} has {n} actions, {where}")
-
-
-def arm_models(
-    paths: list[Path], robot: str | Path, arm: dict[str, Any], what: str = "--model"
-) -> Loaded:
-    """The models at ``paths`` loaded in the selector env of the arm (``robot`` a name or an
-    MJCF path, ``arm`` its ``site``/``task``/``backend``), each checked to fit it; not tied to
-    the robot of its config (the universal gate, or a model on an arm of a file)."""
-    loaded = []
-    for path in paths:
-        config = read_config(path)
-        kwargs = config.get("env_kwargs", {})
-        if not isinstance(kwargs, dict):
-            raise InvalidInputError(f"{what} {path}: config.json `env_kwargs` must be an object")
-        options, _ = arm_env_kwargs(robot, kwargs, **arm)
-        target = options.pop("robot")
-        env = make_select_env(target, options, f"{what} {path}: config.json `env_kwargs`")
-        _check_fits(path, config, env, what)
-        try:
-            model, _ = load_model(path, spaces_env=env)
-        except JacobianIKError:
-            raise
-        except Exception as exc:
-            raise _model_error(path, exc) from exc
-        loaded.append((model, config))
-    kwargs = [config.get("env_kwargs", {}) for _, config in loaded]
-    if any(k != kwargs[0] for k in kwargs):
-        raise InvalidInputError(f"{what}: the models were trained on different env options")
     return [model for model, _ in loaded], loaded[0][1], paths
 
 

@@ -28,7 +28,9 @@ def shipped_budget(robot: str) -> int | None:
 
 
 def _budgets(robots: list[str], timesteps: int | None) -> dict[str, int]:
-    default = TrainConfig(robot=robots[0]).timesteps
+    """Each robot's (or pool's) budget: ``timesteps``, else its shipped model's, else
+    ``TrainConfig``'s default."""
+    default = TrainConfig(robot=None).timesteps
     if timesteps is not None:
         return dict.fromkeys(robots, timesteps)
     return {robot: shipped_budget(robot) or default for robot in robots}
@@ -56,10 +58,13 @@ def sweep_table(records: list[SweepRecord]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """The ``sweep`` subcommand. Returns 0, or 1 if a trial failed (all are recorded)."""
-    robots: list[str] = list(dict.fromkeys(args.robot or ROBOTS))
+    pools: list[str] = list(dict.fromkeys(args.pool or []))
+    robots: list[str] = list(dict.fromkeys(args.robot or ([] if pools else ROBOTS)))
     require("ray", "sweep", "sweep")
     with before_work():
-        template = TrainConfig.from_args(args, only=SWEEP_SHARED, robot=robots[0])
+        template = TrainConfig.from_args(
+            args, only=SWEEP_SHARED, robot=robots[0] if robots else None
+        )
         try:
             check_address(args.address)
         except InvalidInputError as exc:
@@ -67,8 +72,10 @@ def run(args: argparse.Namespace) -> int:
         prepare_dir("--out", args.out)
     kwargs: dict[str, Any] = {"address": args.address, "cpus_per_trial": args.cpus_per_trial}
     kwargs["validation_episodes"] = int(args.validation_episodes)
-    budgets = _budgets(robots, args.timesteps)
-    records = run_sweep(template, robots, args.seeds, args.out, timesteps=budgets, **kwargs)
+    budgets = _budgets([*robots, *pools], args.timesteps)
+    records = run_sweep(
+        template, robots, args.seeds, args.out, timesteps=budgets, pools=pools, **kwargs
+    )
     print(sweep_table(records))
     failed = [r for r in records if r.status == "error"]
     print(f"{len(records) - len(failed)} of {len(records)} trials finished; {args.out}/sweep.json")

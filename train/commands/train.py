@@ -7,18 +7,24 @@ from typing import Any
 
 from ..arguments import before_work, prepare_dir
 from ..configs import TrainConfig
-from ..training import train
+from ..training import check_config, train
 
 __all__ = ["kept_line", "run"]
 
 
-def _check_env(robot: str, env_kwargs: dict[str, Any]) -> None:
-    """Before any work: the selector env accepts the options (methods, step, cost)."""
+def _check_env(config: TrainConfig) -> None:
+    """Before any work: the selector env (of every arm of a pool) accepts the options
+    (methods, step, cost)."""
     import gymnasium as gym
 
-    from ...envs import SELECT_IDS
+    from ...envs import SELECT_IDS, MethodSelectEnv
+    from ..training import pool_arms
 
-    gym.make(SELECT_IDS[robot], **env_kwargs).close()
+    if config.pool:
+        for kwargs, _ in pool_arms(config):
+            MethodSelectEnv(**kwargs).close()
+        return
+    gym.make(SELECT_IDS[str(config.robot)], **config.env_kwargs).close()
 
 
 def kept_line(validation: dict[str, Any] | None) -> str:
@@ -37,12 +43,13 @@ def run(args: argparse.Namespace) -> int:
     """The ``train`` subcommand. Returns 0."""
     with before_work():
         config = TrainConfig.from_args(args)
-        _check_env(config.robot, config.env_kwargs)
+        check_config(config)
+        _check_env(config)
         prepare_dir("--out", args.out)
     config.command = config.command_line(args.out)
     path = train(config, args.out, progress_bar=not args.no_progress)
     print(
-        f"trained {config.algo} on {config.robot} for {config.timesteps} steps in "
+        f"trained {config.algo} on {config.trained_on} for {config.timesteps} steps in "
         f"{config.seconds:.0f} s; model: {path}"
     )
     print(kept_line(config.validation))
