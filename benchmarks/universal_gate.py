@@ -14,8 +14,8 @@ every policy):
 
 * ``agent`` / ``distilled``: the robot's own shipped agent and its tree (the paper's robots);
 * ``universal`` / ``universal_distilled``: the shipped universal gate and its tree;
-* ``universal_seeds``: the five training seeds of the sweep pooled, with 95 % intervals over
-  seeds and tasks;
+* ``universal_seeds`` / ``universal_seeds_distilled``: the five training seeds of the sweep and
+  their trees, pooled, with 95 % intervals over seeds and tasks;
 * the oracle, the search and the baselines.
 
 Each agent row's ``paired`` holds its task-by-task difference with the transpose and with the
@@ -25,6 +25,7 @@ oracle (success and iterations, 95 % bootstrap intervals). The JSON is written a
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -59,7 +60,7 @@ def _arm_rows(arm: Arm, seeds: list[Path], episodes: int, beam: int) -> list[dic
     kwargs = u_config.get("env_kwargs", {})
     beside = [
         AgentRows("universal", u_models, kwargs, distilled_gates([universal])),
-        AgentRows("universal_seeds", s_models, kwargs),
+        AgentRows("universal_seeds", s_models, kwargs, distilled_gates(seeds)),
     ]
     own, own_tree = None, None
     if "/" not in arm.robot:  # a paper robot: its own shipped agent and tree
@@ -108,14 +109,61 @@ def markdown(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def targets(report: dict[str, Any]) -> list[dict[str, Any]]:
+    """The issue's targets, arm by arm: on a held-out arm the universal gate and its tree against
+    the transpose (the lower end of the paired difference's interval >= 0) and the oracle (as
+    many solved, fewer mean iterations); on a paper robot the universal gate within 1 point of
+    the robot's own agent's success and within 5 % of its iterations."""
+    out = []
+    for name, data in report["arms"].items():
+        rows = {r["policy"]: r for r in data["rows"]}
+        if name in report["held_out"]:
+            oracle = rows["oracle"]
+            for policy in ("universal", "universal_distilled", "universal_seeds"):
+                row = rows[policy]
+                low = row["paired"]["transpose"]["success_diff_ci"][0]
+                out.append({
+                    "arm": name, "policy": policy,
+                    "vs_transpose_success_ci_low": low, "met_transpose": low >= 0,
+                    "vs_oracle_success": row["success"] - oracle["success"],
+                    "vs_oracle_iterations": row["mean_iterations"] - oracle["mean_iterations"],
+                    "met_oracle": row["success"] >= oracle["success"]
+                    and row["mean_iterations"] < oracle["mean_iterations"],
+                })  # fmt: skip
+        elif "agent" in rows:
+            own = rows["agent"]
+            for policy in ("universal", "universal_seeds"):
+                row = rows[policy]
+                points = round(100 * (row["success"] - own["success"]), 9)  # whole tasks
+                ratio = row["mean_iterations"] / own["mean_iterations"] - 1
+                out.append({
+                    "arm": name, "policy": policy, "success_points_vs_own": points,
+                    "iterations_vs_own": ratio, "met": points >= -1 and ratio <= 0.05,
+                })  # fmt: skip
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sweep", type=Path, required=True, help="DIR/universal of the sweep")
+    parser.add_argument("--sweep", type=Path, default=None, help="DIR/universal of the sweep")
     parser.add_argument("--episodes", type=int, default=1000)
     parser.add_argument("--beam", type=int, default=64)
     parser.add_argument("--arms", nargs="+", default=None, help="arm names (default: all)")
     parser.add_argument("--out", type=Path, default=None, help="the JSON record")
+    parser.add_argument(
+        "--report",
+        type=Path,
+        default=None,
+        help="print (and with --out rewrite) a saved record's table and targets; no run",
+    )
     args = parser.parse_args()
+    if args.report is not None:
+        saved = json.loads(args.report.read_text())
+        saved["targets"] = targets(saved)
+        _show(saved, args.out)
+        return
+    if args.sweep is None:
+        parser.error("--sweep DIR is required (or --report JSON)")
     REPORT_TEST.seeds(FIRST_SEED - REPORT_TEST.start + args.episodes, name="--episodes")
     single_threaded()
     seeds = sorted(args.sweep.glob("seed*/model.zip"))
@@ -138,9 +186,16 @@ def main() -> None:
         rows = _arm_rows(arm, seeds, args.episodes, args.beam)
         report["arms"][arm.name] = {"cli": arm.cli(), "rows": rows}
         print(f"{arm.name}: {time.perf_counter() - start:.0f} s", flush=True)
+    report["targets"] = targets(report)
+    _show(report, args.out)
+
+
+def _show(report: dict[str, Any], out: Path | None) -> None:
     print(markdown(report))
-    if args.out is not None:
-        atomic_write_json(args.out, report)
+    for item in report["targets"]:
+        print(item)
+    if out is not None:
+        atomic_write_json(out, report)
 
 
 if __name__ == "__main__":

@@ -263,7 +263,7 @@ def test_a_value_error_of_a_check_before_the_work_exits_2(monkeypatch) -> None:
     """A ValueError raised by a library check of the arguments, before the work: exit 2."""
     import jacobian_ik.train.commands.train as command
 
-    def refuse(robot, env_kwargs) -> None:
+    def refuse(config) -> None:
         raise ValueError("`step` is too large for this robot")
 
     monkeypatch.setattr(command, "_check_env", refuse)

@@ -184,3 +184,53 @@ def test_train_distill_and_evaluate_a_pool_agent_on_a_held_out_arm(tmp_path, cap
     assert main([*argv, "--episodes", "5", "--beam", "0", "--json", str(report)]) == 0
     rows = [r["policy"] for r in json.loads(report.read_text())["rows"]]
     assert rows[:2] == ["agent", "distilled"]
+
+
+def test_the_shipped_universal_gate_acts_on_every_arm_of_its_pool() -> None:
+    """``train/agents/universal/`` holds a pool model (its config names the pool and the
+    agnostic observation), its distilled gate within the pool's smallest budget, and both load
+    on every arm, the held-out ones included; on 100 test tasks of each held-out arm the gate
+    and its tree solve at least as many as the transpose less 2 points, in fewer iterations."""
+    from jacobian_ik.train.loading import arm_models, distilled_gates
+    from jacobian_ik.train.selector import evaluate_selector, universal_model
+
+    path = universal_model()
+    assert path is not None
+    config = json.loads(path.with_name("config.json").read_text())
+    assert config["pool"] == "universal" and config["env_kwargs"] == {"observation": "agnostic"}
+    (gate,) = distilled_gates([path]) or [None]
+    assert gate is not None and gate.ops <= D.pool_budget("universal")
+    for arm in UNIVERSAL_POOL.arms:
+        where = {"site": arm.site, "task": arm.task, "backend": None}
+        models, _, _ = arm_models([path], arm.source, where)
+        gate.check_env(MethodSelectEnv(**arm.env_kwargs()[0]))
+        assert len(models) == 1
+    for arm in UNIVERSAL_POOL.held_out:
+        where = {"site": arm.site, "task": arm.task, "backend": None}
+        models, kwargs, _ = arm_models([path], arm.source, where)
+        rows = evaluate_selector(
+            arm.source, models, 100, 1_000_000, kwargs["env_kwargs"], ("transpose", "mlm"),
+            beam=0, distilled=[gate], site=arm.site,
+        )  # fmt: skip
+        by = {r.policy: r for r in rows}
+        for name in ("agent", "distilled"):
+            assert by[name].success >= by["transpose"].success - 0.02, (arm.name, name)
+            assert by[name].mean_iterations < by["transpose"].mean_iterations, (arm.name, name)
+
+
+def test_evaluate_selector_on_a_held_out_arm_uses_the_shipped_gate(tmp_path, capsys) -> None:
+    """``evaluate-selector --mjcf`` without ``--model``: the shipped universal gate's agent and
+    distilled rows (paired with the transpose and the oracle), the model named portably, no
+    note."""
+    gen3 = UNIVERSAL_POOL.arm("gen3")
+    report = tmp_path / "g.json"
+    argv = ["evaluate-selector", "--mjcf", str(gen3.source), "--site", "tool"]
+    assert main([*argv, "--episodes", "12", "--beam", "0", "--json", str(report)]) == 0
+    printed = capsys.readouterr().out
+    payload = json.loads(report.read_text())
+    names = [r["policy"] for r in payload["rows"]]
+    assert names[:3] == ["agent", "distilled", "oracle"] and "pinv" in names
+    assert payload["model"] == "train/agents/universal/model.zip" and payload["note"] is None
+    agent = payload["rows"][0]
+    assert set(agent["paired"]) == {"transpose", "oracle"}
+    assert "agent minus oracle task by task" in printed

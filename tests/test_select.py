@@ -290,14 +290,16 @@ def test_evaluate_selector_cli_json(tmp_path, capsys):
     assert code == 0
     payload = json.loads(out.read_text())
     assert payload["robot"] == "puma"
-    policies = ["agent", "distilled", "oracle", "search", *BASELINES]  # (distilled: shipped)
+    policies = ["agent", "distilled", "universal", "universal_distilled"]  # (all shipped)
+    policies += ["oracle", "search", *BASELINES]
     assert [r["policy"] for r in payload["rows"]] == policies
     for row in payload["rows"]:
         assert {"success", "mean_iterations", "median_iterations", "flops"} <= set(row)
         assert all(np.isfinite(v) for v in row.values() if isinstance(v, float))
     assert payload["rows"][0]["seeds"] == 1 and payload["rows"][0]["success_ci"] is None
     assert plot.stat().st_size > 0
-    assert "agent vs best" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "agent vs best" in printed and "universal vs best" in printed
 
 
 def test_evaluate_selector_rejects_wrong_robot(tmp_path):

@@ -126,9 +126,11 @@ def test_mismatched_model_on_a_file_arm_is_refused_naming_the_sizes(capsys, tmp_
     assert "--model" in line and "'puma'" in line and "36" in line and "39" in line
 
 
-def test_file_arm_library_equals_the_command(capsys, tmp_path) -> None:
+def test_file_arm_library_equals_the_command(capsys, tmp_path, monkeypatch) -> None:
     """The library on a file arm gives the rows the command writes, and the JSON names the
-    arm portably (the path relative to the checkout, though given absolute)."""
+    arm portably (the path relative to the checkout, though given absolute); without a
+    universal gate (here: hidden) the table has the baselines and says so."""
+    monkeypatch.setattr(command, "universal_model", lambda: None)
     argv = ["evaluate-selector", "--mjcf", str(UR5E), "--site", "tool", "--episodes", "8"]
     payload, printed = _evaluate(capsys, [*argv, "--seed", "3", "--beam", "4"], tmp_path / "s.json")
     rows = evaluate_selector(UR5E, None, 8, 3, beam=4, site="tool")
@@ -146,10 +148,11 @@ def test_file_arm_library_equals_the_command(capsys, tmp_path) -> None:
 
 
 @pytest.mark.slow
-def test_file_arm_pose_task_writes_every_row(capsys, tmp_path) -> None:
+def test_file_arm_pose_task_writes_every_row(capsys, tmp_path, monkeypatch) -> None:
     """A pose task on a file arm (``--task pose``, MuJoCo's kinematics too): every row,
-    finite, and the note (no universal gate shipped); the two backends solve the same tasks
-    (iterations within half an iteration on average: a threshold may fall otherwise)."""
+    finite, and the note (no universal gate: here hidden); the two backends solve the same
+    tasks (iterations within half an iteration on average: a threshold may fall otherwise)."""
+    monkeypatch.setattr(command, "universal_model", lambda: None)
     argv = ["evaluate-selector", "--mjcf", str(UR5E), "--task", "pose", "--episodes", "6"]
     argv += ["--beam", "4", "--seed", "1000000"]
     payload, printed = _evaluate(capsys, argv, tmp_path / "c.json")

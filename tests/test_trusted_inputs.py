@@ -116,7 +116,7 @@ def test_every_pickled_entry_of_the_shipped_models_is_rebuilt():
     from jacobian_ik.train.algos import algo_class
 
     runs = sorted(p.parent for p in MODELS.glob("*/model.zip"))
-    assert len(runs) == 8
+    assert len(runs) == 9  # four selectors, four reach agents, the universal gate
     for run in runs:
         assert set(pickled_entries(run / "model.zip")) <= set(REBUILT_ENTRIES), run
         config = json.loads((run / "config.json").read_text())

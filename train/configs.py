@@ -171,7 +171,10 @@ def _train_run_options() -> tuple[Option, ...]:
         Option(
             "n_envs",
             "--n-envs",
-            {"type": bounded_int(1, MAX_N_ENVS), "help": f"parallel envs, 1 .. {MAX_N_ENVS}"},
+            {
+                "type": bounded_int(1, MAX_N_ENVS),
+                "help": f"parallel envs, 1 .. {MAX_N_ENVS} (with --pool: per arm)",
+            },
         ),
         Option(
             "eval_freq", "--eval-freq", {"type": positive_int, "help": "validate every N steps"}
@@ -182,14 +185,14 @@ def _train_run_options() -> tuple[Option, ...]:
             {
                 "type": bounded_int(1, MAX_EVAL_EPISODES),
                 "help": f"validation tasks, 1 .. {MAX_EVAL_EPISODES} ({_VALIDATION}; the "
-                "snapshot solving most is kept)",
+                "snapshot solving most is kept; with --pool: per arm)",
             },
         ),
     )
 
 
 def _train_algo_env_options() -> tuple[Option, ...]:
-    """``train``'s learning rate, vector env and env options."""
+    """``train``'s learning rate and vector env."""
     return (
         Option(
             "learning_rate",
@@ -213,6 +216,12 @@ def _train_algo_env_options() -> tuple[Option, ...]:
             },
             render=lambda c: None if c.vec_env == "native" else c.vec_env,
         ),
+    )
+
+
+def _train_env_options() -> tuple[Option, ...]:
+    """``train``'s selector env options (``env_kwargs``)."""
+    return (
         Option(
             "cost",
             "--cost",
@@ -284,7 +293,7 @@ class TrainConfig:
     @staticmethod
     def options() -> tuple[Option, ...]:
         """The options of ``jacobian-ik train``, in the order its command line spells them."""
-        return (*_train_run_options(), *_train_algo_env_options())
+        return (*_train_run_options(), *_train_algo_env_options(), *_train_env_options())
 
     @classmethod
     def add_arguments(

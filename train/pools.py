@@ -31,6 +31,7 @@ from typing import Any
 
 from ..envs.common.defaults import any_robot, select_defaults
 from ..models import InvalidInputError
+from ..models.registry import BUILTIN
 
 __all__ = [
     "POOLS",
@@ -130,10 +131,7 @@ def _file(name: str) -> Arm:
 UNIVERSAL_POOL = Pool(
     "universal",
     train=(
-        Arm("planar3", "planar3"),
-        Arm("planar4", "planar4"),
-        Arm("puma", "puma"),
-        Arm("scara", "scara"),
+        *(Arm(name, name) for name in BUILTIN),  # the paper's four robots
         *(_file(name) for name in ("arm6", "arm7", "ur5e", "panda", "iiwa14")),
     ),
     held_out=(_file("gen3"), _file("youbot")),

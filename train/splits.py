@@ -19,7 +19,8 @@ split                     seeds                used by
 ``reach_test``            2 000 000 on         the reach grid's held-out goals (the second test
                                                set of docs/environments.md: 3 000 000 on)
 ``report_test``           4 000 000 on         the reported selector tables (docs/selector.md)
-                                               and ``benchmarks/selector_ceiling.py``
+                                               and ``benchmarks/selector_ceiling.py``; 4 500 000
+                                               on: ``benchmarks/universal_gate.py``
 ========================  ===================  ==============================================
 """
 
