@@ -234,3 +234,30 @@ def test_evaluate_selector_on_a_held_out_arm_uses_the_shipped_gate(tmp_path, cap
     agent = payload["rows"][0]
     assert set(agent["paired"]) == {"transpose", "oracle"}
     assert "agent minus oracle task by task" in printed
+
+
+def test_a_pool_model_on_a_robot_and_its_refusals(tmp_path, capsys) -> None:
+    """``evaluate-selector --robot R --model`` takes a pool's model (it fits any arm: the same
+    rows as the shipped gate beside the robot's own); ``distill --robot`` with a pool's model
+    and a sweep whose pool envs run past the training seeds are refused before any work,
+    naming the option; ``--observation robot`` is the default, recorded as such."""
+    from jacobian_ik.train.selector import universal_model
+
+    path = universal_model()
+    report = tmp_path / "p.json"
+    argv = ["evaluate-selector", "--robot", "planar3", "--model", str(path), "--episodes", "8"]
+    assert main([*argv, "--beam", "0", "--json", str(report)]) == 0
+    rows = {r["policy"]: r for r in json.loads(report.read_text())["rows"]}
+    assert {**rows["agent"], "policy": "universal"} == rows["universal"]
+    capsys.readouterr()
+    before = path.with_name("distilled.json").read_bytes()
+    assert main(["distill", "--robot", "puma", "--model", str(path)]) == 2
+    assert "--robot puma with a pool's model" in capsys.readouterr().err
+    assert path.with_name("distilled.json").read_bytes() == before
+    out = tmp_path / "never"
+    argv = ["sweep", "--pool", "universal", "--seeds", "800", "--n-envs", "1024"]
+    assert main([*argv, "--out", str(out)]) == 2
+    assert "(1024 per arm x 9 arms)" in capsys.readouterr().err and not out.exists()
+    config = TrainConfig(robot="puma", env_kwargs={"observation": "robot"})
+    config.settle()
+    assert config.env_kwargs == {}

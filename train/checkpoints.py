@@ -97,6 +97,7 @@ class SelectionCallback(BaseCallback):
             "rule": RULE,
             "first_seed": self.first_seed,
             "episodes": self.episodes,
+            "arms": len(self._arms),
             "kept_timesteps": int(self.history["timesteps"][best]),
             "success": self.history["success"][best],
             "mean_iterations": self.history["mean_iterations"][best],

@@ -295,8 +295,14 @@ def _add_train_reach(sub) -> None:
 
 
 def _add_robot_and_models(p: argparse.ArgumentParser) -> None:
-    """``--robot`` and ``--model`` of the commands that take trained selectors."""
-    _add_robot_option(p)
+    """``--robot`` and ``--model`` of ``distill`` (``--robot`` defaults to ``DEFAULT_ROBOT``
+    unless the models are a pool's)."""
+    p.add_argument(
+        "--robot",
+        default=None,
+        choices=list(ROBOTS),
+        help=f"{ROBOT_HELP} (default {DEFAULT_ROBOT}; not with --pool or a pool's model)",
+    )
     _add_models(p, "a sweep's DIR/<robot> of seeds (default: the shipped model)")
 
 

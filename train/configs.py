@@ -328,6 +328,8 @@ class TrainConfig:
         if self.pool is None:
             if self.robot is None:
                 self.robot = DEFAULT_ROBOT
+            if self.env_kwargs.get("observation") == "robot":  # the default: as if not given
+                del self.env_kwargs["observation"]
             return
         if self.robot is not None:
             raise InvalidInputError(

@@ -55,6 +55,12 @@ def _loaded(path: Path, spaces_env: Any = None) -> tuple[Any, dict[str, Any]]:
 def load_selector(path: Path, robot: str) -> tuple[Any, dict[str, Any]]:
     """A selector model of ``robot`` and its config (another robot's is refused)."""
     model, config = _loaded(path)
+    if config.get("pool") is not None:
+        raise InvalidInputError(
+            f"the model at {path} was trained across pool {config['pool']!r}, not for "
+            f"{robot!r} alone: it fits any arm (evaluate-selector --robot {robot} --model "
+            "takes it; distill distils it across its pool, without --robot)"
+        )
     if config.get("robot", robot) != robot:
         raise InvalidInputError(
             f"the model at {path} was trained for {config['robot']!r}, not {robot!r}"

@@ -2,7 +2,9 @@
 
 A :class:`Pool` names the arms one selector is trained across (``train --pool``, ``sweep
 --pool``) and the arms held out from training and from every choice made on validation tasks
-(the budget, the kept snapshot, the shipped seed, the distilled tree), kept for testing only.
+(the kept snapshot, the shipped seed, the distilled tree), kept for testing only. The distilled
+rule's decision budget covers every arm, the held-out ones too (one rule must fit them all:
+:func:`jacobian_ik.train.distill.pool_budget`).
 Every arm of a pool runs the selector env with the robot-agnostic observation
 (``observation="agnostic"``, :class:`jacobian_ik.envs.AgnosticLayout`), whose size does not
 depend on the arm, so one policy acts on all of them.

@@ -83,9 +83,10 @@ class Split:
         return range(first, first + count)
 
 
-def check_run_seeds(seed: int, n_envs: int, validation_tasks: int) -> None:
+def check_run_seeds(seed: int, n_envs: int, validation_tasks: int, arms: int = 1) -> None:
     """A training run of ``seed`` keeps to the table: its envs' seeds (``seed .. seed + n_envs
-    - 1``) lie in :data:`TRAINING` and its own validation tasks in :data:`OWN_VALIDATION`.
+    - 1``; a pool's run: ``n_envs`` counts the envs of all its ``arms``) lie in
+    :data:`TRAINING` and its own validation tasks in :data:`OWN_VALIDATION`.
 
     Raises:
         InvalidInputError: naming ``seed``, ``n_envs`` or ``eval_episodes``.
@@ -96,9 +97,10 @@ def check_run_seeds(seed: int, n_envs: int, validation_tasks: int) -> None:
             "seeds are validation and test tasks: jacobian_ik.train.splits)"
         )
     if seed + n_envs > TRAINING.stop:
+        per_arm = f" ({n_envs // arms} per arm x {arms} arms)" if arms > 1 else ""
         raise InvalidInputError(
-            f"`n_envs`: {n_envs} envs from seed {seed} run past the training seeds (they end "
-            f"at {TRAINING.stop - 1:_}; jacobian_ik.train.splits)"
+            f"`n_envs`: {n_envs} envs{per_arm} from seed {seed} run past the training seeds "
+            f"(they end at {TRAINING.stop - 1:_}; jacobian_ik.train.splits)"
         )
     OWN_VALIDATION.seeds(validation_tasks, seed, "eval_episodes")
 

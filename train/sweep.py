@@ -43,6 +43,7 @@ __all__ = [
     "VALIDATION_SEED",
     "SweepRecord",
     "best_validation_score",
+    "check_sweep",
     "run_sweep",
     "train_trial",
     "trial_dir",
@@ -133,6 +134,18 @@ def train_trial(trial: dict[str, Any]) -> dict[str, Any]:
     return {**metrics, **validate(out, int(trial["validation_episodes"]))}
 
 
+def check_sweep(
+    template: TrainConfig, seeds: int, validation_episodes: int, pools: Sequence[str] = ()
+) -> None:
+    """Every trial's seeds within the seed table (:func:`~jacobian_ik.train.splits.check_run_seeds`;
+    a pool's trial runs ``n_envs`` envs of each training arm) and the common validation tasks
+    within theirs; InvalidInputError naming the option otherwise."""
+    VALIDATION.seeds(validation_episodes, name="validation_episodes")
+    arms = max([1, *(len(pool_of(name).train) for name in pools)])
+    for seed in range(seeds):
+        check_run_seeds(seed, template.n_envs * arms, template.eval_episodes, arms)
+
+
 def run_sweep(
     template: TrainConfig,
     robots: list[str],
@@ -168,10 +181,7 @@ def run_sweep(
     out = Path(out).resolve()
     names = [*robots, *pools]
     budgets = {name: (timesteps or {}).get(name, template.timesteps) for name in names}
-    VALIDATION.seeds(validation_episodes, name="validation_episodes")  # before any work
-    arms = max([1, *(len(pool_of(name).train) for name in pools)])
-    for seed in range(seeds):  # every trial's seeds within the table
-        check_run_seeds(seed, template.n_envs * arms, template.eval_episodes)
+    check_sweep(template, seeds, validation_episodes, pools)  # before any work
     records: dict[tuple[str, int], SweepRecord] = {}
     todo = []
     for robot in names:

@@ -51,7 +51,7 @@ def check_config(config: TrainConfig) -> None:
         check_int(name, getattr(config, name), 1)
     check_int("seed", config.seed, 0)
     arms = len(pool_of(config.pool).train) if config.pool else 1
-    check_run_seeds(config.seed, config.n_envs * arms, config.eval_episodes)
+    check_run_seeds(config.seed, config.n_envs * arms, config.eval_episodes, arms)
 
 
 def pool_arms(config: TrainConfig) -> list[tuple[dict[str, Any], int]]:

@@ -11,6 +11,7 @@ import re
 from collections.abc import Sequence
 from typing import Any
 
+from ...models import DEFAULT_ROBOT, InvalidInputError
 from ..arguments import before_work
 from ..distill import (
     DISTILL_SEED,
@@ -61,10 +62,16 @@ def run(args: argparse.Namespace) -> int:
     with before_work():
         pool = getattr(args, "pool", None)
         if pool is not None or any_pool_model(args.model):
+            if args.robot is not None:
+                raise InvalidInputError(
+                    f"--robot {args.robot} with a pool's model: it is distilled across its "
+                    "pool's training arms (leave --robot out)"
+                )
             models, config, paths = pool_models(args.model, pool)
             pool = str(config["pool"])
             first = pool_of(pool).train[0]
         else:
+            args.robot = args.robot or DEFAULT_ROBOT
             models, config, paths = selected_models(args)
         env_kwargs = config.get("env_kwargs", {})
         options = first.env_kwargs(env_kwargs)[0] if pool else dict(env_kwargs, robot=args.robot)
@@ -81,8 +88,9 @@ def run(args: argparse.Namespace) -> int:
             what: dict[str, Any] = {"pool": pool, "arms": [a.name for a in pool_of(pool).train]}
         else:
             gate, records = distill_model(
-                args.robot, model, env_kwargs, args.tasks, args.validation_episodes, args.rounds
-            )
+                str(args.robot), model, env_kwargs, args.tasks, args.validation_episodes,
+                args.rounds,
+            )  # fmt: skip
             what = {"robot": args.robot}
         out = save_distilled(
             gate,

@@ -15,6 +15,7 @@ from ...models.atomic import atomic_write_json
 from ..arguments import before_work
 from ..loading import (
     Loaded,
+    any_pool_model,
     arm_models,
     distilled_gates,
     load_selector,
@@ -194,7 +195,10 @@ def _agents(args: argparse.Namespace, robot: str | Path, arm: dict[str, Any]) ->
     own: Loaded | None = None
     beside: Loaded | None = None
     if args.mjcf is None:
-        own = selected_models(args)
+        if args.model and any_pool_model(args.model):  # a pool's agent fits the robot too
+            own = arm_models(model_paths(args.model, str(robot)), robot, arm)
+        else:
+            own = selected_models(args)
         if universal is not None:
             beside = arm_models([universal], robot, arm, "the universal gate")
     elif args.model:

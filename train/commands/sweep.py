@@ -11,7 +11,7 @@ from ..arguments import before_work, prepare_dir, require
 from ..configs import SWEEP_SHARED, TrainConfig
 from ..grid import check_address
 from ..selector import shipped_model
-from ..sweep import SweepRecord, run_sweep
+from ..sweep import SweepRecord, check_sweep, run_sweep
 from ..tables import format_table
 
 __all__ = ["run", "shipped_budget", "sweep_table"]
@@ -65,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
         template = TrainConfig.from_args(
             args, only=SWEEP_SHARED, robot=robots[0] if robots else None
         )
+        check_sweep(template, args.seeds, int(args.validation_episodes), pools)
         try:
             check_address(args.address)
         except InvalidInputError as exc:

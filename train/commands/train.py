@@ -31,10 +31,12 @@ def kept_line(validation: dict[str, Any] | None) -> str:
     """The kept snapshot's validation result as ``train`` prints it (``config.validation``)."""
     if not validation or validation.get("success") is None:
         return "no validation ran: model.zip is the final policy"
+    arms = int(validation.get("arms", 1))
+    per_arm = f" of each of {arms} arms" if arms > 1 else ""
     return (
         f"kept the snapshot of step {validation['kept_timesteps']}: validation success "
         f"{100 * validation['success']:.1f} %, mean iterations "
-        f"{validation['mean_iterations']:.1f} on {validation['episodes']} tasks from seed "
+        f"{validation['mean_iterations']:.1f} on {validation['episodes']} tasks{per_arm} from seed "
         f"{validation['first_seed']}"
     )
 
