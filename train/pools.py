@@ -20,7 +20,8 @@ depend on the arm, so one policy acts on all of them.
 
 Pose tasks are not in the pool: the pose error adds metres and radians, so no observation of it
 is free of the arm's size, and the transpose solves only 44-62 % of the example arms' pose tasks
-within the budget (docs/selector.md). Example arms are files of ``models/examples/`` (shipped in the package).
+within the budget (docs/selector.md). Example arms are files of ``models/examples/`` (shipped in
+the package).
 """
 
 from __future__ import annotations
