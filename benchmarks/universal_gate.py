@@ -63,7 +63,7 @@ def _arm_rows(arm: Arm, seeds: list[Path], episodes: int, beam: int) -> list[dic
         AgentRows("universal_seeds", s_models, kwargs, distilled_gates(seeds)),
     ]
     own, own_tree = None, None
-    if "/" not in arm.robot:  # a paper robot: its own shipped agent and tree
+    if not arm.is_file:  # a paper robot: its own shipped agent and tree
         path = shipped_model(arm.robot)
         own, _ = load_model(path)
         own_tree = distilled_gates([path])

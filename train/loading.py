@@ -16,6 +16,7 @@ from .selector import shipped_model
 
 __all__ = [
     "Loaded",
+    "agreed",
     "any_pool_model",
     "arm_models",
     "distilled_gates",
@@ -39,6 +40,22 @@ def model_paths(given: list[str] | None, robot: str) -> list[Path]:
         path = Path(item)
         paths += sorted(path.glob("*/model.zip")) if path.is_dir() else [path]
     return list(dict.fromkeys(paths))
+
+
+def agreed(
+    loaded: list[tuple[Any, dict[str, Any]]],
+    paths: list[Path],
+    what: str = "--model",
+    differ: str = "env options",
+    keys: tuple[str, ...] = ("env_kwargs",),
+) -> Loaded:
+    """``(models, the first one's config, paths)`` of loaded ``(model, config)`` pairs whose
+    configs agree on ``keys`` (their env options; a pool's models: and the pool); else an
+    InvalidInputError naming ``what`` ("the models were trained on different ``differ``")."""
+    kinds = [tuple(config.get(key, {}) for key in keys) for _, config in loaded]
+    if any(kind != kinds[0] for kind in kinds):
+        raise InvalidInputError(f"{what}: the models were trained on different {differ}")
+    return [model for model, _ in loaded], loaded[0][1], paths
 
 
 def _loaded(path: Path, spaces_env: Any = None) -> tuple[Any, dict[str, Any]]:
@@ -99,10 +116,7 @@ def pool_models(given: list[str] | None, pool: str | None) -> Loaded:
             want = f"pool {pool!r}" if pool else "a pool"
             raise InvalidInputError(f"the model at {path} was trained on {what}, not {want}")
         loaded.append((model, config))
-    kinds = [(c.get("pool"), c.get("env_kwargs", {})) for _, c in loaded]
-    if any(k != kinds[0] for k in kinds):
-        raise InvalidInputError("--model: the models were trained on different pools or options")
-    return [model for model, _ in loaded], loaded[0][1], paths
+    return agreed(loaded, paths, "--model", "pools or options", ("pool", "env_kwargs"))
 
 
 def model_error(path: Path, exc: Exception) -> InvalidInputError:
@@ -144,7 +158,4 @@ def arm_models(
         _check_fits(path, config, env, what)
         model, _ = _loaded(path, env)
         loaded.append((model, config))
-    kwargs = [config.get("env_kwargs", {}) for _, config in loaded]
-    if any(k != kwargs[0] for k in kwargs):
-        raise InvalidInputError(f"{what}: the models were trained on different env options")
-    return [model for model, _ in loaded], loaded[0][1], paths
+    return agreed(loaded, paths, what)

@@ -72,9 +72,14 @@ class Arm:
     task: str | None = None
 
     @property
+    def is_file(self) -> bool:
+        """Whether the arm is a model file's (else a registered robot)."""
+        return "/" in self.robot
+
+    @property
     def source(self) -> str | Path:
         """What the env is built from: the name, or the file's absolute path."""
-        return self.robot if "/" not in self.robot else _ROOT / self.robot
+        return _ROOT / self.robot if self.is_file else self.robot
 
     def env_kwargs(self, extra: dict[str, Any] | None = None) -> tuple[dict[str, Any], int]:
         """The arm's selector env options (``extra`` on top, the agnostic observation) and its
@@ -84,7 +89,7 @@ class Arm:
 
     def cli(self) -> str:
         """How ``evaluate-selector`` names the arm (``--robot R`` or ``--mjcf F --site S``)."""
-        if "/" not in self.robot:
+        if not self.is_file:
             return f"--robot {self.robot}"
         site = f" --site {self.site}" if self.site else ""
         return f"--mjcf {self.robot}{site}" + (f" --task {self.task}" if self.task else "")

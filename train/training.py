@@ -50,8 +50,13 @@ def check_config(config: TrainConfig) -> None:
     for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes"):
         check_int(name, getattr(config, name), 1)
     check_int("seed", config.seed, 0)
-    arms = len(pool_of(config.pool).train) if config.pool else 1
+    arms = _arm_count(config)
     check_run_seeds(config.seed, config.n_envs * arms, config.eval_episodes, arms)
+
+
+def _arm_count(config: TrainConfig) -> int:
+    """How many arms a run trains on (a pool's training arms, else 1)."""
+    return len(pool_of(config.pool).train) if config.pool else 1
 
 
 def pool_arms(config: TrainConfig) -> list[tuple[dict[str, Any], int]]:
@@ -65,8 +70,7 @@ def _callbacks(config: TrainConfig, out: Path) -> list[Any]:
 
     from .checkpoints import SelectionCallback
 
-    envs = config.n_envs * (len(pool_of(config.pool).train) if config.pool else 1)
-    freq = max(config.eval_freq // envs, 1)  # calls of the vector env of all envs
+    freq = max(config.eval_freq // (config.n_envs * _arm_count(config)), 1)  # vector env calls
     first = OWN_VALIDATION.first(config.seed)
     arms = pool_arms(config) if config.pool else ()
     validation = SelectionCallback(

@@ -15,6 +15,7 @@ from ...models.atomic import atomic_write_json
 from ..arguments import before_work
 from ..loading import (
     Loaded,
+    agreed,
     any_pool_model,
     arm_models,
     distilled_gates,
@@ -157,11 +158,7 @@ def selected_models(args: argparse.Namespace) -> tuple[list[Any], dict[str, Any]
             f"unknown robot {args.robot!r}; known: {', '.join(SELECT_DEFAULTS)}"
         )
     paths = model_paths(args.model, args.robot)
-    loaded = [load_selector(path, args.robot) for path in paths]
-    kwargs = [config.get("env_kwargs", {}) for _, config in loaded]
-    if any(k != kwargs[0] for k in kwargs):
-        raise InvalidInputError("--model: the models were trained on different env options")
-    return [model for model, _ in loaded], loaded[0][1], paths
+    return agreed([load_selector(path, args.robot) for path in paths], paths)
 
 
 def _arm(args: argparse.Namespace) -> tuple[str | Path, dict[str, Any]]:
