@@ -261,3 +261,20 @@ def test_a_pool_model_on_a_robot_and_its_refusals(tmp_path, capsys) -> None:
     config = TrainConfig(robot="puma", env_kwargs={"observation": "robot"})
     config.settle()
     assert config.env_kwargs == {}
+
+
+def test_the_command_line_parser_imports_no_env_nor_training_library() -> None:
+    """Building the parser (``--help`` and every usage error) imports neither the envs nor
+    gymnasium, numba or torch: the pool table it reads imports them only when an arm is built."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from jacobian_ik.train.cli import build_parser; build_parser(); "
+        "print(sorted({m.split('.')[0] if not m.startswith('jacobian_ik.') else "
+        "'.'.join(m.split('.')[:2]) for m in sys.modules}))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    loaded = set(eval(done.stdout))  # a printed list of module names
+    assert not loaded & {"jacobian_ik.envs", "gymnasium", "numba", "torch", "stable_baselines3"}

@@ -32,7 +32,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..envs.common.defaults import any_robot, select_defaults
 from ..models import InvalidInputError
 from ..models.registry import BUILTIN
 
@@ -178,6 +177,8 @@ def arm_env_kwargs(
         The options (``robot`` a name or a :class:`~jacobian_ik.models.RobotSpec`) and
         ``max_episode_steps`` of the arm's selector defaults.
     """
+    from ..envs.common.defaults import any_robot, select_defaults  # (not at the CLI's start)
+
     target, default_backend = any_robot(robot, site, task, None)
     kwargs = dict(env_kwargs or {})
     chosen = backend or kwargs.get("backend") or default_backend
